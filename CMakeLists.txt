@@ -1,0 +1,47 @@
+# Dome: acquisition of geometry and BTF appearance with a camera dome.
+cmake_minimum_required(VERSION 3.20)
+project(Dome VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DOME_NATIVE "Tune for this machine's CPU (-march=native); binaries are then not portable" OFF)
+option(DOME_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DOME_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(DOME_BUILD_BENCHMARKS "Build the Google Benchmark programs in tests/bench" ON)
+
+if(DOME_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(DOME_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(DomeDependencies)
+
+# The version string every tool prints for --version.
+configure_file(cli/version.h.in ${CMAKE_BINARY_DIR}/generated/dome/cli/version.h @ONLY)
+
+add_subdirectory(datasets)
+add_subdirectory(cli)
+foreach(stage acquire recon render btf eval)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
+    add_subdirectory(${stage})
+  endif()
+endforeach()
+add_subdirectory(cli/dome)
+
+if(DOME_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,59 @@
+#include "dome/cli/tool.h"
+
+#include "dome/cli/version.h"
+#include "dome/datasets/error.h"
+
+#include <omp.h>
+
+#include <cstdio>
+#include <exception>
+
+namespace dome::cli {
+
+void configureApp(CLI::App& app) {
+  app.option_defaults()->always_capture_default();
+  app.set_version_flag("--version", std::string(app.get_name()) + " " + DOME_VERSION_STRING);
+  app.require_subcommand(0, 1);
+  app.fallthrough();
+}
+
+void addQuietOption(CLI::App& app, CommonOptions& options) {
+  app.add_flag("-q,--quiet", options.quiet, "No progress bar on stderr");
+}
+void addJsonOption(CLI::App& app, CommonOptions& options) {
+  app.add_flag("--json", options.json, "Print figures as JSON on stdout");
+}
+void addSeedOption(CLI::App& app, CommonOptions& options) {
+  app.add_option("--seed", options.seed, "Random seed: same inputs and seed give identical outputs");
+}
+void addThreadsOption(CLI::App& app, CommonOptions& options) {
+  app.add_option("-j,--threads", options.threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+}
+
+void applyThreads(const CommonOptions& options) {
+  if (options.threads > 0) omp_set_num_threads(options.threads);
+}
+
+int runApp(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "%s: error: %s\n", app.get_name().c_str(), e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: failed: %s\n", app.get_name().c_str(), e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace dome::cli

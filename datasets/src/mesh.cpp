@@ -1,0 +1,158 @@
+#include "dome/datasets/mesh.h"
+
+#include "dome/datasets/atomic_file.h"
+#include "dome/datasets/error.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <Eigen/Geometry>
+#include <cstring>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <string_view>
+#include <unordered_map>
+
+namespace fs = std::filesystem;
+
+namespace dome {
+namespace {
+
+// Merge vertices equal in every attribute (assimp joins within one of its
+// meshes only; an OBJ with groups arrives as several).
+void weldIdenticalVertices(TriangleMesh& mesh) {
+  const size_t n = mesh.positions.size();
+  const bool hasN = !mesh.normals.empty(), hasUv = !mesh.uvs.empty(), hasC = !mesh.colors.empty();
+  std::unordered_map<std::string, int> index;
+  std::vector<int> remap(n);
+  TriangleMesh out;
+  for (size_t i = 0; i < n; ++i) {
+    std::string key(reinterpret_cast<const char*>(mesh.positions[i].data()), sizeof(float) * 3);
+    if (hasN) key.append(reinterpret_cast<const char*>(mesh.normals[i].data()), sizeof(float) * 3);
+    if (hasUv) key.append(reinterpret_cast<const char*>(mesh.uvs[i].data()), sizeof(float) * 2);
+    if (hasC) key.append(reinterpret_cast<const char*>(mesh.colors[i].data()), sizeof(float) * 3);
+    auto [it, inserted] = index.emplace(std::move(key), int(out.positions.size()));
+    if (inserted) {
+      out.positions.push_back(mesh.positions[i]);
+      if (hasN) out.normals.push_back(mesh.normals[i]);
+      if (hasUv) out.uvs.push_back(mesh.uvs[i]);
+      if (hasC) out.colors.push_back(mesh.colors[i]);
+    }
+    remap[i] = it->second;
+  }
+  for (auto& t : mesh.triangles) t = Eigen::Vector3i(remap[size_t(t[0])], remap[size_t(t[1])], remap[size_t(t[2])]);
+  out.triangles = std::move(mesh.triangles);
+  mesh = std::move(out);
+}
+
+}  // namespace
+
+TriangleMesh readMesh(const fs::path& path) {
+  if (!fs::exists(path)) throw InputError(path.string() + ": no such mesh file");
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = char(std::tolower(c));
+  if (extension != ".ply" && extension != ".obj" && extension != ".off")
+    throw InputError(path.string() + ": unsupported mesh format '" + extension + "' (PLY, OBJ or OFF)");
+  Assimp::Importer importer;
+  // Keep faces as they are (no flipping, no vertex cache reordering); only
+  // triangulate polygons and join identical vertices.
+  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+    throw InputError(path.string() + ": cannot read mesh: " + importer.GetErrorString());
+  TriangleMesh mesh;
+  bool allNormals = true, allUvs = true, allColors = true;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* a = scene->mMeshes[m];
+    allNormals &= a->HasNormals();
+    allUvs &= a->HasTextureCoords(0);
+    allColors &= a->HasVertexColors(0);
+  }
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* a = scene->mMeshes[m];
+    if (!(a->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points and lines carry no surface
+    int base = int(mesh.positions.size());
+    for (unsigned v = 0; v < a->mNumVertices; ++v) {
+      mesh.positions.emplace_back(a->mVertices[v].x, a->mVertices[v].y, a->mVertices[v].z);
+      if (allNormals) mesh.normals.emplace_back(a->mNormals[v].x, a->mNormals[v].y, a->mNormals[v].z);
+      if (allUvs) mesh.uvs.emplace_back(a->mTextureCoords[0][v].x, a->mTextureCoords[0][v].y);
+      if (allColors) mesh.colors.emplace_back(a->mColors[0][v].r, a->mColors[0][v].g, a->mColors[0][v].b);
+    }
+    for (unsigned f = 0; f < a->mNumFaces; ++f) {
+      const aiFace& face = a->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      mesh.triangles.emplace_back(base + int(face.mIndices[0]), base + int(face.mIndices[1]), base + int(face.mIndices[2]));
+    }
+  }
+  if (mesh.triangles.empty()) throw InputError(path.string() + ": mesh has no triangles");
+  weldIdenticalVertices(mesh);
+  return mesh;
+}
+
+void writePly(const fs::path& path, const TriangleMesh& mesh) {
+  const size_t n = mesh.positions.size();
+  const bool hasN = mesh.normals.size() == n && n > 0, hasUv = mesh.uvs.size() == n && n > 0,
+             hasC = mesh.colors.size() == n && n > 0;
+  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by dome\n";
+  header += "element vertex " + std::to_string(n) + "\n";
+  header += "property float x\nproperty float y\nproperty float z\n";
+  if (hasN) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (hasUv) header += "property float s\nproperty float t\n";
+  if (hasC) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  header += "element face " + std::to_string(mesh.triangles.size()) + "\n";
+  header += "property list uchar int vertex_indices\nend_header\n";
+  std::string body;
+  body.reserve(n * 36 + mesh.triangles.size() * 13);
+  auto put = [&body](const void* data, size_t size) { body.append(static_cast<const char*>(data), size); };
+  static_assert(sizeof(float) == 4 && sizeof(int) == 4, "PLY writer assumes 32-bit float and int");
+  for (size_t i = 0; i < n; ++i) {  // x86 and ARM are little-endian: bytes go out as they are
+    put(mesh.positions[i].data(), 12);
+    if (hasN) put(mesh.normals[i].data(), 12);
+    if (hasUv) put(mesh.uvs[i].data(), 8);
+    if (hasC)
+      for (int c = 0; c < 3; ++c) {
+        unsigned char byte = (unsigned char)std::lround(std::clamp(mesh.colors[i][c], 0.f, 1.f) * 255.f);
+        put(&byte, 1);
+      }
+  }
+  for (const auto& t : mesh.triangles) {
+    unsigned char three = 3;
+    put(&three, 1);
+    put(t.data(), 12);
+  }
+  writeFileAtomically(path, header + body);
+}
+
+std::vector<Eigen::Vector3f> computeVertexNormals(const TriangleMesh& mesh) {
+  std::vector<Eigen::Vector3f> normals(mesh.positions.size(), Eigen::Vector3f::Zero());
+  for (const auto& t : mesh.triangles) {
+    // The cross product's length is twice the area: area weighting for free.
+    Eigen::Vector3f n = (mesh.positions[size_t(t[1])] - mesh.positions[size_t(t[0])])
+                            .cross(mesh.positions[size_t(t[2])] - mesh.positions[size_t(t[0])]);
+    for (int k = 0; k < 3; ++k) normals[size_t(t[k])] += n;
+  }
+  for (auto& n : normals) {
+    float length = n.norm();
+    n = length > 0 ? Eigen::Vector3f(n / length) : Eigen::Vector3f::UnitZ();
+  }
+  return normals;
+}
+
+Eigen::AlignedBox3f boundingBox(const TriangleMesh& mesh) {
+  Eigen::AlignedBox3f box;
+  for (const auto& p : mesh.positions) box.extend(p);
+  return box;
+}
+
+double surfaceArea(const TriangleMesh& mesh) {
+  double area = 0;
+  for (const auto& t : mesh.triangles) {
+    Eigen::Vector3d a = mesh.positions[size_t(t[0])].cast<double>(), b = mesh.positions[size_t(t[1])].cast<double>(),
+                    c = mesh.positions[size_t(t[2])].cast<double>();
+    area += 0.5 * (b - a).cross(c - a).norm();
+  }
+  return area;
+}
+
+}  // namespace dome

@@ -1,0 +1,12 @@
+dome_add_test_suite(dome_datasets_tests
+  SOURCES
+    atomic_file_test.cpp
+    camera_test.cpp
+    capture_test.cpp
+    dome_layout_test.cpp
+    image_test.cpp
+    mesh_test.cpp
+    mesh_check_test.cpp
+    random_test.cpp
+    ray_caster_test.cpp
+  LIBS dome_datasets)

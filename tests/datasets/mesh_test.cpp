@@ -1,0 +1,110 @@
+#include "dome/datasets/mesh.h"
+
+#include <gtest/gtest.h>
+#include <fstream>
+
+#include "dome/datasets/error.h"
+#include "dome/datasets/mesh_check.h"
+#include "dome/datasets/shapes.h"
+#include "support/temp_dir.h"
+
+using namespace dome;
+
+TEST(MeshIo, ReadsTheGlmarkBunnyObjClosed) {
+  TriangleMesh bunny = readMesh(DOME_TEST_BUNNY);
+  EXPECT_EQ(bunny.vertexCount(), 34835u);
+  EXPECT_EQ(bunny.triangleCount(), 69666u);
+  MeshReport report = checkMesh(bunny);
+  EXPECT_TRUE(report.closed()) << report.summary();
+  EXPECT_TRUE(report.manifold()) << report.summary();
+  EXPECT_TRUE(report.oriented()) << report.summary();
+  EXPECT_EQ(report.genus, 0);
+  EXPECT_EQ(report.components, 1);
+  EXPECT_GT(std::abs(report.signedVolume), 0.0);
+}
+
+TEST(MeshIo, BinaryPlyRoundTripKeepsAttributes) {
+  test::TempDir dir;
+  TriangleMesh mesh = makeIcosphere(0.3, 2);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    mesh.uvs.emplace_back(float(i) / 1000.f, 0.25f);
+    mesh.colors.emplace_back(1.f, 0.f, float(i % 256) / 255.f);
+  }
+  writePly(dir / "s.ply", mesh);
+  TriangleMesh back = readMesh(dir / "s.ply");
+  ASSERT_EQ(back.vertexCount(), mesh.vertexCount());
+  ASSERT_EQ(back.triangleCount(), mesh.triangleCount());
+  ASSERT_EQ(back.normals.size(), mesh.vertexCount());
+  ASSERT_EQ(back.uvs.size(), mesh.vertexCount());
+  ASSERT_EQ(back.colors.size(), mesh.vertexCount());
+  // Same triangles through the vertex positions, whatever order the reader keeps.
+  for (size_t f = 0; f < mesh.triangleCount(); ++f)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_EQ(back.positions[size_t(back.triangles[f][k])], mesh.positions[size_t(mesh.triangles[f][k])]);
+  for (size_t i = 0; i < mesh.vertexCount(); ++i) {
+    // Find the same vertex; the writer writes in order and assimp keeps it.
+    EXPECT_EQ(back.positions[i], mesh.positions[i]);
+    EXPECT_EQ(back.normals[i], mesh.normals[i]);
+    EXPECT_EQ(back.uvs[i], mesh.uvs[i]);
+    EXPECT_NEAR(back.colors[i].z(), mesh.colors[i].z(), 0.5f / 255.f);
+  }
+  EXPECT_TRUE(checkMesh(back).watertight());
+}
+
+TEST(MeshIo, AsciiPlyAndOff) {
+  test::TempDir dir;
+  {
+    std::ofstream ply(dir / "t.ply");
+    ply << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+           "element face 4\nproperty list uchar int vertex_indices\nend_header\n"
+           "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+    std::ofstream off(dir / "t.off");
+    off << "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  }
+  for (const char* name : {"t.ply", "t.off"}) {
+    TriangleMesh m = readMesh(dir / name);
+    EXPECT_EQ(m.vertexCount(), 4u) << name;
+    EXPECT_EQ(m.triangleCount(), 4u) << name;
+    MeshReport r = checkMesh(m);
+    EXPECT_TRUE(r.watertight()) << name << ": " << r.summary();
+    EXPECT_NEAR(r.signedVolume, 1.0 / 6.0, 1e-7) << name;
+  }
+}
+
+TEST(MeshIo, ObjWithQuadsIsTriangulated) {
+  test::TempDir dir;
+  {
+    std::ofstream obj(dir / "cube.obj");
+    obj << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n"
+           "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  }
+  TriangleMesh m = readMesh(dir / "cube.obj");
+  EXPECT_EQ(m.vertexCount(), 8u);
+  EXPECT_EQ(m.triangleCount(), 12u);
+  MeshReport r = checkMesh(m);
+  EXPECT_TRUE(r.watertight()) << r.summary();
+  EXPECT_NEAR(r.signedVolume, 1.0, 1e-6);
+}
+
+TEST(MeshIo, ErrorsNameTheFile) {
+  test::TempDir dir;
+  EXPECT_THROW(readMesh(dir / "none.ply"), InputError);
+  std::ofstream(dir / "bad.ply") << "ply\nformat ascii 1.0\nelement vertex 2\nend_header\n1 2\n";
+  try {
+    readMesh(dir / "bad.ply");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.ply"), std::string::npos);
+  }
+  std::ofstream(dir / "x.stl") << "solid";
+  EXPECT_THROW(readMesh(dir / "x.stl"), InputError);
+}
+
+TEST(MeshIo, VertexNormalsAndArea) {
+  TriangleMesh sphere = makeIcosphere(1.0, 4);
+  auto normals = computeVertexNormals(sphere);
+  for (size_t i = 0; i < normals.size(); ++i) EXPECT_GT(normals[i].dot(sphere.positions[i]), 0.999f);
+  EXPECT_NEAR(surfaceArea(sphere), 4 * M_PI, 4 * M_PI * 0.01);
+  auto box = boundingBox(makeBox({-1, -2, -3}, {1, 2, 3}));
+  EXPECT_EQ(box.min(), Eigen::Vector3f(-1, -2, -3));
+}
