@@ -32,9 +32,12 @@ include(DomeDependencies)
 # The version string every tool prints for --version.
 configure_file(cli/version.h.in ${CMAKE_BINARY_DIR}/generated/dome/cli/version.h @ONLY)
 
+# Which stage folders to build (all by default; a subset helps while one is being written).
+set(DOME_STAGES "acquire;recon;render;btf;eval" CACHE STRING "Stages to build")
+
 add_subdirectory(datasets)
 add_subdirectory(cli)
-foreach(stage acquire recon render btf eval)
+foreach(stage ${DOME_STAGES})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
     add_subdirectory(${stage})
   endif()

@@ -11,8 +11,11 @@ add_library(dome_datasets
   src/progress.cpp
   src/ray_caster.cpp
   src/shapes.cpp
+  src/noise.cpp
+  src/mesostructure.cpp
+  src/ground_truth_objects.cpp
 )
 target_include_directories(dome_datasets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dome_datasets
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
   PRIVATE PkgConfig::OIIO assimp::assimp embree)

@@ -22,7 +22,7 @@ function(dome_add_test_suite name)
 endfunction()
 
 add_subdirectory(datasets)
-foreach(stage acquire recon render btf eval)
+foreach(stage ${DOME_STAGES})
   if(TARGET dome_${stage} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
     add_subdirectory(${stage})
   endif()

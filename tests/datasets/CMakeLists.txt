@@ -8,5 +8,7 @@ dome_add_test_suite(dome_datasets_tests
     mesh_test.cpp
     mesh_check_test.cpp
     random_test.cpp
+    ground_truth_objects_test.cpp
+    mesostructure_test.cpp
     ray_caster_test.cpp
   LIBS dome_datasets)
