@@ -223,6 +223,14 @@ TriangleMesh displaceMesh(const TriangleMesh& base, const MesoMaterial& material
   return out;
 }
 
+void assignSurfaceUvs(TriangleMesh& mesh, const TriangleMesh& base, const MesoMaterial& material) {
+  if (base.positions.size() != mesh.positions.size())
+    throw std::invalid_argument("assignSurfaceUvs: the base mesh must share the mesh's vertices");
+  mesh.uvs.resize(mesh.positions.size());
+  for (size_t i = 0; i < mesh.positions.size(); ++i)
+    mesh.uvs[i] = material.surfaceUv(base.positions[i].cast<double>()).cast<float>();
+}
+
 TriangleMesh makeGroundTruthObject(const ObjectSpec& spec, double maxEdge) {
   TriangleMesh m = makeGroundTruthShape(spec, maxEdge);
   return maxEdge > 0 ? subdivideToEdgeLength(m, maxEdge) : m;

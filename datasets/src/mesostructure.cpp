@@ -125,7 +125,13 @@ double MesoMaterial::featureSize() const {
   return 1.0;
 }
 
-SvbrdfSample MesoMaterial::svbrdf(const Eigen::Vector3d& p, const Eigen::Vector3d& n) const {
+Eigen::Vector2d MesoMaterial::surfaceUv(const Eigen::Vector3d& p) const {
+  Eigen::Vector3d n = weaveNormal.normalized();
+  Eigen::Vector3d u = (fibreDirection - fibreDirection.dot(n) * n).normalized();
+  return {p.dot(u), p.dot(n.cross(u))};
+}
+
+SvbrdfSample MesoMaterial::svbrdf(const Eigen::Vector3d& p) const {
   SvbrdfSample s;
   switch (kind) {
     case Kind::Plain:
@@ -144,15 +150,11 @@ SvbrdfSample MesoMaterial::svbrdf(const Eigen::Vector3d& p, const Eigen::Vector3
     case Kind::Fabric: {
       Eigen::Vector3d uAxis;
       WeavePoint w = weaveAt(*this, p, uAxis);
-      Eigen::Vector3d fibre = w.warpOnTop ? uAxis : Eigen::Vector3d(weaveNormal.normalized().cross(uAxis));
       s.albedo = (w.warpOnTop ? warpColour : weftColour) * (0.55 + 0.45 * w.profile);
       s.specular = fabricSpecular;
-      s.alphaU = fabricAlphaAlong;
-      s.alphaV = fabricAlphaAcross;
-      // Tangent: the fibre direction projected into the surface.
-      Eigen::Vector3d t = fibre - fibre.dot(n) * n;
-      s.tangent = t.norm() > 1e-6 ? Eigen::Vector3d(t.normalized()) : Eigen::Vector3d::Zero();
-      if (s.tangent.isZero()) s.alphaU = s.alphaV = std::sqrt(fabricAlphaAlong * fabricAlphaAcross);
+      // Fibres are smooth along their length: warp threads run along u, weft threads along v.
+      s.alphaU = w.warpOnTop ? fabricAlphaAlong : fabricAlphaAcross;
+      s.alphaV = w.warpOnTop ? fabricAlphaAcross : fabricAlphaAlong;
       break;
     }
     case Kind::Wood: {

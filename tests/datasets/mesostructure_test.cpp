@@ -67,7 +67,7 @@ TEST(Mesostructure, LeatherGroovesAreDarkerAndRougherThanPlateaus) {
   for (int i = 0; i < 20000; ++i) {
     Eigen::Vector3d p(rng.uniformDouble() * 0.02, rng.uniformDouble() * 0.02, 0);
     double h = m.height(p);
-    SvbrdfSample s = m.svbrdf(p, Eigen::Vector3d::UnitZ());
+    SvbrdfSample s = m.svbrdf(p);
     if (h < -0.3 * m.leatherGroove) darkLow += s.albedo.sum(), roughLow += s.alphaU, ++low;
     if (h > 0.2 * m.leatherGroove) darkHigh += s.albedo.sum(), roughHigh += s.alphaU, ++high;
   }
@@ -77,22 +77,23 @@ TEST(Mesostructure, LeatherGroovesAreDarkerAndRougherThanPlateaus) {
   EXPECT_GT(roughLow / low, roughHigh / high);
 }
 
-TEST(Mesostructure, FabricTangentFollowsTheFibreDirection) {
+TEST(Mesostructure, FabricAnisotropyFollowsTheThreads) {
   MesoMaterial m = makeMesoMaterial("fabric");
   m.fibreDirection = Eigen::Vector3d(1, 1, 0).normalized();
+  // The u axis of the surface coordinates is the fibre direction.
+  Eigen::Vector2d uv0 = m.surfaceUv({0.01, 0.02, 0.0}), uv1 = m.surfaceUv(Eigen::Vector3d(0.01, 0.02, 0.0) + 1e-3 * m.fibreDirection);
+  EXPECT_NEAR((uv1 - uv0 - Eigen::Vector2d(1e-3, 0)).norm(), 0.0, 1e-12);
   Rng rng(6);
   int warp = 0, weft = 0;
   for (int i = 0; i < 5000; ++i) {
     Eigen::Vector3d p(rng.uniformDouble() * 0.01, rng.uniformDouble() * 0.01, 0);
-    SvbrdfSample s = m.svbrdf(p, Eigen::Vector3d::UnitZ());
-    ASSERT_NEAR(s.tangent.norm(), 1.0, 1e-9);
-    EXPECT_NEAR(s.tangent.z(), 0.0, 1e-12);
-    double along = std::abs(s.tangent.dot(m.fibreDirection));
-    // Warp threads run along the fibre direction, weft threads across it.
-    if (along > 0.999) ++warp;
-    else if (along < 1e-9) ++weft;
-    else ADD_FAILURE() << "tangent neither along nor across the fibres";
-    EXPECT_LT(s.alphaU, s.alphaV);
+    SvbrdfSample s = m.svbrdf(p);
+    // Warp on top: smooth along u; weft on top: smooth along v.
+    if (s.alphaU < s.alphaV) ++warp;
+    else if (s.alphaU > s.alphaV) ++weft;
+    else ADD_FAILURE() << "isotropic fabric lobe";
+    bool warpColour = (s.albedo.normalized() - m.warpColour.normalized()).norm() < 1e-9;
+    EXPECT_EQ(warpColour, s.alphaU < s.alphaV);
   }
   // A plain weave shows both about equally.
   EXPECT_NEAR(double(warp) / (warp + weft), 0.5, 0.1);
@@ -106,7 +107,7 @@ TEST(Mesostructure, WoodRingsRepeatAtTheRingSpacing) {
   int late = 0, n = 4000;
   for (int i = 0; i < n; ++i) {
     Eigen::Vector3d p(0.001, 0.05 * i / n, 0.0);
-    late += m.svbrdf(p, Eigen::Vector3d::UnitZ()).albedo.x() < 0.5 * (m.earlyColour.x() + m.lateColour.x());
+    late += m.svbrdf(p).albedo.x() < 0.5 * (m.earlyColour.x() + m.lateColour.x());
   }
   EXPECT_GT(double(late) / n, 0.1);
   EXPECT_LT(double(late) / n, 0.45);

@@ -46,6 +46,11 @@ TriangleMesh subdivideToEdgeLength(const TriangleMesh& mesh, double maxEdge, siz
 // result carries area-weighted normals of the displaced surface.
 TriangleMesh displaceMesh(const TriangleMesh& tessellatedBase, const MesoMaterial& material);
 
+// Per-vertex uvs from material.surfaceUv at the vertices (of the base surface
+// for a displaced mesh, which shares its vertex order), so the renderer's
+// tangent follows the fibres.
+void assignSurfaceUvs(TriangleMesh& mesh, const TriangleMesh& base, const MesoMaterial& material);
+
 // A ground-truth object by name: "sphere", "torus", "sample", "echinite" or a mesh file path.
 struct ObjectSpec {
   std::string shape = "echinite";

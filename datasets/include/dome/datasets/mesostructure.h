@@ -16,14 +16,15 @@
 
 namespace dome {
 
-// The BRDF parameters at one surface point: Lambert `albedo` plus a GGX lobe
-// (roughness alphaU along `tangent`, alphaV across) with Schlick Fresnel of
-// normal reflectance `specular`. The renderer's ground-truth material evaluates it.
+// The BRDF parameters at one surface point: Lambert `albedo` under a
+// dielectric GGX coat of normal reflectance `specular` (F0), with roughness
+// alphaU along the surface's u direction (that of surfaceUv(), the direction
+// of the fabric's warp threads) and alphaV across it. The ground-truth
+// material of eval/ evaluates it with the renderer's microfacet code.
 struct SvbrdfSample {
   Eigen::Vector3d albedo{0.5, 0.5, 0.5};
   double specular = 0.04;
   double alphaU = 0.3, alphaV = 0.3;
-  Eigen::Vector3d tangent = Eigen::Vector3d::Zero();  // world direction for alphaU; zero: isotropic
 };
 
 struct MesoMaterial {
@@ -57,8 +58,12 @@ struct MesoMaterial {
   double maxHeight() const;
   // The smallest feature length: tessellate the displaced surface finer than this.
   double featureSize() const;
-  // BRDF parameters at an object-space point with base-surface normal n.
-  SvbrdfSample svbrdf(const Eigen::Vector3d& p, const Eigen::Vector3d& n) const;
+  // BRDF parameters at an object-space point.
+  SvbrdfSample svbrdf(const Eigen::Vector3d& p) const;
+  // Texture coordinates (metres) whose u axis is the fibre direction: the
+  // projection onto the weave plane. Ground-truth meshes carry them, so the
+  // renderer's tangent (dp/du) follows the warp threads.
+  Eigen::Vector2d surfaceUv(const Eigen::Vector3d& p) const;
 };
 
 std::string kindName(MesoMaterial::Kind kind);
