@@ -1,0 +1,41 @@
+// The JSON scene file (format in render/README.md): meshes and their
+// materials, environment, lights, camera and render settings. Materials are
+// made by named factories so other stages (btf/) can add their own types.
+#pragma once
+#include "dome/datasets/camera.h"
+#include "dome/render/integrator.h"
+#include "dome/render/scene.h"
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+
+namespace dome::render {
+
+struct SceneFile {
+  std::shared_ptr<Scene> scene;  // committed
+  Camera camera;
+  RenderSettings settings;
+};
+
+// `where` names the file and key for InputError messages; `baseDir` resolves relative paths.
+using MaterialFactory = std::function<std::shared_ptr<const Material>(
+    const nlohmann::json& json, const std::filesystem::path& baseDir, const std::string& where)>;
+// Register a material "type" (thread-safe; replaces an existing one of that name).
+void registerMaterialType(const std::string& type, MaterialFactory factory);
+std::shared_ptr<const Material> materialFromJson(const nlohmann::json& json, const std::filesystem::path& baseDir,
+                                                 const std::string& where);
+std::shared_ptr<const Environment> environmentFromJson(const nlohmann::json& json,
+                                                       const std::filesystem::path& baseDir,
+                                                       const std::string& where);
+Camera cameraFromJson(const nlohmann::json& json, const std::filesystem::path& baseDir, const std::string& where);
+// Apply the "render" object's keys over `settings`.
+void renderSettingsFromJson(const nlohmann::json& json, const std::string& where, RenderSettings& settings);
+PixelFilter pixelFilterFromName(const std::string& name);  // box | gaussian | blackman-harris; InputError otherwise
+
+SceneFile loadSceneFile(const std::filesystem::path& path);
+SceneFile sceneFromJson(const nlohmann::json& json, const std::filesystem::path& baseDir, const std::string& fileName);
+
+}  // namespace dome::render

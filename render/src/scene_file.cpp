@@ -1,0 +1,310 @@
+#include "dome/render/scene_file.h"
+
+#include "dome/datasets/atomic_file.h"
+#include "dome/datasets/capture.h"
+#include "dome/datasets/error.h"
+#include "dome/datasets/shapes.h"
+#include "dome/render/materials.h"
+#include "dome/render/svbrdf.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <map>
+#include <mutex>
+
+namespace dome::render {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void fail(const std::string& where, const std::string& what) { throw InputError(where + ": " + what); }
+
+const json& need(const json& j, const char* key, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) fail(where, std::string("missing key \"") + key + "\"");
+  return j.at(key);
+}
+
+double number(const json& j, const char* key, const std::string& where, double fallback) {
+  if (!j.contains(key)) return fallback;
+  if (!j.at(key).is_number()) fail(where + "." + key, "must be a number");
+  return j.at(key).get<double>();
+}
+
+Eigen::Vector3d vec3(const json& j, const std::string& where) {
+  if (j.is_number()) return Eigen::Vector3d::Constant(j.get<double>());
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    fail(where, "must be a number or an array of 3 numbers");
+  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+}
+
+RGB rgb(const json& j, const char* key, const std::string& where, const RGB& fallback) {
+  if (!j.contains(key)) return fallback;
+  return vec3(j.at(key), where + "." + key).cast<float>().array();
+}
+
+fs::path resolve(const fs::path& base, const std::string& p) {
+  fs::path path(p);
+  return path.is_absolute() ? path : base / path;
+}
+
+Texture texture(const json& j, const char* key, const fs::path& base, const std::string& where, const RGB& fallback,
+                ImageTransfer transfer) {
+  if (!j.contains(key)) return Texture(fallback);
+  const json& v = j.at(key);
+  if (v.is_string()) return Texture::load(resolve(base, v.get<std::string>()), transfer);
+  return Texture(vec3(v, where + "." + key).cast<float>().array().eval());
+}
+
+GgxDistribution roughness(const json& j, const std::string& where, float fallback) {
+  float r = float(number(j, "roughness", where, fallback));
+  float ax = alphaFromRoughness(float(number(j, "roughnessU", where, r)));
+  float ay = alphaFromRoughness(float(number(j, "roughnessV", where, r)));
+  if (j.contains("alpha")) ax = ay = float(number(j, "alpha", where, 0));
+  return {ax, ay};
+}
+
+std::map<std::string, MaterialFactory>& registry() {
+  static std::map<std::string, MaterialFactory> r = {
+      {"lambert",
+       [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+         return std::make_shared<LambertMaterial>(rgb(j, "albedo", where, RGB::Constant(0.5f)));
+       }},
+      {"conductor",
+       [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+         ConductorFresnel f = j.contains("eta") ? ConductorFresnel::fromIor(rgb(j, "eta", where, RGB::Ones()),
+                                                                            rgb(j, "k", where, RGB::Zero()))
+                                                : ConductorFresnel::fromF0(rgb(j, "f0", where, RGB::Ones()));
+         return std::make_shared<ConductorMaterial>(roughness(j, where, 0.3f), f);
+       }},
+      {"plastic",
+       [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+         PlasticLobes l;
+         l.diffuse = rgb(j, "albedo", where, l.diffuse);
+         l.specularTint = rgb(j, "specular", where, l.specularTint);
+         l.distribution = roughness(j, where, 0.3f);
+         l.eta = float(number(j, "eta", where, 1.5));
+         return std::make_shared<RoughPlasticMaterial>(l);
+       }},
+      {"svbrdf",
+       [](const json& j, const fs::path& base, const std::string& where) -> std::shared_ptr<const Material> {
+         SvbrdfMaps m;
+         m.albedo = texture(j, "albedo", base, where, RGB::Constant(0.5f), ImageTransfer::FromFile);
+         m.roughness = texture(j, "roughness", base, where, RGB::Constant(0.5f), ImageTransfer::Linear);
+         m.specular = texture(j, "specular", base, where, RGB::Ones(), ImageTransfer::FromFile);
+         if (j.contains("normal")) m.normal = texture(j, "normal", base, where, RGB(0.5f, 0.5f, 1.f), ImageTransfer::Linear);
+         m.eta = float(number(j, "eta", where, 1.5));
+         return std::make_shared<SvbrdfMaterial>(std::move(m));
+       }},
+  };
+  return r;
+}
+std::mutex registryMutex;
+
+}  // namespace
+
+void registerMaterialType(const std::string& type, MaterialFactory factory) {
+  std::lock_guard<std::mutex> lock(registryMutex);
+  registry()[type] = std::move(factory);
+}
+
+std::shared_ptr<const Material> materialFromJson(const json& j, const fs::path& baseDir, const std::string& where) {
+  if (!j.is_object()) fail(where, "a material must be an object with a \"type\"");
+  const json& type = need(j, "type", where);
+  if (!type.is_string()) fail(where + ".type", "must be a string");
+  MaterialFactory factory;
+  {
+    std::lock_guard<std::mutex> lock(registryMutex);
+    auto it = registry().find(type.get<std::string>());
+    if (it == registry().end()) fail(where + ".type", "unknown material type \"" + type.get<std::string>() + "\"");
+    factory = it->second;
+  }
+  return factory(j, baseDir, where);
+}
+
+std::shared_ptr<const Environment> environmentFromJson(const json& j, const fs::path& baseDir, const std::string& where) {
+  float rotation = float(number(j, "rotation", where, 0) * M_PI / 180);
+  float scale = float(number(j, "scale", where, 1));
+  if (j.contains("file")) {
+    if (!j.at("file").is_string()) fail(where + ".file", "must be a path");
+    return ImageEnvironment::load(resolve(baseDir, j.at("file").get<std::string>()), rotation, scale);
+  }
+  if (j.contains("constant")) return std::make_shared<ConstantEnvironment>(rgb(j, "constant", where, RGB::Ones()) * scale);
+  if (j.contains("sky")) {
+    const json& s = j.at("sky");
+    std::string w = where + ".sky";
+    SkyParameters p;
+    p.sunElevationDegrees = float(number(s, "sunElevation", w, p.sunElevationDegrees));
+    p.sunAzimuthDegrees = float(number(s, "sunAzimuth", w, p.sunAzimuthDegrees));
+    p.sunAngularRadiusDegrees = float(number(s, "sunRadius", w, p.sunAngularRadiusDegrees));
+    p.sunRadiance = rgb(s, "sunRadiance", w, p.sunRadiance) * scale;
+    p.zenith = rgb(s, "zenith", w, p.zenith) * scale;
+    p.horizon = rgb(s, "horizon", w, p.horizon) * scale;
+    p.ground = rgb(s, "ground", w, p.ground) * scale;
+    p.width = int(number(s, "width", w, p.width));
+    return makeSkyEnvironment(p, rotation);
+  }
+  fail(where, "needs one of \"file\", \"constant\" or \"sky\"");
+}
+
+Camera cameraFromJson(const json& j, const fs::path& baseDir, const std::string& where) {
+  if (j.contains("rig")) {
+    fs::path rigPath = resolve(baseDir, need(j, "rig", where).get<std::string>());
+    fs::path folder = fs::is_directory(rigPath) ? rigPath : rigPath.parent_path();
+    Capture capture = readCapture(folder, {false});
+    Camera c = capture.rig.camera(int(number(j, "id", where, 0)));
+    return c;
+  }
+  if (j.contains("K")) {
+    Camera c;
+    c.width = int(number(j, "width", where, 0)), c.height = int(number(j, "height", where, 0));
+    try {
+      auto K = j.at("K").get<std::vector<std::vector<double>>>();
+      auto R = j.at("R").get<std::vector<std::vector<double>>>();
+      auto t = j.at("t").get<std::vector<double>>();
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) c.K(r, k) = K.at(r).at(k), c.R(r, k) = R.at(r).at(k);
+      c.t = Eigen::Vector3d(t.at(0), t.at(1), t.at(2));
+      if (j.contains("distortion")) {
+        auto d = j.at("distortion").get<std::vector<double>>();
+        for (size_t i = 0; i < 5 && i < d.size(); ++i) c.distortion[i] = d[i];
+      }
+    } catch (const std::exception&) {
+      fail(where, "K and R must be 3x3 arrays and t an array of 3");
+    }
+    if (c.width <= 0 || c.height <= 0) fail(where, "width and height must be positive");
+    return c;
+  }
+  int width = int(number(j, "width", where, 512)), height = int(number(j, "height", where, 384));
+  if (width <= 0 || height <= 0) fail(where, "width and height must be positive");
+  Eigen::Vector3d eye = vec3(need(j, "eye", where), where + ".eye");
+  Eigen::Vector3d target = j.contains("target") ? vec3(j.at("target"), where + ".target") : Eigen::Vector3d::Zero();
+  Eigen::Vector3d up = j.contains("up") ? vec3(j.at("up"), where + ".up") : Eigen::Vector3d::UnitZ();
+  return makeLookAtCamera(eye, target, up, number(j, "fovY", where, 40), width, height);
+}
+
+PixelFilter pixelFilterFromName(const std::string& name) {
+  if (name == "box") return PixelFilter::Box;
+  if (name == "gaussian") return PixelFilter::Gaussian;
+  if (name == "blackman-harris") return PixelFilter::BlackmanHarris;
+  throw InputError("unknown pixel filter \"" + name + "\" (box, gaussian, blackman-harris)");
+}
+
+void renderSettingsFromJson(const json& j, const std::string& where, RenderSettings& s) {
+  s.samplesPerPixel = int(number(j, "spp", where, s.samplesPerPixel));
+  s.maxDepth = int(number(j, "maxDepth", where, s.maxDepth));
+  s.russianRouletteDepth = int(number(j, "rrDepth", where, s.russianRouletteDepth));
+  s.timeLimitSeconds = number(j, "timeLimit", where, s.timeLimitSeconds);
+  s.seed = uint64_t(number(j, "seed", where, double(s.seed)));
+  s.filterRadius = float(number(j, "filterRadius", where, s.filterRadius));
+  if (j.contains("filter")) {
+    if (!j.at("filter").is_string()) fail(where + ".filter", "must be a string");
+    try {
+      s.filter = pixelFilterFromName(j.at("filter").get<std::string>());
+    } catch (const InputError& e) {
+      fail(where + ".filter", e.what());
+    }
+  }
+  if (s.samplesPerPixel < 1) fail(where + ".spp", "must be at least 1");
+  if (s.maxDepth < 0) fail(where + ".maxDepth", "must be non-negative");
+}
+
+SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::string& fileName) {
+  if (!j.is_object()) fail(fileName, "a scene file is a JSON object");
+  SceneFile out;
+  out.scene = std::make_shared<Scene>();
+  std::map<std::string, std::shared_ptr<const Material>> named;
+  if (j.contains("materials")) {
+    if (!j.at("materials").is_object()) fail(fileName + ": materials", "must be an object of named materials");
+    for (auto& [name, m] : j.at("materials").items())
+      named[name] = materialFromJson(m, baseDir, fileName + ": materials." + name);
+  }
+  const json& meshes = need(j, "meshes", fileName);
+  if (!meshes.is_array() || meshes.empty()) fail(fileName + ": meshes", "must be a non-empty array");
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const json& m = meshes[i];
+    std::string where = fileName + ": meshes[" + std::to_string(i) + "]";
+    TriangleMesh mesh;
+    if (m.contains("file")) {
+      mesh = readMesh(resolve(baseDir, m.at("file").get<std::string>()));
+    } else if (m.contains("shape")) {
+      std::string shape = m.at("shape").get<std::string>();
+      Eigen::Vector3d c = m.contains("center") ? vec3(m.at("center"), where + ".center") : Eigen::Vector3d::Zero();
+      if (shape == "sphere") mesh = makeIcosphere(number(m, "radius", where, 1), int(number(m, "subdivisions", where, 4)), c);
+      else if (shape == "box") {
+        Eigen::Vector3d half = m.contains("size") ? Eigen::Vector3d(0.5 * vec3(m.at("size"), where + ".size")) : Eigen::Vector3d::Constant(0.5);
+        mesh = makeBox(c - half, c + half);
+      } else fail(where + ".shape", "unknown shape \"" + shape + "\" (sphere, box)");
+    } else {
+      fail(where, "needs \"file\" or \"shape\"");
+    }
+    if (m.contains("scale") || m.contains("translate")) {
+      double s = number(m, "scale", where, 1);
+      Eigen::Vector3f t = m.contains("translate") ? vec3(m.at("translate"), where + ".translate").cast<float>().eval()
+                                                   : Eigen::Vector3f::Zero().eval();
+      for (auto& p : mesh.positions) p = p * float(s) + t;
+    }
+    std::shared_ptr<const Material> material;
+    const json& mj = need(m, "material", where);
+    if (mj.is_string()) {
+      auto it = named.find(mj.get<std::string>());
+      if (it == named.end()) fail(where + ".material", "no material named \"" + mj.get<std::string>() + "\"");
+      material = it->second;
+    } else {
+      material = materialFromJson(mj, baseDir, where + ".material");
+    }
+    NormalMode mode = NormalMode::FromMesh;
+    if (m.contains("normals")) {
+      std::string n = m.at("normals").get<std::string>();
+      if (n == "flat") mode = NormalMode::Flat;
+      else if (n == "smooth") mode = NormalMode::Smooth;
+      else if (n != "mesh") fail(where + ".normals", "must be mesh, flat or smooth");
+    }
+    out.scene->addMesh(mesh, material, mode);
+  }
+  if (j.contains("environment")) out.scene->setEnvironment(environmentFromJson(j.at("environment"), baseDir, fileName + ": environment"));
+  if (j.contains("lights")) {
+    const json& lights = j.at("lights");
+    for (size_t i = 0; i < lights.size(); ++i) {
+      std::string where = fileName + ": lights[" + std::to_string(i) + "]";
+      const json& l = lights[i];
+      Light light;
+      light.id = int(i);
+      std::string type = need(l, "type", where).get<std::string>();
+      if (type == "point") {
+        light.type = Light::Type::Point;
+        light.position = vec3(need(l, "position", where), where + ".position");
+        light.intensity = l.contains("intensity") ? vec3(l.at("intensity"), where + ".intensity") : Eigen::Vector3d::Ones();
+      } else if (type == "directional") {
+        light.type = Light::Type::Directional;
+        light.direction = vec3(need(l, "direction", where), where + ".direction").normalized();
+        light.irradiance = l.contains("irradiance") ? vec3(l.at("irradiance"), where + ".irradiance") : Eigen::Vector3d::Ones();
+      } else {
+        fail(where + ".type", "must be point or directional");
+      }
+      out.scene->addLight(light);
+    }
+  }
+  out.camera = cameraFromJson(need(j, "camera", fileName), baseDir, fileName + ": camera");
+  if (j.contains("render")) renderSettingsFromJson(j.at("render"), fileName + ": render", out.settings);
+  out.scene->commit();
+  return out;
+}
+
+SceneFile loadSceneFile(const fs::path& path) {
+  json j;
+  try {
+    j = json::parse(readFile(path));
+  } catch (const json::exception& e) {
+    throw InputError(path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  try {
+    return sceneFromJson(j, path.parent_path(), path.string());
+  } catch (const json::exception& e) {
+    throw InputError(path.string() + ": " + e.what());
+  }
+}
+
+}  // namespace dome::render
