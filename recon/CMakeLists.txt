@@ -1,0 +1,11 @@
+# dome_recon: silhouettes, visual-hull carving (CPU and OpenGL), marching
+# cubes with refinement, smoothing and decimation.
+add_library(dome_recon
+  src/silhouette.cpp
+  src/silhouette_views.cpp
+  src/voxel_grid.cpp
+  src/carve.cpp
+  src/marching_cubes.cpp
+)
+target_include_directories(dome_recon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(dome_recon PUBLIC dome_datasets OpenMP::OpenMP_CXX)

@@ -1,0 +1,46 @@
+// Marching cubes (Lorensen & Cline 1987) over a binary occupancy padded with
+// one layer of outside voxels, so the surface is always closed. Ambiguous
+// faces are always resolved the same way, by the face alone (the inside
+// corners of a face with a diagonal pair are kept apart, as in Montani et
+// al.'s "modified look-up table" of 1994): neighbouring cubes agree on every
+// shared face, which makes the mesh watertight, 2-manifold and consistently
+// oriented by construction. The case table is derived from that face rule.
+//
+// Vertices sit on the edges between an inside and an outside voxel centre.
+// With silhouettes given, each is moved by bisection to where the edge leaves
+// the hull (the first point a view, or k+1 views with tolerance k, rejects),
+// so vertices lie on the hull's surface instead of at edge midpoints.
+#pragma once
+#include "dome/datasets/mesh.h"
+#include "dome/datasets/progress.h"
+#include "dome/recon/carve.h"
+#include "dome/recon/silhouette_views.h"
+#include "dome/recon/voxel_grid.h"
+
+namespace dome::recon {
+
+struct MarchingCubesOptions {
+  int refineSteps = 10;  // bisection steps per vertex (edge length / 2^steps); 0: midpoints
+};
+
+struct MarchingCubesStats {
+  size_t activeCells = 0;
+  size_t edgeVertices = 0, centroidVertices = 0;
+  size_t refinedVertices = 0;  // vertices some view moved off the midpoint
+};
+
+// `views` may be null: vertices stay at edge midpoints. `carve` must be the
+// options the occupancy was carved with (the tolerance picks the k+1-th exit).
+TriangleMesh marchingCubes(const Occupancy& occupancy, const SilhouetteViews* views, const CarveOptions& carve = {},
+                           const MarchingCubesOptions& options = {}, MarchingCubesStats* stats = nullptr,
+                           ProgressBar* progress = nullptr);
+
+// For tests: the number of triangles and centroid vertices the case table
+// gives a configuration of the 8 corners (bit c: corner (c & 1, c >> 1 & 1, c >> 2 & 1)).
+struct CaseInfo {
+  int triangles = 0;
+  int centroids = 0;
+};
+CaseInfo marchingCubesCase(int configuration);
+
+}  // namespace dome::recon

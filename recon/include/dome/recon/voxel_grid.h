@@ -1,0 +1,35 @@
+// A regular grid of cubic voxels over an axis-aligned box, and its occupancy.
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+namespace dome::recon {
+
+struct VoxelGrid {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // low corner of voxel (0, 0, 0)
+  double voxelSize = 1.0;
+  Eigen::Vector3i dims = Eigen::Vector3i::Zero();
+
+  size_t count() const { return size_t(dims.x()) * dims.y() * dims.z(); }
+  size_t index(int i, int j, int k) const { return (size_t(k) * dims.y() + j) * dims.x() + i; }
+  // Voxel centre; every carver evaluates exactly this expression (per axis).
+  Eigen::Vector3d center(int i, int j, int k) const {
+    return {origin.x() + (i + 0.5) * voxelSize, origin.y() + (j + 0.5) * voxelSize, origin.z() + (k + 0.5) * voxelSize};
+  }
+  Eigen::AlignedBox3d box() const { return {origin, origin + dims.cast<double>() * voxelSize}; }
+};
+
+// Cubic voxels covering `box`, `resolution` of them along its longest side
+// (the other sides are rounded up, so the grid covers the whole box).
+VoxelGrid gridForBox(const Eigen::AlignedBox3d& box, int resolution);
+
+struct Occupancy {
+  VoxelGrid grid;
+  std::vector<uint8_t> inside;  // 1 inside the hull, indexed by grid.index
+  size_t insideCount() const;
+  bool at(int i, int j, int k) const { return inside[grid.index(i, j, k)] != 0; }
+};
+
+}  // namespace dome::recon

@@ -1,0 +1,450 @@
+#include "dome/recon/marching_cubes.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <stdexcept>
+
+namespace dome::recon {
+
+namespace {
+
+// Cube corners c = x | y << 1 | z << 2; edges by axis, then by the other two
+// coordinates (the first of them in the low bit).
+constexpr int kEdgeCorners[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                                     {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+// Faces: corners in cyclic order, outward normal.
+constexpr int kFaceCorners[6][4] = {{0, 2, 6, 4}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 5, 7, 6}};
+constexpr int kFaceNormal[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+struct Case {
+  // Triangles of local vertex ids: 0-11 edges, 12 + n the centroid of centroid loop n.
+  std::vector<std::array<uint8_t, 3>> triangles;
+  std::vector<std::vector<uint8_t>> centroidLoops;  // edges averaged into each centroid vertex
+};
+
+Eigen::Vector3d cornerPosition(int c) { return {double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)}; }
+Eigen::Vector3d edgeMidpoint(int e) {
+  return 0.5 * (cornerPosition(kEdgeCorners[e][0]) + cornerPosition(kEdgeCorners[e][1]));
+}
+
+int edgeOf(int a, int b) {
+  for (int e = 0; e < 12; ++e)
+    if ((kEdgeCorners[e][0] == a && kEdgeCorners[e][1] == b) || (kEdgeCorners[e][0] == b && kEdgeCorners[e][1] == a))
+      return e;
+  throw std::logic_error("marching cubes: corners are not an edge");
+}
+
+Case buildCase(int config) {
+  auto inside = [&](int c) { return (config >> c) & 1; };
+  int next[12];
+  std::fill(next, next + 12, -1);
+  int faceMaskOfEdge[12] = {};
+  for (int f = 0; f < 6; ++f) {
+    const int* q = kFaceCorners[f];
+    Eigen::Vector3d n(kFaceNormal[f][0], kFaceNormal[f][1], kFaceNormal[f][2]);
+    int edges[4];
+    for (int i = 0; i < 4; ++i) {
+      edges[i] = edgeOf(q[i], q[(i + 1) % 4]);
+      faceMaskOfEdge[edges[i]] |= 1 << f;
+    }
+    // Segments of this face: pairs of crossing edges, each with the in-face
+    // direction g from its inside side to its outside side.
+    std::vector<std::array<int, 2>> segments;
+    std::vector<Eigen::Vector3d> gs;
+    std::vector<int> crossing;
+    for (int i = 0; i < 4; ++i)
+      if (inside(q[i]) != inside(q[(i + 1) % 4])) crossing.push_back(i);
+    if (crossing.size() == 2) {
+      Eigen::Vector3d in = Eigen::Vector3d::Zero(), out = Eigen::Vector3d::Zero();
+      int nIn = 0, nOut = 0;
+      for (int i = 0; i < 4; ++i) {
+        if (inside(q[i])) in += cornerPosition(q[i]), ++nIn;
+        else out += cornerPosition(q[i]), ++nOut;
+      }
+      segments.push_back({edges[crossing[0]], edges[crossing[1]]});
+      gs.push_back(out / nOut - in / nIn);
+    } else if (crossing.size() == 4) {
+      // The ambiguous face: cut off each inside corner on its own.
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (int i = 0; i < 4; ++i) centre += 0.25 * cornerPosition(q[i]);
+      for (int i = 0; i < 4; ++i)
+        if (inside(q[i])) {
+          segments.push_back({edges[(i + 3) % 4], edges[i]});
+          gs.push_back(centre - cornerPosition(q[i]));
+        }
+    }
+    for (size_t s = 0; s < segments.size(); ++s) {
+      int a = segments[s][0], b = segments[s][1];
+      // The loop runs counter-clockwise seen from outside the object: along
+      // g x n on a face whose outward normal is n.
+      Eigen::Vector3d d = gs[s].cross(n);
+      if ((edgeMidpoint(b) - edgeMidpoint(a)).dot(d) < 0) std::swap(a, b);
+      if (next[a] != -1) throw std::logic_error("marching cubes: an edge leaves twice");
+      next[a] = b;
+    }
+  }
+  Case result;
+  bool visited[12] = {};
+  for (int start = 0; start < 12; ++start) {
+    if (next[start] == -1 || visited[start]) continue;
+    std::vector<uint8_t> loop;
+    for (int e = start; !visited[e]; e = next[e]) {
+      if (e == -1 || next[e] == -1) throw std::logic_error("marching cubes: open loop");
+      visited[e] = true;
+      loop.push_back(uint8_t(e));
+    }
+    if (loop.front() != start || loop.size() < 3) throw std::logic_error("marching cubes: bad loop");
+    const int n = int(loop.size());
+    // Fan from a vertex whose diagonals all cross the cube's interior: a
+    // diagonal along a face could be made by the neighbour too (an edge with
+    // four triangles). When no vertex qualifies, fan around a centroid.
+    int fan = -1;
+    for (int s = 0; s < n && fan < 0; ++s) {
+      bool ok = true;
+      for (int i = 2; i <= n - 2; ++i)
+        if (faceMaskOfEdge[loop[s]] & faceMaskOfEdge[loop[(s + i) % n]]) ok = false;
+      if (ok) fan = s;
+    }
+    if (fan >= 0) {
+      for (int i = 1; i + 1 < n; ++i)
+        result.triangles.push_back({loop[fan], loop[(fan + i) % n], loop[(fan + i + 1) % n]});
+    } else {
+      uint8_t centroid = uint8_t(12 + result.centroidLoops.size());
+      result.centroidLoops.push_back(loop);
+      for (int i = 0; i < n; ++i) result.triangles.push_back({centroid, loop[i], loop[(i + 1) % n]});
+    }
+  }
+  for (int e = 0; e < 12; ++e) {
+    bool crossingEdge = inside(kEdgeCorners[e][0]) != inside(kEdgeCorners[e][1]);
+    if (crossingEdge != visited[e]) throw std::logic_error("marching cubes: crossing edge not on a loop");
+  }
+  return result;
+}
+
+const std::vector<Case>& caseTable() {
+  static const std::vector<Case> table = [] {
+    std::vector<Case> t;
+    for (int c = 0; c < 256; ++c) t.push_back(buildCase(c));
+    return t;
+  }();
+  return table;
+}
+
+struct EdgeVertex {
+  int i, j, k;  // the lower sample (padded grid: -1 .. n)
+  uint8_t axis;
+  uint8_t insideLow;
+};
+
+// Bit rows of the padded occupancy: bit i + 1 of row (j, k) is voxel (i, j, k).
+struct BitVolume {
+  int nx, ny, nz, words;
+  std::vector<uint64_t> bits;
+  std::vector<uint64_t> zero;
+  const uint64_t* row(int j, int k) const {
+    if (j < 0 || k < 0 || j >= ny || k >= nz) return zero.data();
+    return &bits[(size_t(k) * ny + j) * words];
+  }
+};
+
+inline uint64_t shiftedWord(const uint64_t* r, int w, int words) {  // word w of (r >> 1)
+  return (r[w] >> 1) | (w + 1 < words ? r[w + 1] << 63 : 0);
+}
+inline int bitAt(const uint64_t* r, int b) { return int((r[b >> 6] >> (b & 63)) & 1); }
+
+template <typename F>
+void forEachBit(uint64_t word, int w, F f) {
+  while (word) {
+    int b = __builtin_ctzll(word);
+    f(w * 64 + b);
+    word &= word - 1;
+  }
+}
+
+struct LayerMaps {
+  std::vector<int> x[2], y[2], z;
+};
+
+class Extractor {
+ public:
+  Extractor(const Occupancy& occ) : occ_(occ) {
+    const VoxelGrid& g = occ.grid;
+    vol_.nx = g.dims.x(), vol_.ny = g.dims.y(), vol_.nz = g.dims.z();
+    vol_.words = (vol_.nx + 2 + 63) / 64;
+    vol_.bits.assign(size_t(vol_.ny) * vol_.nz * vol_.words, 0);
+    vol_.zero.assign(vol_.words, 0);
+    stride_ = vol_.nx + 2;
+#pragma omp parallel for schedule(static)
+    for (int row = 0; row < vol_.ny * vol_.nz; ++row) {
+      const uint8_t* in = &occ.inside[size_t(row) * vol_.nx];
+      uint64_t* out = &vol_.bits[size_t(row) * vol_.words];
+      for (int i = 0; i < vol_.nx; ++i)
+        if (in[i]) out[(i + 1) >> 6] |= uint64_t(1) << ((i + 1) & 63);
+    }
+  }
+
+  // Vertices owned by sample layer k: x and y edges in the layer, z edges to layer k + 1.
+  template <typename Visit>
+  void enumerateXY(int k, Visit visit) const {
+    if (k < 0 || k >= vol_.nz) return;
+    for (int j = 0; j < vol_.ny; ++j) {
+      const uint64_t* r = vol_.row(j, k);
+      for (int w = 0; w < vol_.words; ++w)
+        forEachBit(r[w] ^ shiftedWord(r, w, vol_.words), w, [&](int c) { visit(0, c, j, bitAt(r, c)); });
+    }
+    for (int j = -1; j < vol_.ny; ++j) {
+      const uint64_t *a = vol_.row(j, k), *b = vol_.row(j + 1, k);
+      for (int w = 0; w < vol_.words; ++w) forEachBit(a[w] ^ b[w], w, [&](int c) { visit(1, c, j, bitAt(a, c)); });
+    }
+  }
+  template <typename Visit>
+  void enumerateZ(int k, Visit visit) const {
+    for (int j = 0; j < vol_.ny; ++j) {
+      const uint64_t *a = vol_.row(j, k), *b = vol_.row(j, k + 1);
+      for (int w = 0; w < vol_.words; ++w) forEachBit(a[w] ^ b[w], w, [&](int c) { visit(2, c, j, bitAt(a, c)); });
+    }
+  }
+
+  size_t countLayer(int k) const {
+    size_t n = 0;
+    enumerateXY(k, [&](int, int, int, int) { ++n; });
+    enumerateZ(k, [&](int, int, int, int) { ++n; });
+    return n;
+  }
+
+  const BitVolume& volume() const { return vol_; }
+  int stride() const { return stride_; }
+
+ private:
+  const Occupancy& occ_;
+  BitVolume vol_;
+  int stride_;
+};
+
+}  // namespace
+
+CaseInfo marchingCubesCase(int configuration) {
+  const Case& c = caseTable().at(configuration);
+  return {int(c.triangles.size()), int(c.centroidLoops.size())};
+}
+
+TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, const CarveOptions& carve,
+                           const MarchingCubesOptions& options, MarchingCubesStats* stats, ProgressBar* progress) {
+  const std::vector<Case>& table = caseTable();
+  const VoxelGrid& grid = occ.grid;
+  Extractor ex(occ);
+  const BitVolume& vol = ex.volume();
+  const int nz = vol.nz, ny = vol.ny, words = vol.words, stride = ex.stride();
+  const int layers = nz + 1;  // sample layers -1 .. nz - 1 own vertices
+
+  std::vector<size_t> layerCount(layers + 1, 0);
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int L = 0; L < layers; ++L) layerCount[L] = ex.countLayer(L - 1);
+  std::vector<size_t> layerOffset(layers + 2, 0);
+  for (int L = 0; L <= layers; ++L) layerOffset[L + 1] = layerOffset[L] + layerCount[L];
+  const size_t edgeVertexCount = layerOffset[layers];
+
+  std::vector<EdgeVertex> edgeVertices(edgeVertexCount);
+  std::vector<std::vector<Eigen::Vector3i>> layerTriangles(layers);
+  std::vector<std::vector<int>> layerCentroids(layers);  // per centroid: count, then vertex ids
+  std::vector<size_t> layerCentroidCount(layers, 0), layerActive(layers, 0);
+
+#pragma omp parallel
+  {
+    LayerMaps maps;
+    const size_t mapSize = size_t(ny + 2) * stride;
+    for (int s = 0; s < 2; ++s) maps.x[s].resize(mapSize), maps.y[s].resize(mapSize);
+    maps.z.resize(mapSize);
+#pragma omp for schedule(dynamic, 1)
+    for (int L = 0; L < layers; ++L) {
+      const int ck = L - 1;
+      // Own vertices (sample layer ck) get their records; layer ck + 1's x/y
+      // vertices are only indexed (they belong to the next work item).
+      size_t id = layerOffset[L];
+      ex.enumerateXY(ck, [&](int axis, int c, int j, int insideLow) {
+        (axis == 0 ? maps.x[0] : maps.y[0])[size_t(j + 1) * stride + c] = int(id);
+        edgeVertices[id++] = {axis == 0 ? c - 1 : c - 1, j, ck, uint8_t(axis), uint8_t(insideLow)};
+      });
+      ex.enumerateZ(ck, [&](int axis, int c, int j, int insideLow) {
+        maps.z[size_t(j + 1) * stride + c] = int(id);
+        edgeVertices[id++] = {c - 1, j, ck, uint8_t(axis), uint8_t(insideLow)};
+      });
+      size_t nextId = layerOffset[L + 1];
+      ex.enumerateXY(ck + 1, [&](int axis, int c, int j, int) {
+        (axis == 0 ? maps.x[1] : maps.y[1])[size_t(j + 1) * stride + c] = int(nextId++);
+      });
+
+      std::vector<Eigen::Vector3i>& tris = layerTriangles[L];
+      std::vector<int>& centroids = layerCentroids[L];
+      size_t centroidCount = 0, active = 0;
+      for (int cj = -1; cj < ny; ++cj) {
+        const uint64_t *r00 = vol.row(cj, ck), *r10 = vol.row(cj + 1, ck), *r01 = vol.row(cj, ck + 1),
+                       *r11 = vol.row(cj + 1, ck + 1);
+        for (int w = 0; w < words; ++w) {
+          uint64_t any = r00[w] | r10[w] | r01[w] | r11[w];
+          uint64_t all = r00[w] & r10[w] & r01[w] & r11[w];
+          uint64_t anyNext = shiftedWord(r00, w, words) | shiftedWord(r10, w, words) | shiftedWord(r01, w, words) |
+                             shiftedWord(r11, w, words);
+          uint64_t allNext = shiftedWord(r00, w, words) & shiftedWord(r10, w, words) & shiftedWord(r01, w, words) &
+                             shiftedWord(r11, w, words);
+          uint64_t activeBits = (any | anyNext) & ~(all & allNext);
+          forEachBit(activeBits, w, [&](int c) {
+            if (c > vol.nx) return;
+            int config = bitAt(r00, c) | bitAt(r00, c + 1) << 1 | bitAt(r10, c) << 2 | bitAt(r10, c + 1) << 3 |
+                         bitAt(r01, c) << 4 | bitAt(r01, c + 1) << 5 | bitAt(r11, c) << 6 | bitAt(r11, c + 1) << 7;
+            const Case& cs = table[config];
+            ++active;
+            int local[16];
+            for (int e = 0; e < 12; ++e) {
+              int a = kEdgeCorners[e][0], b = kEdgeCorners[e][1];
+              if (((config >> a) & 1) == ((config >> b) & 1)) continue;
+              if (e < 4) {
+                int dy = e & 1, dz = e >> 1;
+                local[e] = maps.x[dz][size_t(cj + dy + 1) * stride + c];
+              } else if (e < 8) {
+                int dx = (e - 4) & 1, dz = (e - 4) >> 1;
+                local[e] = maps.y[dz][size_t(cj + 1) * stride + c + dx];
+              } else {
+                int dx = (e - 8) & 1, dy = (e - 8) >> 1;
+                local[e] = maps.z[size_t(cj + dy + 1) * stride + c + dx];
+              }
+            }
+            for (size_t n = 0; n < cs.centroidLoops.size(); ++n) {
+              // Layer-local centroid ids are encoded as -1 - id until offsets are known.
+              local[12 + n] = -1 - int(centroidCount++);
+              centroids.push_back(int(cs.centroidLoops[n].size()));
+              for (uint8_t e : cs.centroidLoops[n]) centroids.push_back(local[e]);
+            }
+            for (const auto& t : cs.triangles) tris.emplace_back(local[t[0]], local[t[1]], local[t[2]]);
+          });
+        }
+      }
+      layerCentroidCount[L] = centroidCount;
+      layerActive[L] = active;
+      advance(progress);
+    }
+  }
+
+  // Refine the edge vertices, grouped by 8^3 bricks of lower samples so that
+  // each brick classifies the views once and each vertex tests only the
+  // views that can reject a point of its brick.
+  TriangleMesh mesh;
+  std::vector<size_t> centroidOffset(layers + 1, 0);
+  for (int L = 0; L < layers; ++L) centroidOffset[L + 1] = centroidOffset[L] + layerCentroidCount[L];
+  const size_t centroidTotal = centroidOffset[layers];
+  mesh.positions.resize(edgeVertexCount + centroidTotal);
+
+  const int bdx = grid.dims.x() / 8 + 1, bdy = grid.dims.y() / 8 + 1, bdz = grid.dims.z() / 8 + 1;
+  const size_t bricks = size_t(bdx) * bdy * bdz;
+  auto brickOf = [&](const EdgeVertex& v) {
+    return (size_t((v.k + 1) >> 3) * bdy + ((v.j + 1) >> 3)) * bdx + ((v.i + 1) >> 3);
+  };
+  std::vector<uint32_t> brickStart(bricks + 1, 0);
+  for (const EdgeVertex& v : edgeVertices) ++brickStart[brickOf(v) + 1];
+  for (size_t b = 0; b < bricks; ++b) brickStart[b + 1] += brickStart[b];
+  std::vector<uint32_t> order(edgeVertexCount);
+  {
+    std::vector<uint32_t> fillPos(brickStart.begin(), brickStart.end() - 1);
+    for (size_t n = 0; n < edgeVertexCount; ++n) order[fillPos[brickOf(edgeVertices[n])]++] = uint32_t(n);
+  }
+  std::vector<uint32_t> busyBricks;
+  for (size_t b = 0; b < bricks; ++b)
+    if (brickStart[b + 1] > brickStart[b]) busyBricks.push_back(uint32_t(b));
+
+  const bool refine = views && views->size() > 0 && options.refineSteps > 0;
+  const Eigen::AlignedBox3d gridBox = grid.box();
+  size_t refined = 0;
+#pragma omp parallel reduction(+ : refined)
+  {
+    std::vector<uint16_t> candidates;
+    std::vector<double> exits;
+#pragma omp for schedule(dynamic, 8)
+    for (size_t n = 0; n < busyBricks.size(); ++n) {
+      const uint32_t b = busyBricks[n];
+      const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
+      candidates.clear();
+      int preRejected = 0;
+      if (refine) {
+        Eigen::AlignedBox3d box(grid.center(8 * bi - 1, 8 * bj - 1, 8 * bk - 1),
+                                grid.center(8 * bi + 7, 8 * bj + 7, 8 * bk + 7));
+        for (size_t v = 0; v < views->size(); ++v) {
+          Coverage c = views->classifyCenters(v, box);
+          if (c == Coverage::Outside) ++preRejected;
+          else if (c == Coverage::Mixed) candidates.push_back(uint16_t(v));
+        }
+      }
+      for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
+        const uint32_t id = order[o];
+        const EdgeVertex& ev = edgeVertices[id];
+        Eigen::Vector3d lo = grid.center(ev.i, ev.j, ev.k);
+        Eigen::Vector3d hi = grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
+        Eigen::Vector3d pin = ev.insideLow ? lo : hi, pout = ev.insideLow ? hi : lo;
+        double t = 0.5;
+        if (refine) {
+          exits.assign(preRejected, 0.0);
+          for (uint16_t v : candidates) {
+            if (views->inside(v, pout)) continue;
+            if (!views->inside(v, pin)) {
+              exits.push_back(0.0);
+              continue;
+            }
+            double a = 0, z = 1;
+            for (int s = 0; s < options.refineSteps; ++s) {
+              double mid = 0.5 * (a + z);
+              if (views->inside(v, pin + mid * (pout - pin))) a = mid;
+              else z = mid;
+            }
+            exits.push_back(0.5 * (a + z));
+          }
+          const size_t needed = size_t(carve.tolerance) + 1;
+          if (exits.size() >= needed) {
+            std::nth_element(exits.begin(), exits.begin() + (needed - 1), exits.end());
+            t = exits[needed - 1];
+            ++refined;
+          }
+          if (!gridBox.contains(pout)) t = std::min(t, 0.5);  // the box face lies halfway
+          // Never on a sample itself: vertices of neighbouring edges would meet.
+          t = std::clamp(t, 1e-3, 1 - 1e-3);
+        }
+        mesh.positions[id] = (pin + t * (pout - pin)).cast<float>();
+      }
+    }
+  }
+
+  // Centroids, then triangles with centroid ids resolved, in layer order.
+  size_t triangleTotal = 0;
+  for (const auto& t : layerTriangles) triangleTotal += t.size();
+  mesh.triangles.reserve(triangleTotal);
+  std::vector<size_t> triangleOffset(layers + 1, 0);
+  for (int L = 0; L < layers; ++L) triangleOffset[L + 1] = triangleOffset[L] + layerTriangles[L].size();
+  mesh.triangles.resize(triangleTotal);
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int L = 0; L < layers; ++L) {
+    const std::vector<int>& cents = layerCentroids[L];
+    size_t local = 0;
+    for (size_t p = 0; p < cents.size(); ++local) {
+      int count = cents[p++];
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      for (int m = 0; m < count; ++m) sum += mesh.positions[cents[p++]];
+      mesh.positions[edgeVertexCount + centroidOffset[L] + local] = sum / float(count);
+    }
+    auto resolve = [&](int id) { return id >= 0 ? id : int(edgeVertexCount + centroidOffset[L]) + (-1 - id); };
+    for (size_t n = 0; n < layerTriangles[L].size(); ++n) {
+      const Eigen::Vector3i& t = layerTriangles[L][n];
+      mesh.triangles[triangleOffset[L] + n] = {resolve(t[0]), resolve(t[1]), resolve(t[2])};
+    }
+  }
+  mesh.normals = computeVertexNormals(mesh);
+  if (stats) {
+    stats->activeCells = 0;
+    for (size_t a : layerActive) stats->activeCells += a;
+    stats->edgeVertices = edgeVertexCount;
+    stats->centroidVertices = centroidTotal;
+    stats->refinedVertices = refined;
+  }
+  return mesh;
+}
+
+}  // namespace dome::recon

@@ -1,0 +1,182 @@
+#include "dome/recon/carve.h"
+
+#include "dome/datasets/random.h"
+#include "recon/synthetic.h"
+
+#include <gtest/gtest.h>
+
+namespace dome::recon {
+namespace {
+
+struct Scene {
+  Rig rig;
+  std::vector<Mask> masks;
+  SilhouetteViews views;
+};
+
+Scene sphereScene(int rings, double radius, bool distort = false) {
+  Scene s;
+  s.rig = test::smallDomeRig(rings, 96, 72, 110);
+  if (distort)
+    for (Camera& c : s.rig.cameras) c.distortion = {-0.12, 0.05, 0.002, -0.001, 0.01};
+  s.masks = test::renderMasks(makeIcosphere(radius, 4, Eigen::Vector3d(0, 0, 0.1)), s.rig);
+  s.views = SilhouetteViews(s.rig.cameras, s.masks);
+  return s;
+}
+
+size_t differing(const Occupancy& a, const Occupancy& b) {
+  size_t n = 0;
+  for (size_t i = 0; i < a.inside.size(); ++i) n += a.inside[i] != b.inside[i];
+  return n;
+}
+
+TEST(Projection, MatchesDatasetsCameraModel) {
+  Rig rig = test::smallDomeRig(3, 64, 48, 70);
+  rig.cameras[4].distortion = {-0.2, 0.07, 0.003, 0.002, -0.01};
+  rig.cameras[4].K(0, 1) = 0.5;  // skew
+  Rng rng(5);
+  for (const Camera& camera : rig.cameras) {
+    ViewProjection p(camera);
+    for (int n = 0; n < 200; ++n) {
+      Eigen::Vector3d X(rng.uniformDouble() - 0.5, rng.uniformDouble() - 0.5, rng.uniformDouble() * 0.6);
+      auto expected = projectToPixel(camera, X);
+      double u, v;
+      ASSERT_EQ(p.pixel(X, u, v), expected.has_value());
+      if (expected) {
+        EXPECT_NEAR(u, expected->x(), 1e-9);
+        EXPECT_NEAR(v, expected->y(), 1e-9);
+      }
+    }
+  }
+}
+
+TEST(Projection, BoxRectContainsEveryPointOfTheBox) {
+  Rig rig = test::smallDomeRig(4, 64, 48, 70);
+  for (Camera& c : rig.cameras) c.distortion = {-0.25, 0.1, 0.004, -0.003, 0.02};
+  Rng rng(9);
+  for (const Camera& camera : rig.cameras) {
+    ViewProjection p(camera);
+    for (int n = 0; n < 30; ++n) {
+      Eigen::Vector3d lo(rng.uniformDouble() * 0.4 - 0.2, rng.uniformDouble() * 0.4 - 0.2, rng.uniformDouble() * 0.3);
+      Eigen::AlignedBox3d box(lo, lo + Eigen::Vector3d::Constant(0.01 + 0.1 * rng.uniformDouble()));
+      PixelRect r;
+      bool behind;
+      ASSERT_TRUE(p.boxRect(box, kBoxMarginPx, r, behind));
+      for (int m = 0; m < 200; ++m) {
+        Eigen::Vector3d X = box.min() + (box.max() - box.min()).cwiseProduct(
+                                            Eigen::Vector3d(rng.uniformDouble(), rng.uniformDouble(), rng.uniformDouble()));
+        int ix, iy;
+        ASSERT_TRUE(p.pixelIndex(X, ix, iy));
+        EXPECT_TRUE(ix >= r.x0 && ix <= r.x1 && iy >= r.y0 && iy <= r.y1);
+      }
+    }
+  }
+}
+
+TEST(Projection, PointsBehindTheCameraAreOutside) {
+  Rig rig = test::smallDomeRig(1, 32, 32, 30);
+  std::vector<Mask> masks{Mask(32, 32, 1)};
+  SilhouetteViews views(rig.cameras, masks);
+  const Camera& c = rig.cameras[0];
+  // On the optical axis, behind the camera: it projects to the principal point when mirrored.
+  Eigen::Vector3d behind = c.center() - 0.5 * c.viewDirection();
+  EXPECT_FALSE(views.inside(0, behind));
+  EXPECT_TRUE(views.inside(0, c.center() + 0.5 * c.viewDirection()));
+}
+
+TEST(Carve, HierarchicalEqualsPerVoxel) {
+  Scene s = sphereScene(5, 0.15);
+  VoxelGrid grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)), 72);
+  Occupancy ref = carvePerVoxel(s.views, grid);
+  CarveStats stats;
+  Occupancy fast = carveHierarchical(s.views, grid, {}, nullptr, &stats);
+  EXPECT_EQ(differing(ref, fast), 0u);
+  EXPECT_GT(ref.insideCount(), 1000u);
+  EXPECT_LT(ref.insideCount(), grid.count() / 2);
+  // It did skip work: far fewer single-voxel tests than voxels times views.
+  EXPECT_LT(stats.voxelViewTests, grid.count() * s.views.size() / 10);
+}
+
+TEST(Carve, HierarchicalEqualsPerVoxelWithDistortionConservativeAndTolerance) {
+  Scene s = sphereScene(4, 0.12, true);
+  // Noisy masks: flip some pixels so that tolerance matters.
+  Rng rng(3);
+  for (Mask& m : s.masks)
+    for (int n = 0; n < 40; ++n) m.pixels[rng.uniformInt(uint32_t(m.pixels.size()))] ^= 1;
+  s.views = SilhouetteViews(s.rig.cameras, s.masks);
+  VoxelGrid grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)), 48);
+  for (bool conservative : {false, true})
+    for (int tolerance : {0, 1, 3}) {
+      CarveOptions o{conservative, tolerance};
+      Occupancy ref = carvePerVoxel(s.views, grid, o);
+      Occupancy fast = carveHierarchical(s.views, grid, o);
+      EXPECT_EQ(differing(ref, fast), 0u) << "conservative " << conservative << " tolerance " << tolerance;
+      EXPECT_GT(ref.insideCount(), 0u);
+    }
+}
+
+TEST(Carve, ConservativeAndToleranceOnlyAddVoxels) {
+  Scene s = sphereScene(4, 0.12);
+  VoxelGrid grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)), 40);
+  Occupancy plain = carveHierarchical(s.views, grid);
+  Occupancy cons = carveHierarchical(s.views, grid, {true, 0});
+  Occupancy tol = carveHierarchical(s.views, grid, {false, 2});
+  size_t extraCons = 0, extraTol = 0;
+  for (size_t i = 0; i < plain.inside.size(); ++i) {
+    if (plain.inside[i]) {
+      EXPECT_TRUE(cons.inside[i]);
+      EXPECT_TRUE(tol.inside[i]);
+    }
+    extraCons += cons.inside[i] && !plain.inside[i];
+    extraTol += tol.inside[i] && !plain.inside[i];
+  }
+  EXPECT_GT(extraCons, 0u);
+  EXPECT_GT(extraTol, 0u);
+}
+
+TEST(Carve, SphereVoxelsAgreeWithTheTrueSphere) {
+  // Every voxel whose centre is inside the true sphere is kept (silhouettes of
+  // a convex object contain its projection), and a voxel whose centre is
+  // well outside the sphere's cone from the top is carved.
+  Scene s = sphereScene(5, 0.12);
+  VoxelGrid grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)), 40);
+  Occupancy occ = carveHierarchical(s.views, grid);
+  const Eigen::Vector3d centre(0, 0, 0.1);
+  size_t missed = 0, insideSphere = 0;
+  for (int k = 0; k < grid.dims.z(); ++k)
+    for (int j = 0; j < grid.dims.y(); ++j)
+      for (int i = 0; i < grid.dims.x(); ++i) {
+        double d = (grid.center(i, j, k) - centre).norm();
+        if (d < 0.12 - 2 * grid.voxelSize) insideSphere++, missed += !occ.at(i, j, k);
+        if (d > 0.2) {
+          EXPECT_FALSE(occ.at(i, j, k));
+        }
+      }
+  EXPECT_GT(insideSphere, 0u);
+  EXPECT_EQ(missed, 0u);
+}
+
+TEST(Carve, HullBoundsContainTheHullAndAreTight) {
+  Scene s = sphereScene(5, 0.12);
+  Eigen::AlignedBox3d box = hullBounds(s.views);
+  EXPECT_TRUE(box.contains(Eigen::Vector3d(0, 0, 0.1)));
+  EXPECT_LE(box.min().z(), 0.0 + 1e-12 + 0.05);
+  EXPECT_GE(box.min().z(), 0.0);
+  // The sphere's box, with the slack of cone intersections seen from above.
+  EXPECT_LE(box.max().x(), 0.25);
+  EXPECT_GE(box.max().x(), 0.12);
+  VoxelGrid grid = gridForBox(box, 40);
+  Occupancy occ = carveHierarchical(s.views, grid);
+  VoxelGrid wide = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.6, -0.6, 0), Eigen::Vector3d(0.6, 0.6, 0.8)), 60);
+  Occupancy wideOcc = carveHierarchical(s.views, wide);
+  for (int k = 0; k < wide.dims.z(); ++k)
+    for (int j = 0; j < wide.dims.y(); ++j)
+      for (int i = 0; i < wide.dims.x(); ++i)
+        if (wideOcc.at(i, j, k)) {
+          EXPECT_TRUE(box.contains(wide.center(i, j, k)));
+        }
+  EXPECT_GT(occ.insideCount(), 0u);
+}
+
+}  // namespace
+}  // namespace dome::recon
