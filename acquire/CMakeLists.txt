@@ -1,0 +1,16 @@
+# dome_acquire: drive a camera dome (libgphoto2 or the virtual dome), the
+# journalled capture run, ingest of image folders, low-level correction.
+add_library(dome_acquire
+  src/capture_run.cpp
+  src/dome_description.cpp
+  src/gphoto2_camera.cpp
+  src/image_check.cpp
+  src/manifest.cpp
+  src/sha256.cpp
+  src/virtual_dome.cpp
+)
+target_include_directories(dome_acquire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+find_package(Threads REQUIRED)
+target_link_libraries(dome_acquire
+  PUBLIC dome_datasets Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE PkgConfig::GPHOTO2 PkgConfig::OIIO Ceres::ceres)

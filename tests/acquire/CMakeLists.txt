@@ -1,0 +1,13 @@
+dome_add_test_suite(dome_acquire_tests
+  SOURCES
+    capture_run_test.cpp
+    dome_description_test.cpp
+    gphoto2_camera_test.cpp
+    manifest_test.cpp
+    virtual_dome_test.cpp
+  LIBS dome_acquire)
+# The Directory Browse driver of the installed libgphoto2 (Debian's libgphoto2-6).
+execute_process(COMMAND pkg-config --variable=driverdir libgphoto2 OUTPUT_VARIABLE GPHOTO2_CAMLIBS OUTPUT_STRIP_TRAILING_WHITESPACE)
+execute_process(COMMAND pkg-config --variable=driverdir libgphoto2_port OUTPUT_VARIABLE GPHOTO2_IOLIBS OUTPUT_STRIP_TRAILING_WHITESPACE)
+target_compile_definitions(dome_acquire_tests PRIVATE
+  DOME_GPHOTO2_CAMLIBS="${GPHOTO2_CAMLIBS}" DOME_GPHOTO2_IOLIBS="${GPHOTO2_IOLIBS}")
