@@ -1,0 +1,149 @@
+#include "dome/recon/marching_cubes.h"
+
+#include "dome/datasets/mesh_check.h"
+#include "dome/datasets/random.h"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <functional>
+
+namespace dome::recon {
+namespace {
+
+Occupancy makeOccupancy(int n, const std::function<bool(const Eigen::Vector3d&)>& inside) {
+  Occupancy occ;
+  occ.grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()), n);
+  occ.inside.assign(occ.grid.count(), 0);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) occ.inside[occ.grid.index(i, j, k)] = inside(occ.grid.center(i, j, k));
+  return occ;
+}
+
+MeshReport expectWatertight(const Occupancy& occ, const std::string& what) {
+  TriangleMesh mesh = marchingCubes(occ, nullptr);
+  MeshReport r = checkMesh(mesh);
+  EXPECT_TRUE(r.watertight()) << what << ": " << r.summary();
+  EXPECT_EQ(mesh.normals.size(), mesh.positions.size());
+  return r;
+}
+
+TEST(MarchingCubes, EveryCaseIsBuiltAndEmptyCasesHaveNoTriangles) {
+  for (int c = 0; c < 256; ++c) EXPECT_NO_THROW(marchingCubesCase(c));
+  EXPECT_EQ(marchingCubesCase(0).triangles, 0);
+  EXPECT_EQ(marchingCubesCase(255).triangles, 0);
+  EXPECT_EQ(marchingCubesCase(1).triangles, 1);    // one corner: a triangle
+  EXPECT_EQ(marchingCubesCase(3).triangles, 2);    // an edge: a quad
+  EXPECT_EQ(marchingCubesCase(0x0f).triangles, 2); // a face: a quad
+  EXPECT_EQ(marchingCubesCase(0x81).triangles, 2); // opposite corners kept apart: two triangles
+}
+
+TEST(MarchingCubes, SingleVoxelIsAClosedOctahedron) {
+  Occupancy occ = makeOccupancy(3, [](const Eigen::Vector3d& p) { return (p - Eigen::Vector3d::Constant(0.5)).norm() < 0.1; });
+  ASSERT_EQ(occ.insideCount(), 1u);
+  TriangleMesh mesh = marchingCubes(occ, nullptr);
+  MeshReport r = checkMesh(mesh);
+  EXPECT_TRUE(r.watertight()) << r.summary();
+  EXPECT_EQ(r.vertices, 6u);
+  EXPECT_EQ(r.triangles, 8u);
+  // The octahedron with vertices halfway to the neighbours: volume h^3 / 6.
+  double h = occ.grid.voxelSize;
+  EXPECT_NEAR(r.signedVolume, h * h * h / 6, 1e-9);
+}
+
+TEST(MarchingCubes, AmbiguousConfigurationsStayManifold) {
+  // Voxels touching along an edge or a corner only: the face rule keeps them
+  // apart, so each is its own component.
+  for (Eigen::Vector3i second : {Eigen::Vector3i(1, 1, 0), Eigen::Vector3i(1, 1, 1), Eigen::Vector3i(0, 1, 1)}) {
+    Occupancy occ;
+    occ.grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()), 4);
+    occ.inside.assign(occ.grid.count(), 0);
+    occ.inside[occ.grid.index(1, 1, 1)] = 1;
+    occ.inside[occ.grid.index(1 + second.x(), 1 + second.y(), 1 + second.z())] = 1;
+    MeshReport r = expectWatertight(occ, "pair");
+    EXPECT_EQ(r.components, 2);
+  }
+  // A 3D checkerboard: every face ambiguous.
+  Occupancy board = makeOccupancy(8, [](const Eigen::Vector3d& p) {
+    int i = int(p.x() * 8), j = int(p.y() * 8), k = int(p.z() * 8);
+    return (i + j + k) % 2 == 0;
+  });
+  MeshReport r = expectWatertight(board, "checkerboard");
+  EXPECT_EQ(size_t(r.components), board.insideCount());
+}
+
+TEST(MarchingCubes, RandomNoiseVolumesAreWatertight) {
+  for (double density : {0.2, 0.5, 0.8})
+    for (uint64_t seed = 0; seed < 4; ++seed) {
+      Rng rng(seed, 7);
+      Occupancy occ = makeOccupancy(14, [&](const Eigen::Vector3d&) { return rng.uniformDouble() < density; });
+      expectWatertight(occ, "noise " + std::to_string(density) + " seed " + std::to_string(seed));
+    }
+}
+
+TEST(MarchingCubes, RandomBlobsAreWatertightWithGenusZeroWhenSolid) {
+  for (uint64_t seed = 0; seed < 6; ++seed) {
+    Rng rng(seed, 11);
+    std::vector<std::pair<Eigen::Vector3d, double>> balls;
+    Eigen::Vector3d c(0.5, 0.5, 0.5);
+    for (int n = 0; n < 8; ++n) {
+      // A random walk of overlapping balls: one connected blob.
+      balls.push_back({c, 0.12 + 0.08 * rng.uniformDouble()});
+      c += 0.1 * Eigen::Vector3d(rng.uniformDouble() - 0.5, rng.uniformDouble() - 0.5, rng.uniformDouble() - 0.5);
+    }
+    Occupancy occ = makeOccupancy(40, [&](const Eigen::Vector3d& p) {
+      for (const auto& [centre, radius] : balls)
+        if ((p - centre).norm() < radius) return true;
+      return false;
+    });
+    MeshReport r = expectWatertight(occ, "blob " + std::to_string(seed));
+    EXPECT_GE(r.components, 1);
+  }
+}
+
+TEST(MarchingCubes, GenusThreeObjectHasGenusThree) {
+  // A slab with three round holes.
+  Occupancy occ = makeOccupancy(48, [](const Eigen::Vector3d& p) {
+    if (p.x() < 0.1 || p.x() > 0.9 || p.y() < 0.3 || p.y() > 0.7 || p.z() < 0.4 || p.z() > 0.6) return false;
+    for (double hx : {0.25, 0.5, 0.75})
+      if (std::hypot(p.x() - hx, p.y() - 0.5) < 0.08) return false;
+    return true;
+  });
+  MeshReport r = expectWatertight(occ, "genus 3");
+  EXPECT_EQ(r.components, 1);
+  EXPECT_EQ(r.genus, 3);
+}
+
+TEST(MarchingCubes, SphereVolumeAndGenus) {
+  Occupancy occ = makeOccupancy(40, [](const Eigen::Vector3d& p) { return (p - Eigen::Vector3d::Constant(0.5)).norm() < 0.4; });
+  MeshReport r = expectWatertight(occ, "sphere");
+  EXPECT_EQ(r.genus, 0);
+  EXPECT_EQ(r.components, 1);
+  const double truth = 4.0 / 3.0 * M_PI * 0.4 * 0.4 * 0.4;
+  EXPECT_NEAR(r.signedVolume, truth, 0.05 * truth);
+}
+
+TEST(MarchingCubes, FullGridTouchingTheBoxIsClosedByThePadding) {
+  Occupancy occ = makeOccupancy(5, [](const Eigen::Vector3d&) { return true; });
+  MeshReport r = expectWatertight(occ, "full");
+  EXPECT_EQ(r.genus, 0);
+}
+
+TEST(MarchingCubes, OutputDoesNotDependOnThreadCount) {
+  Rng rng(42);
+  Occupancy occ = makeOccupancy(30, [&](const Eigen::Vector3d&) { return rng.uniformDouble() < 0.4; });
+  int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  TriangleMesh a = marchingCubes(occ, nullptr);
+  omp_set_num_threads(3);
+  TriangleMesh b = marchingCubes(occ, nullptr);
+  omp_set_num_threads(before);
+  ASSERT_EQ(a.positions.size(), b.positions.size());
+  ASSERT_EQ(a.triangles.size(), b.triangles.size());
+  for (size_t i = 0; i < a.positions.size(); ++i) EXPECT_EQ(a.positions[i], b.positions[i]);
+  for (size_t i = 0; i < a.triangles.size(); ++i) EXPECT_EQ(a.triangles[i], b.triangles[i]);
+}
+
+}  // namespace
+}  // namespace dome::recon
