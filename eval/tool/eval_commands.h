@@ -1,0 +1,11 @@
+// The subcommands of dome-eval, one source file each: add<Name>Command
+// registers the subcommand, its options and its callback on the app.
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace dome::eval {
+
+void addGeomCommand(CLI::App& app);   // geom_command.cpp: mesh against ground-truth mesh
+void addImageCommand(CLI::App& app);  // image_command.cpp: image against reference image
+
+}  // namespace dome::eval

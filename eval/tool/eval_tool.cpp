@@ -1,0 +1,14 @@
+// dome-eval: evaluation against ground truth, one subcommand per task.
+#include "dome/cli/tool.h"
+#include "eval_commands.h"
+
+int runEvalTool(int argc, char** argv) {
+  CLI::App app("Evaluate reconstructions against ground truth: geometric error of meshes, "
+               "appearance error of images",
+               "dome-eval");
+  dome::cli::configureApp(app);
+  app.require_subcommand(1);
+  dome::eval::addGeomCommand(app);
+  dome::eval::addImageCommand(app);
+  return dome::cli::runApp(app, argc, argv);
+}

@@ -1,0 +1,15 @@
+dome_add_test_suite(dome_eval_tests
+  SOURCES
+    ciede2000_test.cpp
+    color_map_test.cpp
+    eval_tool_test.cpp
+    geometric_error_test.cpp
+    image_error_test.cpp
+    observability_test.cpp
+    point_mesh_distance_test.cpp
+    surface_sampling_test.cpp
+    volume_iou_test.cpp
+  LIBS dome_eval OpenMP::OpenMP_CXX)
+# The tool tests run the dome-eval executable.
+add_dependencies(dome_eval_tests dome-eval)
+target_compile_definitions(dome_eval_tests PRIVATE DOME_EVAL_TOOL="$<TARGET_FILE:dome-eval>")
