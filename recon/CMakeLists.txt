@@ -7,6 +7,7 @@ add_library(dome_recon
   src/carve.cpp
   src/marching_cubes.cpp
   src/mesh_ops.cpp
+  src/carve_gl.cpp
 )
 target_include_directories(dome_recon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(dome_recon PUBLIC dome_datasets OpenMP::OpenMP_CXX)
+target_link_libraries(dome_recon PUBLIC dome_datasets OpenMP::OpenMP_CXX PRIVATE OpenGL::EGL OpenGL::OpenGL)

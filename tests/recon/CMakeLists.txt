@@ -1,6 +1,7 @@
 dome_add_test_suite(dome_recon_tests
   SOURCES
     carve_test.cpp
+    carve_gl_test.cpp
     marching_cubes_test.cpp
     mesh_ops_test.cpp
   LIBS dome_recon embree)

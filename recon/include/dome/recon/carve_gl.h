@@ -1,0 +1,52 @@
+// Volume carving with OpenGL, the paper's method: the grid is a stack of 2D
+// slices; every slice is rendered once, and each of its fragments (a voxel)
+// looks up every silhouette as a projective texture (the camera's projection,
+// lens distortion included, evaluated in the fragment shader), counting the
+// views that reject it; the slice is the AND of the silhouettes (or, with
+// tolerance k, "at most k rejections"). The context comes from EGL: the
+// device platform when a hardware GPU is present, else Mesa's surfaceless
+// platform (llvmpipe on a machine without a GPU). No window or display is needed.
+#pragma once
+#include "dome/datasets/progress.h"
+#include "dome/recon/carve.h"
+#include "dome/recon/silhouette_views.h"
+#include "dome/recon/voxel_grid.h"
+
+#include <memory>
+#include <string>
+
+namespace dome::recon {
+
+enum class GlPrecision {
+  Double,  // the projection in fp64 (GL 4.0+): agrees with the CPU carver voxel for voxel
+  Float,   // fp32, as the 2005 hardware did: ~1e-4 px rounding flips a few boundary voxels
+};
+
+struct GlCarveOptions {
+  GlPrecision precision = GlPrecision::Double;
+};
+
+class GlCarver {
+ public:
+  // Creates the EGL context; throws std::runtime_error naming the failing
+  // step when there is no usable EGL display or GL 4.3 core context.
+  GlCarver();
+  ~GlCarver();
+  GlCarver(const GlCarver&) = delete;
+  GlCarver& operator=(const GlCarver&) = delete;
+
+  // "EGL device (NVIDIA ...)" or "EGL surfaceless (llvmpipe ...)": the platform and GL renderer.
+  std::string description() const;
+
+  // Same definition as carveHierarchical with conservative = false (the GL
+  // carver implements the centre test and the tolerance; conservative mode
+  // is CPU only and is refused with InputError).
+  Occupancy carve(const SilhouetteViews& views, const VoxelGrid& grid, const CarveOptions& options = {},
+                  const GlCarveOptions& glOptions = {}, ProgressBar* progress = nullptr);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace dome::recon

@@ -1,0 +1,67 @@
+#include "dome/recon/carve_gl.h"
+
+#include "dome/datasets/error.h"
+#include "recon/synthetic.h"
+
+#include <gtest/gtest.h>
+
+namespace dome::recon {
+namespace {
+
+struct GlScene {
+  Rig rig;
+  SilhouetteViews views;
+  VoxelGrid grid;
+};
+
+GlScene scene(bool distort) {
+  GlScene s;
+  s.rig = test::smallDomeRig(5, 120, 90, 140);
+  if (distort)
+    for (size_t c = 0; c < s.rig.cameras.size(); c += 2) s.rig.cameras[c].distortion = {-0.1, 0.03, 0.001, -0.002, 0.0};
+  TriangleMesh shape = mergeMeshes({makeIcosphere(0.1, 4, Eigen::Vector3d(0, 0, 0.1)),
+                                    makeTorus(0.09, 0.03, 48, 16, Eigen::Vector3d(0, 0, 0.2))});
+  s.views = SilhouetteViews(s.rig.cameras, test::renderMasks(shape, s.rig));
+  s.grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.15, -0.15, 0), Eigen::Vector3d(0.15, 0.15, 0.26)), 64);
+  return s;
+}
+
+size_t differing(const Occupancy& a, const Occupancy& b) {
+  size_t n = 0;
+  for (size_t i = 0; i < a.inside.size(); ++i) n += a.inside[i] != b.inside[i];
+  return n;
+}
+
+// The GL carver must run here: when EGL cannot initialise, the constructor
+// throws and this test fails with the reason (it is never skipped).
+TEST(CarveGl, MatchesTheCpuCarverVoxelForVoxel) {
+  GlCarver gl;
+  std::printf("GL carver on %s\n", gl.description().c_str());
+  for (bool distort : {false, true})
+    for (int tolerance : {0, 2}) {
+      GlScene s = scene(distort);
+      CarveOptions o{false, tolerance};
+      Occupancy cpu = carveHierarchical(s.views, s.grid, o);
+      Occupancy gpuDouble = gl.carve(s.views, s.grid, o, {GlPrecision::Double});
+      Occupancy gpuFloat = gl.carve(s.views, s.grid, o, {GlPrecision::Float});
+      size_t dd = differing(cpu, gpuDouble), df = differing(cpu, gpuFloat);
+      std::printf("distortion %d tolerance %d: %zu inside of %zu; differing voxels: fp64 %zu, fp32 %zu\n", distort,
+                  tolerance, cpu.insideCount(), s.grid.count(), dd, df);
+      EXPECT_GT(cpu.insideCount(), 10000u);
+      // fp64 evaluates the CPU's expressions exactly (IEEE +, *, / and floor).
+      EXPECT_LT(double(dd), 1e-5 * s.grid.count());
+      // fp32 projections carry ~1e-4 px of rounding at this image size: only
+      // voxels whose centre projects that close to a pixel edge of a
+      // silhouette's rim can flip, a few in a million.
+      EXPECT_LT(double(df), 1e-4 * s.grid.count());
+    }
+}
+
+TEST(CarveGl, RefusesConservativeMode) {
+  GlCarver gl;
+  GlScene s = scene(false);
+  EXPECT_THROW(gl.carve(s.views, s.grid, {true, 0}), InputError);
+}
+
+}  // namespace
+}  // namespace dome::recon
