@@ -2,6 +2,8 @@
 # journalled capture run, ingest of image folders, low-level correction.
 add_library(dome_acquire
   src/capture_run.cpp
+  src/colour_fit.cpp
+  src/correction.cpp
   src/dome_description.cpp
   src/gphoto2_camera.cpp
   src/image_check.cpp

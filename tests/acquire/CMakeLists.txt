@@ -1,6 +1,7 @@
 dome_add_test_suite(dome_acquire_tests
   SOURCES
     capture_run_test.cpp
+    correction_test.cpp
     dome_description_test.cpp
     gphoto2_camera_test.cpp
     manifest_test.cpp
