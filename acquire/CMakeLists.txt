@@ -7,6 +7,7 @@ add_library(dome_acquire
   src/dome_description.cpp
   src/gphoto2_camera.cpp
   src/image_check.cpp
+  src/ingest.cpp
   src/manifest.cpp
   src/sha256.cpp
   src/virtual_dome.cpp
@@ -15,4 +16,4 @@ target_include_directories(dome_acquire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 find_package(Threads REQUIRED)
 target_link_libraries(dome_acquire
   PUBLIC dome_datasets Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::GPHOTO2 PkgConfig::OIIO Ceres::ceres)
+  PRIVATE OpenMP::OpenMP_CXX PkgConfig::GPHOTO2 PkgConfig::OIIO Ceres::ceres)

@@ -4,6 +4,7 @@ dome_add_test_suite(dome_acquire_tests
     correction_test.cpp
     dome_description_test.cpp
     gphoto2_camera_test.cpp
+    ingest_test.cpp
     manifest_test.cpp
     virtual_dome_test.cpp
   LIBS dome_acquire)
