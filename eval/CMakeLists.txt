@@ -25,3 +25,12 @@ set(DOME_EVAL_METRICS_TOOL_SOURCES
 dome_add_stage_tool(eval ${DOME_EVAL_METRICS_TOOL_SOURCES})
 target_link_libraries(dome_eval_tool PRIVATE OpenMP::OpenMP_CXX)
 
+# Synthetic dome captures with ground truth (rendered with the render stage's engine).
+set(DOME_EVAL_SYNTH_SOURCES
+  src/ground_truth_material.cpp
+  src/sensor_model.cpp
+  src/synthetic_capture.cpp
+)
+target_sources(dome_eval PRIVATE ${DOME_EVAL_SYNTH_SOURCES})
+target_link_libraries(dome_eval PUBLIC dome_render)
+target_sources(dome_eval_tool PRIVATE tool/synth_command.cpp)

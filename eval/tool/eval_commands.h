@@ -7,5 +7,6 @@ namespace dome::eval {
 
 void addGeomCommand(CLI::App& app);   // geom_command.cpp: mesh against ground-truth mesh
 void addImageCommand(CLI::App& app);  // image_command.cpp: image against reference image
+void addSynthCommand(CLI::App& app);  // synth_command.cpp: synthetic dome capture with ground truth
 
 }  // namespace dome::eval

@@ -4,11 +4,12 @@
 
 int runEvalTool(int argc, char** argv) {
   CLI::App app("Evaluate reconstructions against ground truth: geometric error of meshes, "
-               "appearance error of images",
+               "appearance error of images, synthetic dome captures with ground truth",
                "dome-eval");
   dome::cli::configureApp(app);
   app.require_subcommand(1);
   dome::eval::addGeomCommand(app);
   dome::eval::addImageCommand(app);
+  dome::eval::addSynthCommand(app);
   return dome::cli::runApp(app, argc, argv);
 }

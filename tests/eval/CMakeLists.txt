@@ -13,3 +13,10 @@ dome_add_test_suite(dome_eval_tests
 # The tool tests run the dome-eval executable.
 add_dependencies(dome_eval_tests dome-eval)
 target_compile_definitions(dome_eval_tests PRIVATE DOME_EVAL_TOOL="$<TARGET_FILE:dome-eval>")
+
+# Synthetic captures with ground truth.
+dome_add_test_suite(dome_synth_tests
+  SOURCES
+    sensor_model_test.cpp
+    synthetic_capture_test.cpp
+  LIBS dome_eval OpenMP::OpenMP_CXX)
