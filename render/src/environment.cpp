@@ -95,13 +95,15 @@ RGB ImageEnvironment::radiance(const Vec3& direction) const {
 
 EnvironmentSample ImageEnvironment::sample(const Vec2& u) const {
   EnvironmentSample s;
-  float pdfUv;
+  float pdfUv = 0;
   Vec2 uv = distribution_.sampleContinuous(u, &pdfUv);
   float sinTheta = std::sin(kPi * uv.y());
   if (!(pdfUv > 0) || !(sinTheta > 0)) return s;
   s.direction = worldFromMap(directionFromLatLong(uv));
-  s.pdf = pdfUv / (2 * kPi * kPi * sinTheta);
-  s.radiance = lookup(uv);
+  // Recomputed from the direction (not from uv) so that a direction that
+  // rounds onto a neighbouring pixel reports exactly what pdf() says.
+  s.pdf = pdf(s.direction);
+  s.radiance = radiance(s.direction);
   return s;
 }
 

@@ -40,33 +40,18 @@ float FilterSampler::evaluate(PixelFilter filter, float radius, float x) {
 
 FilterSampler::FilterSampler(PixelFilter filter, float radius) : radius_(radius > 0 ? radius : defaultFilterRadius(filter)) {
   if (filter == PixelFilter::Box) return;  // uniform: no table
+  // The profile tabulated finely; sampling it as piecewise constant (binary
+  // search, no interpolation of an inverse CDF, which distorts the tails).
   const int n = 4096;
-  std::vector<double> cdf(n + 1, 0.0);
-  for (int i = 0; i < n; ++i) {
-    float x = -radius_ + 2 * radius_ * (float(i) + 0.5f) / float(n);
-    cdf[size_t(i) + 1] = cdf[size_t(i)] + evaluate(filter, radius_, x);
-  }
-  const int m = 1024;
-  inverseCdf_.resize(m + 1);
-  int j = 0;
-  for (int k = 0; k <= m; ++k) {
-    double target = cdf[n] * double(k) / m;
-    while (j < n - 1 && cdf[size_t(j) + 1] < target) ++j;
-    double w = cdf[size_t(j) + 1] - cdf[size_t(j)];
-    double frac = w > 0 ? std::clamp((target - cdf[size_t(j)]) / w, 0.0, 1.0) : 0.5;
-    inverseCdf_[size_t(k)] = float(-radius_ + 2 * radius_ * (j + frac) / n);
-  }
+  std::vector<float> values(n);
+  for (int i = 0; i < n; ++i) values[size_t(i)] = evaluate(filter, radius_, -radius_ + 2 * radius_ * (float(i) + 0.5f) / float(n));
+  table_ = Distribution1D(std::move(values));
 }
 
 Vec2 FilterSampler::sample(const Vec2& u) const {
-  if (inverseCdf_.empty()) return (u * 2 - Vec2(1, 1)) * radius_;
-  auto inv = [&](float v) {
-    float x = v * float(inverseCdf_.size() - 1);
-    int i = std::min(int(x), int(inverseCdf_.size()) - 2);
-    float t = x - float(i);
-    return (1 - t) * inverseCdf_[size_t(i)] + t * inverseCdf_[size_t(i) + 1];
-  };
-  return {inv(u.x()), inv(u.y())};
+  if (table_.count() == 0) return (u * 2 - Vec2(1, 1)) * radius_;
+  return {-radius_ + 2 * radius_ * table_.sampleContinuous(u.x(), nullptr),
+          -radius_ + 2 * radius_ * table_.sampleContinuous(u.y(), nullptr)};
 }
 
 namespace {

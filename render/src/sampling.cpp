@@ -62,7 +62,11 @@ float Distribution1D::sampleContinuous(float u, float* pdf, int* cell) const {
   du = std::clamp(du, 0.f, std::nextafter(1.f, 0.f));
   if (pdf) *pdf = integral_ > 0 ? func_[size_t(i)] / integral_ : 1.f;
   if (cell) *cell = i;
-  return std::min((float(i) + du) / float(n), std::nextafter(1.f, 0.f));
+  // Float rounding must not move x out of its cell (pdf() would then disagree).
+  float x = std::min((float(i) + du) / float(n), std::nextafter(1.f, 0.f));
+  while (x > 0 && int(x * float(n)) > i) x = std::nextafter(x, 0.f);
+  while (int(x * float(n)) < i) x = std::nextafter(x, 1.f);
+  return x;
 }
 
 float Distribution1D::pdf(float x) const {

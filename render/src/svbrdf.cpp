@@ -25,7 +25,7 @@ RGB Texture::lookup(const Vec2& uv) const {
 }
 
 Frame SvbrdfMaterial::perturbedFrame(const ShadingPoint& sp) const {
-  if (maps_.normal.isConstant()) return Frame{};
+  if (maps_.normal.empty()) return Frame{};
   RGB c = maps_.normal.lookup(sp.uv);
   Vec3 n(2 * c[0] - 1, 2 * c[1] - 1, 2 * c[2] - 1);
   n.z() = std::max(n.z(), 1e-3f);  // keep the perturbed normal in the upper hemisphere

@@ -7,6 +7,7 @@
 #include "dome/datasets/progress.h"
 #include "dome/datasets/random.h"
 #include "dome/render/film.h"
+#include "dome/render/sampling.h"
 #include "dome/render/scene.h"
 
 #include <cstdint>
@@ -34,8 +35,8 @@ struct RenderStats {
   uint64_t rays = 0;            // intersect + occlusion queries
 };
 
-// Samples the separable pixel filter by inverting its tabulated CDF, so each
-// sample has weight 1 (the pixel is the plain mean of its samples).
+// Samples the separable pixel filter from its finely tabulated profile, so
+// each sample has weight 1 (the pixel is the plain mean of its samples).
 class FilterSampler {
  public:
   FilterSampler(PixelFilter filter, float radius);
@@ -45,7 +46,7 @@ class FilterSampler {
 
  private:
   float radius_;
-  std::vector<float> inverseCdf_;  // uniform u -> offset in [-radius, radius]
+  Distribution1D table_;  // the 1D profile over [-radius, radius]; empty for the box
 };
 float defaultFilterRadius(PixelFilter filter);
 

@@ -11,21 +11,24 @@
 namespace dome::render {
 
 // An RGB texture with bilinear filtering, wrapping in u and v; uv (0, 0) is
-// the image's bottom-left corner (OpenGL, OBJ). Empty = the constant value.
+// the image's bottom-left corner (OpenGL, OBJ). A texture is an image, a
+// constant, or empty (default-constructed: "no map", looks up as 1).
 class Texture {
  public:
   Texture() = default;
-  explicit Texture(const RGB& constant) : constant_(constant) {}
-  explicit Texture(Image image) : image_(std::make_shared<const Image>(std::move(image))) {}
+  explicit Texture(const RGB& constant) : constant_(constant), present_(true) {}
+  explicit Texture(Image image) : image_(std::make_shared<const Image>(std::move(image))), present_(true) {}
   // Colour maps undo sRGB (ImageTransfer::FromFile); data maps (roughness,
   // normals) must be read as Linear.
   static Texture load(const std::filesystem::path& path, ImageTransfer transfer);
   RGB lookup(const Vec2& uv) const;
   bool isConstant() const { return !image_; }
+  bool empty() const { return !present_; }
 
  private:
   std::shared_ptr<const Image> image_;
   RGB constant_ = RGB::Ones();
+  bool present_ = false;
 };
 
 struct SvbrdfMaps {
