@@ -11,3 +11,5 @@ add_library(dome_recon
 )
 target_include_directories(dome_recon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dome_recon PUBLIC dome_datasets OpenMP::OpenMP_CXX PRIVATE OpenGL::EGL OpenGL::OpenGL)
+
+dome_add_stage_tool(recon tool/recon_tool.cpp)

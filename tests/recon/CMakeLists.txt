@@ -1,5 +1,6 @@
 dome_add_test_suite(dome_recon_tests
   SOURCES
+    accuracy_test.cpp
     carve_test.cpp
     carve_gl_test.cpp
     marching_cubes_test.cpp

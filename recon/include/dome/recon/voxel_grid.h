@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <filesystem>
 #include <vector>
 
 namespace dome::recon {
@@ -31,5 +32,11 @@ struct Occupancy {
   size_t insideCount() const;
   bool at(int i, int j, int k) const { return inside[grid.index(i, j, k)] != 0; }
 };
+
+// Occupancy files: the line "dome-occupancy 1", one line of JSON (dims,
+// origin, voxelSize), then one bit per voxel in grid.index order (bit n % 8
+// of byte n / 8). Written atomically; reading names the file on errors.
+void writeOccupancy(const std::filesystem::path& path, const Occupancy& occupancy);
+Occupancy readOccupancy(const std::filesystem::path& path);
 
 }  // namespace dome::recon

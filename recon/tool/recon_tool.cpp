@@ -1,0 +1,232 @@
+// dome-recon: silhouettes -> visual hull (CPU or OpenGL carving) -> closed mesh.
+#include "dome/cli/tool.h"
+#include "dome/datasets/error.h"
+#include "dome/datasets/mesh_check.h"
+#include "dome/datasets/progress.h"
+#include "dome/recon/carve.h"
+#include "dome/recon/carve_gl.h"
+#include "dome/recon/marching_cubes.h"
+#include "dome/recon/mesh_ops.h"
+#include "dome/recon/silhouette.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+namespace dome::recon {
+namespace {
+
+struct Settings {
+  cli::CommonOptions common;
+  std::string capture;
+  SilhouetteSourceOptions source;
+  double threshold = -1;  // < 0: Otsu
+  std::string maskFolder, masksOut;
+  int resolution = 128;
+  std::vector<double> box;  // x0 y0 z0 x1 y1 z1, or empty: from the silhouettes
+  std::string carver = "cpu";
+  std::string glPrecision = "double";
+  CarveOptions carve;
+  MarchingCubesOptions mc;
+  int smooth = 0;
+  size_t faces = 0;
+  std::string out, occupancyIn, occupancyOut;
+};
+
+double secondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+void addSilhouetteOptions(CLI::App& app, Settings& s) {
+  app.add_option("capture", s.capture, "Capture folder (rig.json and each camera's image under its own flash)")->required();
+  app.add_option("--threshold", s.threshold, "Fixed luminance threshold (linear radiance); negative: Otsu on log-luminance");
+  app.add_option("--open", s.source.silhouette.openRadius, "Morphological opening radius (px)")->check(CLI::NonNegativeNumber);
+  app.add_option("--close", s.source.silhouette.closeRadius, "Morphological closing radius (px)")->check(CLI::NonNegativeNumber);
+  app.add_option("--min-component", s.source.silhouette.minComponentArea, "Remove inside components smaller than this (px)");
+  app.add_option("--max-hole", s.source.silhouette.maxHoleArea, "Fill enclosed holes smaller than this (px)");
+  app.add_option("--masks", s.maskFolder, "Read masks c<id:03>.png from this folder instead of thresholding");
+  app.add_flag("--skip-degenerate", s.source.skipDegenerate, "Leave out cameras whose mask is empty, full or cut on all sides");
+}
+
+void addCarveOptions(CLI::App& app, Settings& s) {
+  app.add_option("--resolution", s.resolution, "Voxels along the grid box's longest side")->check(CLI::Range(1, 1024));
+  app.add_option("--box", s.box, "Grid box x0 y0 z0 x1 y1 z1 (metres); default: the silhouette cones' bounds, z >= 0")
+      ->expected(6);
+  app.add_option("--carver", s.carver, "Carver: cpu (hierarchical, OpenMP) or gl (OpenGL through EGL)")
+      ->check(CLI::IsMember({"cpu", "gl"}));
+  app.add_option("--gl-precision", s.glPrecision, "GL carver arithmetic: double (matches cpu) or float")
+      ->check(CLI::IsMember({"double", "float"}));
+  app.add_flag("--conservative", s.carve.conservative, "Carve a voxel only when its whole footprint is outside (cpu)");
+  app.add_option("--tolerance", s.carve.tolerance, "Keep voxels that at most this many views reject")
+      ->check(CLI::NonNegativeNumber);
+}
+
+void addMeshOptions(CLI::App& app, Settings& s) {
+  app.add_option("--refine-steps", s.mc.refineSteps, "Bisection steps per vertex against the silhouettes (0: midpoints)")
+      ->check(CLI::Range(0, 30));
+  app.add_option("--smooth", s.smooth, "Taubin smoothing iterations")->check(CLI::NonNegativeNumber);
+  app.add_option("--faces", s.faces, "Decimate to at most this many triangles (0: keep all)");
+}
+
+Silhouettes loadSilhouettes(Settings& s, Capture& capture) {
+  capture = readCapture(s.capture);
+  if (s.threshold >= 0) s.source.silhouette.threshold = s.threshold;
+  if (!s.maskFolder.empty()) s.source.maskFolder = std::filesystem::path(s.maskFolder);
+  ProgressBar bar("silhouettes", capture.rig.cameras.size(), s.common.quiet);
+  Silhouettes sil = silhouettesFromCapture(capture, s.source, &bar);
+  bar.finish();
+  for (const std::string& skipped : sil.skipped) std::fprintf(stderr, "dome-recon: skipped %s\n", skipped.c_str());
+  if (!s.masksOut.empty()) std::filesystem::create_directories(s.masksOut);
+  if (!s.masksOut.empty())
+    for (size_t v = 0; v < sil.cameras.size(); ++v) writeMaskPng(maskPath(s.masksOut, sil.cameras[v].id), sil.masks[v]);
+  return sil;
+}
+
+Occupancy carveHull(const Settings& s, const SilhouetteViews& views, nlohmann::json& report) {
+  Eigen::AlignedBox3d box;
+  if (!s.box.empty()) {
+    box = Eigen::AlignedBox3d(Eigen::Vector3d(s.box[0], s.box[1], s.box[2]), Eigen::Vector3d(s.box[3], s.box[4], s.box[5]));
+    if (!(box.max().array() > box.min().array()).all()) throw InputError("--box: each maximum must exceed its minimum");
+  } else {
+    box = hullBounds(views, s.carve);
+  }
+  VoxelGrid grid = gridForBox(box, s.resolution);
+  auto start = std::chrono::steady_clock::now();
+  Occupancy occ;
+  if (s.carver == "gl") {
+    GlCarver gl;
+    ProgressBar bar("carve (gl)", size_t(grid.dims.z()), s.common.quiet);
+    occ = gl.carve(views, grid, s.carve, {s.glPrecision == "float" ? GlPrecision::Float : GlPrecision::Double}, &bar);
+    bar.finish();
+    report["glDevice"] = gl.description();
+  } else {
+    const size_t blocks = size_t((grid.dims.x() + 31) / 32) * ((grid.dims.y() + 31) / 32) * ((grid.dims.z() + 31) / 32);
+    ProgressBar bar("carve", blocks, s.common.quiet);
+    occ = carveHierarchical(views, grid, s.carve, &bar);
+    bar.finish();
+  }
+  report["carveSeconds"] = secondsSince(start);
+  report["grid"] = {{"dims", {grid.dims.x(), grid.dims.y(), grid.dims.z()}},
+                    {"origin", {grid.origin.x(), grid.origin.y(), grid.origin.z()}},
+                    {"voxelSize", grid.voxelSize}};
+  report["insideVoxels"] = occ.insideCount();
+  if (occ.insideCount() == 0) throw InputError(s.capture + ": the visual hull is empty (check the silhouettes and the box)");
+  return occ;
+}
+
+void meshHull(const Settings& s, const Occupancy& occ, const SilhouetteViews* views, nlohmann::json& report) {
+  auto start = std::chrono::steady_clock::now();
+  ProgressBar bar("mesh", size_t(occ.grid.dims.z() + 1), s.common.quiet);
+  MarchingCubesStats stats;
+  TriangleMesh mesh = marchingCubes(occ, views, s.carve, s.mc, &stats, &bar);
+  bar.finish();
+  if (s.smooth > 0) taubinSmooth(mesh, s.smooth);
+  if (s.faces > 0 && mesh.triangleCount() > s.faces) mesh = decimate(mesh, s.faces);
+  MeshReport check = checkMesh(mesh);
+  // By construction this holds; a failure here is a bug, not bad input.
+  if (!check.watertight()) throw std::runtime_error("mesh is not watertight: " + check.summary());
+  writePly(s.out, mesh);
+  report["meshSeconds"] = secondsSince(start);
+  report["mesh"] = {{"file", s.out},     {"vertices", mesh.vertexCount()}, {"triangles", mesh.triangleCount()},
+                    {"genus", check.genus}, {"components", check.components}, {"volume", check.signedVolume},
+                    {"refinedVertices", stats.refinedVertices}};
+}
+
+void printReport(const Settings& s, const nlohmann::json& report) {
+  if (s.common.json) {
+    std::cout << report.dump(2) << "\n";
+    return;
+  }
+  for (auto it = report.begin(); it != report.end(); ++it) std::cout << it.key() << ": " << it.value().dump() << "\n";
+}
+
+}  // namespace
+}  // namespace dome::recon
+
+int runReconTool(int argc, char** argv) {
+  using namespace dome;
+  using namespace dome::recon;
+  CLI::App app{"dome-recon: visual hull of a dome capture, as a closed triangle mesh", "dome-recon"};
+  cli::configureApp(app);
+  app.require_subcommand(1);
+  Settings s;
+
+  auto withCommon = [&](CLI::App* sub) {
+    cli::addQuietOption(*sub, s.common);
+    cli::addJsonOption(*sub, s.common);
+    cli::addThreadsOption(*sub, s.common);
+  };
+
+  CLI::App* sil = app.add_subcommand("silhouettes", "Threshold each camera's flash image and write the masks as PNG");
+  addSilhouetteOptions(*sil, s);
+  sil->add_option("--out", s.masksOut, "Folder for the masks (c<id:03>.png)")->required();
+  withCommon(sil);
+  sil->callback([&] {
+    cli::applyThreads(s.common);
+    Capture capture;
+    Silhouettes result = loadSilhouettes(s, capture);
+    nlohmann::json report = {{"cameras", result.cameras.size()}, {"skipped", result.skipped}, {"masks", s.masksOut}};
+    printReport(s, report);
+  });
+
+  CLI::App* carve = app.add_subcommand("carve", "Carve the visual hull into an occupancy grid file");
+  addSilhouetteOptions(*carve, s);
+  addCarveOptions(*carve, s);
+  carve->add_option("--out", s.out, "Occupancy file to write")->required();
+  carve->add_option("--masks-out", s.masksOut, "Also write the masks here (debugging)");
+  withCommon(carve);
+  carve->callback([&] {
+    cli::applyThreads(s.common);
+    Capture capture;
+    Silhouettes result = loadSilhouettes(s, capture);
+    SilhouetteViews views(result.cameras, result.masks);
+    nlohmann::json report = {{"cameras", result.cameras.size()}};
+    Occupancy occ = carveHull(s, views, report);
+    writeOccupancy(s.out, occ);
+    report["occupancy"] = s.out;
+    printReport(s, report);
+  });
+
+  CLI::App* mesh = app.add_subcommand("mesh", "Marching cubes over an occupancy file, refined against the silhouettes");
+  addSilhouetteOptions(*mesh, s);
+  addMeshOptions(*mesh, s);
+  mesh->add_option("--occupancy", s.occupancyIn, "Occupancy file from `carve`")->required();
+  mesh->add_flag("--conservative", s.carve.conservative, "The occupancy was carved conservatively");
+  mesh->add_option("--tolerance", s.carve.tolerance, "The tolerance the occupancy was carved with");
+  mesh->add_option("--out", s.out, "Mesh to write (binary PLY with normals)")->required();
+  withCommon(mesh);
+  mesh->callback([&] {
+    cli::applyThreads(s.common);
+    Occupancy occ = readOccupancy(s.occupancyIn);
+    Capture capture;
+    Silhouettes result = loadSilhouettes(s, capture);
+    SilhouetteViews views(result.cameras, result.masks);
+    nlohmann::json report = {{"cameras", result.cameras.size()}, {"insideVoxels", occ.insideCount()}};
+    meshHull(s, occ, &views, report);
+    printReport(s, report);
+  });
+
+  CLI::App* hull = app.add_subcommand("hull", "Silhouettes, carving and meshing in one run");
+  addSilhouetteOptions(*hull, s);
+  addCarveOptions(*hull, s);
+  addMeshOptions(*hull, s);
+  hull->add_option("--out", s.out, "Mesh to write (binary PLY with normals)")->required();
+  hull->add_option("--masks-out", s.masksOut, "Also write the masks here (debugging)");
+  hull->add_option("--occupancy-out", s.occupancyOut, "Also write the occupancy grid");
+  withCommon(hull);
+  hull->callback([&] {
+    cli::applyThreads(s.common);
+    Capture capture;
+    Silhouettes result = loadSilhouettes(s, capture);
+    SilhouetteViews views(result.cameras, result.masks);
+    nlohmann::json report = {{"cameras", result.cameras.size()}, {"skipped", result.skipped}};
+    Occupancy occ = carveHull(s, views, report);
+    if (!s.occupancyOut.empty()) writeOccupancy(s.occupancyOut, occ);
+    meshHull(s, occ, &views, report);
+    printReport(s, report);
+  });
+
+  return cli::runApp(app, argc, argv);
+}
