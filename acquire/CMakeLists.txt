@@ -16,4 +16,6 @@ target_include_directories(dome_acquire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 find_package(Threads REQUIRED)
 target_link_libraries(dome_acquire
   PUBLIC dome_datasets Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE OpenMP::OpenMP_CXX PkgConfig::GPHOTO2 PkgConfig::OIIO Ceres::ceres)
+  PRIVATE OpenMP::OpenMP_CXX PkgConfig::GPHOTO2 PkgConfig::OIIO)
+
+dome_add_stage_tool(acquire tool/acquire_tool.cpp)

@@ -6,6 +6,7 @@ dome_add_test_suite(dome_acquire_tests
     gphoto2_camera_test.cpp
     ingest_test.cpp
     manifest_test.cpp
+    tool_test.cpp
     virtual_dome_test.cpp
   LIBS dome_acquire)
 # The Directory Browse driver of the installed libgphoto2 (Debian's libgphoto2-6).
@@ -13,3 +14,6 @@ execute_process(COMMAND pkg-config --variable=driverdir libgphoto2 OUTPUT_VARIAB
 execute_process(COMMAND pkg-config --variable=driverdir libgphoto2_port OUTPUT_VARIABLE GPHOTO2_IOLIBS OUTPUT_STRIP_TRAILING_WHITESPACE)
 target_compile_definitions(dome_acquire_tests PRIVATE
   DOME_GPHOTO2_CAMLIBS="${GPHOTO2_CAMLIBS}" DOME_GPHOTO2_IOLIBS="${GPHOTO2_IOLIBS}")
+# The tool tests run dome-acquire itself (and kill it).
+add_dependencies(dome_acquire_tests dome-acquire)
+target_compile_definitions(dome_acquire_tests PRIVATE DOME_ACQUIRE_TOOL="$<TARGET_FILE:dome-acquire>")
