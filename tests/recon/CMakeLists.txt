@@ -5,4 +5,6 @@ dome_add_test_suite(dome_recon_tests
     carve_gl_test.cpp
     marching_cubes_test.cpp
     mesh_ops_test.cpp
-  LIBS dome_recon embree)
+    recon_tool_test.cpp
+    silhouette_test.cpp
+  LIBS dome_recon_tool embree)

@@ -1,0 +1,86 @@
+#include "dome/datasets/mesh_check.h"
+#include "dome/recon/voxel_grid.h"
+#include "recon/synthetic.h"
+#include "support/temp_dir.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+int runReconTool(int argc, char** argv);
+
+namespace dome::recon {
+namespace {
+
+int run(std::vector<std::string> args) {
+  args.insert(args.begin(), "dome-recon");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  return runReconTool(int(argv.size()), argv.data());
+}
+
+class ReconTool : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    rig_ = test::smallDomeRig(4, 96, 72, 150);
+    test::writeFlashCapture(dir_ / "capture", rig_, makeIcosphere(0.1, 3, Eigen::Vector3d(0, 0, 0.1)));
+  }
+  test::TempDir dir_;
+  Rig rig_;
+};
+
+TEST_F(ReconTool, HullWritesAWatertightMeshAndDebugOutputs) {
+  std::string out = (dir_ / "hull.ply").string();
+  ASSERT_EQ(run({"hull", (dir_ / "capture").string(), "--out", out, "--resolution", "40", "--masks-out",
+                 (dir_ / "masks").string(), "--occupancy-out", (dir_ / "hull.occ").string(), "--smooth", "2",
+                 "--faces", "1500", "-q", "--json"}),
+            0);
+  TriangleMesh mesh = readMesh(out);
+  MeshReport r = checkMesh(mesh);
+  EXPECT_TRUE(r.watertight()) << r.summary();
+  EXPECT_LE(mesh.triangleCount(), 1500u);
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "masks" / "c000.png"));
+  Occupancy occ = readOccupancy(dir_ / "hull.occ");
+  EXPECT_GT(occ.insideCount(), 100u);
+  EXPECT_EQ(occ.grid.dims.maxCoeff(), 40);
+}
+
+TEST_F(ReconTool, CarveThenMeshEqualsHull) {
+  std::string occ = (dir_ / "a.occ").string();
+  ASSERT_EQ(run({"carve", (dir_ / "capture").string(), "--out", occ, "--resolution", "32", "-q"}), 0);
+  ASSERT_EQ(run({"mesh", (dir_ / "capture").string(), "--occupancy", occ, "--out", (dir_ / "a.ply").string(), "-q"}), 0);
+  ASSERT_EQ(run({"hull", (dir_ / "capture").string(), "--out", (dir_ / "b.ply").string(), "--resolution", "32", "-q"}), 0);
+  TriangleMesh a = readMesh(dir_ / "a.ply"), b = readMesh(dir_ / "b.ply");
+  EXPECT_EQ(a.triangleCount(), b.triangleCount());
+  EXPECT_EQ(a.vertexCount(), b.vertexCount());
+}
+
+TEST_F(ReconTool, GlCarverGivesTheSameOccupancy) {
+  std::string cpu = (dir_ / "cpu.occ").string(), gl = (dir_ / "gl.occ").string();
+  ASSERT_EQ(run({"carve", (dir_ / "capture").string(), "--out", cpu, "--resolution", "32", "-q"}), 0);
+  ASSERT_EQ(run({"carve", (dir_ / "capture").string(), "--out", gl, "--resolution", "32", "--carver", "gl", "-q"}), 0);
+  EXPECT_EQ(readOccupancy(cpu).inside, readOccupancy(gl).inside);
+}
+
+TEST_F(ReconTool, SilhouettesCommandWritesEveryMask) {
+  ASSERT_EQ(run({"silhouettes", (dir_ / "capture").string(), "--out", (dir_ / "m").string(), "-q"}), 0);
+  for (const Camera& c : rig_.cameras) EXPECT_TRUE(std::filesystem::exists(maskPath(dir_ / "m", c.id)));
+}
+
+TEST_F(ReconTool, BadInputExitsWithTwo) {
+  EXPECT_EQ(run({"hull", (dir_ / "missing").string(), "--out", (dir_ / "x.ply").string(), "-q"}), 2);
+  EXPECT_EQ(run({"hull", (dir_ / "capture").string(), "--out", (dir_ / "x.ply").string(), "--box", "0", "0", "0", "0",
+                 "1", "1", "-q"}),
+            2);
+  EXPECT_EQ(run({"hull", (dir_ / "capture").string(), "--out", (dir_ / "x.ply").string(), "--carver", "gl",
+                 "--conservative", "-q"}),
+            2);
+  EXPECT_EQ(run({"mesh", (dir_ / "capture").string(), "--occupancy", (dir_ / "capture" / "rig.json").string(), "--out",
+                 (dir_ / "x.ply").string(), "-q"}),
+            2);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "x.ply"));
+}
+
+}  // namespace
+}  // namespace dome::recon
