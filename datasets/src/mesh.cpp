@@ -102,11 +102,29 @@ void writePly(const fs::path& path, const TriangleMesh& mesh) {
   if (hasC) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   header += "element face " + std::to_string(mesh.triangles.size()) + "\n";
   header += "property list uchar int vertex_indices\nend_header\n";
+  // Assimp 5.2 skips whitespace bytes at the start of each binary element
+  // block, so a first vertex whose x begins with byte 0x0a (x = -0.04f does)
+  // is misread and shifts everything after it. Put a vertex whose first byte
+  // is not whitespace first (the order of vertices carries no meaning).
+  std::vector<int> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = int(i);
+  auto whitespace = [](unsigned char b) { return b == ' ' || (b >= 0x09 && b <= 0x0d); };
+  for (size_t i = 0; i < n; ++i) {
+    unsigned char first;
+    std::memcpy(&first, mesh.positions[i].data(), 1);
+    if (!whitespace(first)) {
+      std::swap(order[0], order[i]);
+      break;
+    }
+  }
+  std::vector<int> newIndex(n);
+  for (size_t i = 0; i < n; ++i) newIndex[size_t(order[i])] = int(i);
   std::string body;
   body.reserve(n * 36 + mesh.triangles.size() * 13);
   auto put = [&body](const void* data, size_t size) { body.append(static_cast<const char*>(data), size); };
   static_assert(sizeof(float) == 4 && sizeof(int) == 4, "PLY writer assumes 32-bit float and int");
-  for (size_t i = 0; i < n; ++i) {  // x86 and ARM are little-endian: bytes go out as they are
+  for (size_t k = 0; k < n; ++k) {  // x86 and ARM are little-endian: bytes go out as they are
+    size_t i = size_t(order[k]);
     put(mesh.positions[i].data(), 12);
     if (hasN) put(mesh.normals[i].data(), 12);
     if (hasUv) put(mesh.uvs[i].data(), 8);
@@ -119,7 +137,8 @@ void writePly(const fs::path& path, const TriangleMesh& mesh) {
   for (const auto& t : mesh.triangles) {
     unsigned char three = 3;
     put(&three, 1);
-    put(t.data(), 12);
+    int remapped[3] = {newIndex[size_t(t[0])], newIndex[size_t(t[1])], newIndex[size_t(t[2])]};
+    put(remapped, 12);
   }
   writeFileAtomically(path, header + body);
 }

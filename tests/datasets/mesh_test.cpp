@@ -41,13 +41,29 @@ TEST(MeshIo, BinaryPlyRoundTripKeepsAttributes) {
   for (size_t f = 0; f < mesh.triangleCount(); ++f)
     for (int k = 0; k < 3; ++k)
       EXPECT_EQ(back.positions[size_t(back.triangles[f][k])], mesh.positions[size_t(mesh.triangles[f][k])]);
-  for (size_t i = 0; i < mesh.vertexCount(); ++i) {
-    // Find the same vertex; the writer writes in order and assimp keeps it.
-    EXPECT_EQ(back.positions[i], mesh.positions[i]);
-    EXPECT_EQ(back.normals[i], mesh.normals[i]);
-    EXPECT_EQ(back.uvs[i], mesh.uvs[i]);
-    EXPECT_NEAR(back.colors[i].z(), mesh.colors[i].z(), 0.5f / 255.f);
-  }
+  // The writer may reorder vertices: match them through the triangles.
+  for (size_t f = 0; f < mesh.triangleCount(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      size_t i = size_t(mesh.triangles[f][k]), j = size_t(back.triangles[f][k]);
+      EXPECT_EQ(back.normals[j], mesh.normals[i]);
+      EXPECT_EQ(back.uvs[j], mesh.uvs[i]);
+      EXPECT_NEAR(back.colors[j].z(), mesh.colors[i].z(), 0.5f / 255.f);
+    }
+  EXPECT_TRUE(checkMesh(back).watertight());
+}
+
+TEST(MeshIo, BinaryPlyWhoseFirstByteIsWhitespaceRoundTrips) {
+  // x = -0.04f is stored as 0a d7 23 bd: assimp skips a leading newline byte
+  // of a binary element, so the writer must not start with such a vertex.
+  test::TempDir dir;
+  TriangleMesh box = makeBox({-0.04, -0.04, 0}, {0.04, 0.04, 0.004});
+  ASSERT_EQ(box.positions[0].x(), -0.04f);
+  writePly(dir / "box.ply", box);
+  TriangleMesh back = readMesh(dir / "box.ply");
+  ASSERT_EQ(back.triangleCount(), 12u);
+  for (size_t f = 0; f < 12; ++f)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_EQ(back.positions[size_t(back.triangles[f][k])], box.positions[size_t(box.triangles[f][k])]);
   EXPECT_TRUE(checkMesh(back).watertight());
 }
 
