@@ -6,6 +6,7 @@ add_library(dome_render
   src/integrator.cpp
   src/materials.cpp
   src/microfacet.cpp
+  src/sampler.cpp
   src/sampling.cpp
   src/scene.cpp
   src/scene_file.cpp

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace dome::render {
 
@@ -59,8 +60,26 @@ namespace {
 inline bool isBlack(const RGB& c) { return !(c[0] > 0 || c[1] > 0 || c[2] > 0); }
 
 // One delta light at a faced interaction (the caller checked the material has a non-delta part).
+// Shadow ray from the surface toward a point (finite) or a direction.
+bool unoccluded(const Scene& scene, const SurfaceInteraction& si, const Vec3& target, bool finite,
+                std::vector<TracedRay>* log) {
+  Vec3 dir = finite ? Vec3(target - si.position) : target;
+  Vec3 o = scene.spawnOrigin(si, dir);
+  float tMax = std::numeric_limits<float>::infinity();
+  Vec3 d = dir;
+  if (finite) {
+    d = target - o;
+    float dist = d.norm();
+    if (!(dist > 0)) return true;
+    d /= dist;
+    tMax = dist * (1 - 1e-4f);
+  }
+  if (log) log->push_back({o, d, tMax, true});
+  return !scene.occluded(o, d, tMax);
+}
+
 RGB deltaLight(const Scene& scene, const SurfaceInteraction& si, const Vec3& woLocal, const Light& light,
-               uint64_t* rays) {
+               uint64_t* rays, std::vector<TracedRay>* log) {
   Vec3 wi;
   RGB incident;
   float dist2 = 1;
@@ -78,8 +97,8 @@ RGB deltaLight(const Scene& scene, const SurfaceInteraction& si, const Vec3& woL
   RGB f = si.material->evaluate(si.shadingPoint(), woLocal, si.shading.toLocal(wi));
   if (isBlack(f)) return RGB::Zero();
   if (rays) ++*rays;
-  bool visible = light.type == Light::Type::Point ? scene.visible(si, light.position.cast<float>())
-                                                   : scene.visibleToward(si, wi);
+  bool visible = light.type == Light::Type::Point ? unoccluded(scene, si, light.position.cast<float>(), true, log)
+                                                   : unoccluded(scene, si, wi, false, log);
   return visible ? RGB(f * incident) : RGB::Zero();
 }
 
@@ -89,11 +108,11 @@ RGB directLighting(const Scene& scene, const SurfaceInteraction& interaction, co
   SurfaceInteraction si = interaction;
   faceForward(si, wo);
   if (si.material->flags() == kBsdfSpecular) return RGB::Zero();
-  return deltaLight(scene, si, si.shading.toLocal(wo), light, nullptr);
+  return deltaLight(scene, si, si.shading.toLocal(wo), light, nullptr, nullptr);
 }
 
-RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, Rng& rng,
-                 const RenderSettings& settings, PathAovs* aovs, uint64_t* rays) {
+RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, Sampler& sampler,
+                 const RenderSettings& settings, PathAovs* aovs, uint64_t* rays, std::vector<TracedRay>* log) {
   RGB L = RGB::Zero(), beta = RGB::Ones();
   Vec3 o = origin, d = direction;
   bool specularBounce = false;
@@ -102,6 +121,7 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
   uint64_t localRays = 0;
   for (int depth = 0;; ++depth) {
     ++localRays;
+    if (log) log->push_back({o, d, std::numeric_limits<float>::infinity(), false});
     auto hit = scene.intersect(o, d);
     if (!hit) {
       if (env) {
@@ -126,26 +146,29 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
     Vec3 woL = si.shading.toLocal(wo);
     uint8_t flags = material.flags();
     if (flags != kBsdfSpecular) {
-      for (const Light& light : scene.lights()) L += beta * deltaLight(scene, si, woL, light, &localRays);
+      for (const Light& light : scene.lights()) L += beta * deltaLight(scene, si, woL, light, &localRays, log);
       if (env) {
-        EnvironmentSample es = env->sample(Vec2(rng.uniformFloat(), rng.uniformFloat()));
+        EnvironmentSample es = env->sample(sampler.get2D());
         if (es.pdf > 0 && !isBlack(es.radiance) && si.geometricNormal.dot(es.direction) > 0) {
           Vec3 wiL = si.shading.toLocal(es.direction);
           RGB f = material.evaluate(sp, woL, wiL);
           if (!isBlack(f)) {
             ++localRays;
-            if (scene.visibleToward(si, es.direction)) {
+            if (unoccluded(scene, si, es.direction, false, log)) {
               float w = powerHeuristic(es.pdf, material.pdf(sp, woL, wiL));
               L += beta * f * es.radiance * (w / es.pdf);
             }
           }
         }
       } else {
-        rng.uniformFloat(), rng.uniformFloat();  // keep the stream layout independent of the scene
+        sampler.get2D();  // keep the dimension layout independent of the scene
       }
+    } else {
+      sampler.get2D();
     }
-    Vec2 u2(rng.uniformFloat(), rng.uniformFloat());
-    float uc = rng.uniformFloat();
+    Vec2 u2 = sampler.get2D();
+    float uc = sampler.get1D();
+    float ur = sampler.get1D();
     auto bs = material.sample(sp, woL, u2, uc);
     if (!bs) break;
     Vec3 wi = si.shading.fromLocal(bs->wi).normalized();
@@ -159,7 +182,7 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
       float m = beta.maxCoeff();
       if (m < 1) {
         float q = std::max(0.f, 1 - m);
-        if (rng.uniformFloat() < q) break;
+        if (ur < q) break;
         beta /= 1 - q;
       }
     }
@@ -200,8 +223,10 @@ Film render(const Scene& scene, const Camera& camera, const RenderSettings& sett
         for (int x = tx * tile; x < std::min(w, (tx + 1) * tile); ++x) {
           size_t p = size_t(y) * w + x;
           for (int s = s0; s < s1; ++s) {
-            Rng rng(hashSeed(settings.seed, p, uint64_t(s)));
-            Vec2 offset = filter.sample(Vec2(rng.uniformFloat(), rng.uniformFloat()));
+            SobolSampler sobol(settings.seed, p, uint32_t(s));
+            IndependentSampler independent(settings.seed, p, uint64_t(s));
+            Sampler& sampler = settings.sampler == SamplerType::Sobol ? static_cast<Sampler&>(sobol) : independent;
+            Vec2 offset = filter.sample(sampler.get2D());
             Vec3 dir;
             if (distorted) {
               Ray r = worldRayFromPixel(camera, Eigen::Vector2d(x + offset.x(), y + offset.y()));
@@ -211,7 +236,7 @@ Film render(const Scene& scene, const Camera& camera, const RenderSettings& sett
             }
             PathAovs a;
             uint64_t r = 0;
-            RGB L = pathRadiance(scene, eye, dir, rng, settings, settings.aovs ? &a : nullptr, &r);
+            RGB L = pathRadiance(scene, eye, dir, sampler, settings, settings.aovs ? &a : nullptr, &r);
             rays += r;
             for (int c = 0; c < 3; ++c) {
               double v = std::isfinite(L[c]) ? double(L[c]) : 0.0;

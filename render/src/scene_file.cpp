@@ -207,6 +207,12 @@ void renderSettingsFromJson(const json& j, const std::string& where, RenderSetti
       fail(where + ".filter", e.what());
     }
   }
+  if (j.contains("sampler")) {
+    std::string name = j.at("sampler").is_string() ? j.at("sampler").get<std::string>() : "";
+    if (name == "sobol") s.sampler = SamplerType::Sobol;
+    else if (name == "independent") s.sampler = SamplerType::Independent;
+    else fail(where + ".sampler", "must be sobol or independent");
+  }
   if (s.samplesPerPixel < 1) fail(where + ".spp", "must be at least 1");
   if (s.maxDepth < 0) fail(where + ".maxDepth", "must be non-negative");
 }
@@ -240,11 +246,17 @@ SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::strin
     } else {
       fail(where, "needs \"file\" or \"shape\"");
     }
-    if (m.contains("scale") || m.contains("translate")) {
+    if (m.contains("scale") || m.contains("translate") || m.contains("rotate")) {
+      // p' = R (s p) + t, R from Euler angles in degrees applied about x, then y, then z.
       double s = number(m, "scale", where, 1);
       Eigen::Vector3f t = m.contains("translate") ? vec3(m.at("translate"), where + ".translate").cast<float>().eval()
                                                    : Eigen::Vector3f::Zero().eval();
-      for (auto& p : mesh.positions) p = p * float(s) + t;
+      Eigen::Vector3d e = Eigen::Vector3d::Zero();
+      if (m.contains("rotate")) e = vec3(m.at("rotate"), where + ".rotate") * (M_PI / 180);
+      Eigen::Matrix3f R = (Eigen::AngleAxisd(e.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(e.y(), Eigen::Vector3d::UnitY()) *
+                           Eigen::AngleAxisd(e.x(), Eigen::Vector3d::UnitX())).toRotationMatrix().cast<float>();
+      for (auto& p : mesh.positions) p = R * (p * float(s)) + t;
+      for (auto& n : mesh.normals) n = R * n;
     }
     std::shared_ptr<const Material> material;
     const json& mj = need(m, "material", where);

@@ -19,8 +19,9 @@ using namespace dome;
 using namespace dome::render;
 
 struct Options {
-  std::string scene, mesh, material = "lambert", env, rig, output = "render.exr", png, filter;
-  std::vector<double> albedo{0.8, 0.8, 0.8}, f0{1, 1, 1}, eye, target, up{0, 0, 1};
+  std::string scene, mesh, material = "lambert", env, rig, output = "render.exr", png, filter, sampler;
+  std::vector<double> albedo{0.8, 0.8, 0.8}, f0{1, 1, 1}, eye, target, up{0, 0, 1}, rotate{0, 0, 0};
+  std::string normals = "mesh";
   double roughness = 0.3, envRotation = 0, envScale = 1, fov = 40, exposure = 0, timeLimit = -1, constant = -1;
   int cameraId = -1, width = 0, height = 0, spp = 0, maxDepth = -1;
   bool sky = false, half = false, noAovs = false, filmic = false;
@@ -45,7 +46,8 @@ void run(const Options& o, const cli::CommonOptions& common) {
     if (o.material == "lambert" || o.material == "plastic") m["albedo"] = a;
     if (o.material == "conductor") m["f0"] = f;
     if (o.material != "lambert") m["roughness"] = o.roughness;
-    j["meshes"] = nlohmann::json::array({{{"file", o.mesh}, {"material", m}}});
+    j["meshes"] = nlohmann::json::array({{{"file", o.mesh}, {"material", m}, {"normals", o.normals},
+                                          {"rotate", need3(o.rotate, "rotate")}}});
     if (!o.env.empty()) j["environment"] = {{"file", o.env}, {"rotation", o.envRotation}, {"scale", o.envScale}};
     else if (o.constant >= 0) j["environment"] = {{"constant", o.constant}};
     else j["environment"] = {{"sky", nlohmann::json::object()}, {"rotation", o.envRotation}, {"scale", o.envScale}};
@@ -86,6 +88,7 @@ void run(const Options& o, const cli::CommonOptions& common) {
   if (o.maxDepth >= 0) s.maxDepth = o.maxDepth;
   if (o.timeLimit >= 0) s.timeLimitSeconds = o.timeLimit;
   if (!o.filter.empty()) s.filter = pixelFilterFromName(o.filter);
+  if (!o.sampler.empty()) s.sampler = o.sampler == "sobol" ? SamplerType::Sobol : SamplerType::Independent;
   s.seed = common.seed;
   s.aovs = !o.noAovs;
   ProgressBar bar("render", size_t(sf.camera.width) * sf.camera.height * s.samplesPerPixel, common.quiet);
@@ -120,6 +123,8 @@ int runRenderTool(int argc, char** argv) {
   app.add_option("--albedo", o.albedo, "Diffuse albedo (lambert, plastic)")->expected(3)->capture_default_str();
   app.add_option("--f0", o.f0, "Conductor reflectance at normal incidence (Schlick)")->expected(3)->capture_default_str();
   app.add_option("--roughness", o.roughness, "Perceptual roughness (alpha = r^2) of conductor and plastic")->capture_default_str();
+  app.add_option("--rotate", o.rotate, "Rotate --mesh by Euler angles about x, y, z (degrees; 90 0 0 turns y-up into z-up)")->expected(3)->capture_default_str();
+  app.add_option("--normals", o.normals, "Shading normals of --mesh: mesh (from the file, flat if none), flat, smooth")->check(CLI::IsMember({"mesh", "flat", "smooth"}))->capture_default_str();
   app.add_option("--env", o.env, "Lat-long environment map (EXR/HDR); default: the built-in sky");
   app.add_option("--constant-env", o.constant, "Constant environment radiance instead of a map");
   app.add_option("--env-rotation", o.envRotation, "Environment rotation about +z, degrees")->capture_default_str();
@@ -136,6 +141,7 @@ int runRenderTool(int argc, char** argv) {
   app.add_option("--max-depth", o.maxDepth, "Path vertices; 1 = direct lighting (default: the scene's, or 8)");
   app.add_option("--time-limit", o.timeLimit, "Stop after this many seconds (not deterministic)");
   app.add_option("--filter", o.filter, "Pixel filter: box, gaussian, blackman-harris (default: the scene's, or blackman-harris)");
+  app.add_option("--sampler", o.sampler, "sobol (Owen-scrambled, stratified) or independent (default: the scene's, or sobol)")->check(CLI::IsMember({"sobol", "independent"}));
   app.add_option("-o,--output", o.output, "Linear EXR output")->capture_default_str();
   app.add_flag("--half", o.half, "Write half floats instead of float");
   app.add_flag("--no-aovs", o.noAovs, "Leave out the albedo, normal, depth and variance layers");

@@ -104,7 +104,8 @@ class ShEnvironment final : public Environment {
 struct SphereErrors {
   double meanRelative = 0;     // mean over pixels of (render - truth) / truth: bias
   double meanAbsRelative = 0;  // includes the noise
-  double rmsZ = 0;             // RMS of (render - truth) / sigma, sigma from the variance AOV: 1 if unbiased
+  double rmsZ = 0;             // RMS of (render - truth) / sigma, sigma from the variance AOV: <= 1 if unbiased
+                               // (below 1 with stratified samples, whose sample variance overestimates the error)
   int pixels = 0;
 };
 SphereErrors sphereErrors(const Scene& scene, const Camera& cam, const RenderSettings& s,
@@ -152,7 +153,7 @@ TEST(Integrator, DiffuseSphereUnderSphericalHarmonicsEnvironment) {
   auto e = sphereErrors(scene, cam, s, [&](const Vec3& n) { return albedo / M_PI * env->irradiance(n); });
   EXPECT_GT(e.pixels, 150);
   EXPECT_LT(std::abs(e.meanRelative), 0.01);
-  EXPECT_LT(e.meanAbsRelative, 0.05);  // noise at this sample count
+  EXPECT_LT(e.meanAbsRelative, 0.01);  // every pixel, noise included
   EXPECT_LT(e.rmsZ, 1.3);              // each pixel within its own noise of the truth
 }
 
@@ -187,7 +188,7 @@ TEST(Integrator, DiffuseSphereUnderRealHdrMatchesQuadrature) {
   auto e = sphereErrors(scene, cam, s, [&](const Vec3& n) { return albedo / M_PI * irradiance(n); });
   EXPECT_GT(e.pixels, 100);
   EXPECT_LT(std::abs(e.meanRelative), 0.01);
-  EXPECT_LT(e.meanAbsRelative, 0.08);
+  EXPECT_LT(e.meanAbsRelative, 0.05);  // noise of a real map at this sample count
   EXPECT_LT(e.rmsZ, 1.3);
 }
 

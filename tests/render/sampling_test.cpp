@@ -116,3 +116,54 @@ INSTANTIATE_TEST_SUITE_P(Filters, FilterSamplerTest,
 
 }  // namespace
 }  // namespace dome::render
+
+namespace dome::render {
+namespace {
+
+TEST(SobolSampler, EveryPowerOfTwoPrefixIsStratifiedInEachPair) {
+  // The first 2^m points of each 2D pair of one pixel form a (0, m, 2)-net:
+  // one point in every elementary interval of area 2^-m (Owen scrambling and
+  // the index shuffle keep that).
+  const int m = 8, n = 1 << m;
+  for (int pair = 0; pair < 3; ++pair) {
+    std::vector<Vec2> points;
+    for (int i = 0; i < n; ++i) {
+      SobolSampler s(42, 1234, uint32_t(i));
+      Vec2 p;
+      for (int d = 0; d <= pair; ++d) p = s.get2D();
+      points.push_back(p);
+    }
+    for (int k = 0; k <= m; ++k) {
+      int nx = 1 << k, ny = n / nx;
+      std::vector<int> cells(size_t(n), 0);
+      for (const Vec2& p : points) ++cells[size_t(int(p.y() * ny) * nx + int(p.x() * nx))];
+      for (int c : cells) ASSERT_EQ(c, 1) << "pair " << pair << " grid " << nx << "x" << ny;
+    }
+  }
+  // 1D dimensions are stratified too.
+  std::vector<int> strata(size_t(n), 0);
+  for (int i = 0; i < n; ++i) ++strata[size_t(SobolSampler(42, 9, uint32_t(i)).get1D() * n)];
+  for (int c : strata) EXPECT_EQ(c, 1);
+}
+
+TEST(SobolSampler, PixelsAndDimensionsAreDecorrelated) {
+  // Means over many pixels are uniform, and the same sample index in two
+  // pixels (or two pairs of one pixel) gives different points.
+  double mean = 0, cross = 0;
+  const int n = 20000;
+  for (int p = 0; p < n; ++p) {
+    SobolSampler s(1, uint64_t(p), 3);
+    Vec2 a = s.get2D(), b = s.get2D();
+    mean += a.x() + a.y() + b.x() + b.y();
+    cross += (a.x() - 0.5) * (b.x() - 0.5);
+  }
+  EXPECT_NEAR(mean / (4 * n), 0.5, 0.01);
+  EXPECT_NEAR(cross / n, 0.0, 0.005);
+  EXPECT_NE(SobolSampler(1, 5, 0).get2D().x(), SobolSampler(1, 6, 0).get2D().x());
+  EXPECT_EQ(sobolDimension1(1), 1u << 31);
+  EXPECT_EQ(sobolDimension1(2), 3u << 30);
+  EXPECT_EQ(reverseBits32(1), 1u << 31);
+}
+
+}  // namespace
+}  // namespace dome::render

@@ -1,12 +1,14 @@
 // Unidirectional path tracing with next-event estimation, multiple importance
 // sampling (power heuristic) between material and environment sampling, and
 // Russian roulette. Every pixel sample draws from its own PCG stream seeded by
-// (seed, pixel, sample index), so images are bit-identical for any thread count.
+// (seed, pixel, sample index) (sampler.h), so images are bit-identical for
+// any thread count.
 #pragma once
 #include "dome/datasets/camera.h"
 #include "dome/datasets/progress.h"
 #include "dome/datasets/random.h"
 #include "dome/render/film.h"
+#include "dome/render/sampler.h"
 #include "dome/render/sampling.h"
 #include "dome/render/scene.h"
 
@@ -15,6 +17,7 @@
 namespace dome::render {
 
 enum class PixelFilter { Box, Gaussian, BlackmanHarris };
+enum class SamplerType { Sobol, Independent };  // see sampler.h
 
 struct RenderSettings {
   int samplesPerPixel = 64;
@@ -25,6 +28,7 @@ struct RenderSettings {
   PixelFilter filter = PixelFilter::BlackmanHarris;
   float filterRadius = 0;       // pixels; 0 = default: box 0.5, gaussian 1.5 (sigma 0.5), blackman-harris 0.75
   int threads = 0;              // 0: OpenMP's default
+  SamplerType sampler = SamplerType::Sobol;
   bool aovs = true;
   int tileSize = 16;
 };
@@ -57,9 +61,19 @@ struct PathAovs {
   float depth = 0;
 };
 
-// Radiance along one camera ray (unit direction); counts queries into *rays.
-RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, Rng& rng,
-                 const RenderSettings& settings, PathAovs* aovs = nullptr, uint64_t* rays = nullptr);
+// One ray query the integrator made (for benchmarks that replay them).
+struct TracedRay {
+  Vec3 origin, direction;
+  float tMax;
+  bool shadow;  // an occlusion query; otherwise a closest-hit query
+};
+
+// Radiance along one camera ray (unit direction); counts queries into *rays
+// and, when `log` is given, appends every query to it. Each path vertex takes
+// the same sampler dimensions (2D light, 2D + 1D material, 1D roulette).
+RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, Sampler& sampler,
+                 const RenderSettings& settings, PathAovs* aovs = nullptr, uint64_t* rays = nullptr,
+                 std::vector<TracedRay>* log = nullptr);
 
 // Reflected radiance toward wo (world, unit, pointing away from the surface)
 // from one point or directional light with one shadow ray: what a synthetic
