@@ -1,0 +1,49 @@
+// Filling the missing entries of a measured BTF (the paper, section 6.2).
+// lpca: fit local PCA on the complete texels; for each incomplete texel and
+// each cluster solve the ridge-regularised least squares for the
+// coefficients over the present entries only (the cluster basis restricted to
+// them), take the cluster with the least residual and reconstruct the
+// missing entries from the full basis; optionally refit on all texels with
+// the completed vectors and complete again. Baselines: zero, the texel's
+// per-channel mean, and the nearest present direction pair.
+// Present entries are never changed; the missing mask is kept.
+#pragma once
+#include "dome/btf/btf.h"
+#include "dome/btf/lpca.h"
+
+#include <string>
+#include <vector>
+
+namespace dome::btf {
+
+enum class CompletionMethod { Lpca, Zero, Mean, Nearest };
+CompletionMethod completionMethodFromName(const std::string& name);  // "lpca", "zero", "mean", "nearest"
+const char* completionMethodName(CompletionMethod method);
+
+struct CompletionOptions {
+  CompletionMethod method = CompletionMethod::Lpca;
+  LpcaOptions lpca;
+  // Ridge weight relative to the present fraction: lambda = ridge * present / total,
+  // matching the scale of the restricted basis' Gram matrix.
+  double ridge = 1e-3;
+  // A texel with fewer present (light, view) entries than this is reported and
+  // filled with its mean instead (0: the number of components + 1).
+  int minPresent = 0;
+  int refitIterations = 0;  // LPCA refits on completed vectors
+};
+
+struct CompletionReport {
+  size_t completeTexels = 0, incompleteTexels = 0;
+  size_t filledEntries = 0;
+  std::vector<size_t> tooFewTexels;  // completed by the mean fallback
+  double lpcaRmse = 0;               // of the fit on complete texels (lpca only)
+  double seconds = 0;
+};
+
+CompletionReport completeBtf(Btf& btf, const CompletionOptions& options);
+
+// Complete one incomplete vector (D = 3 * entries) under a model:
+// present[e] for each (view, light) entry. Returns the chosen cluster.
+int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector);
+
+}  // namespace dome::btf

@@ -1,0 +1,53 @@
+// Interpolation over the hemisphere of a direction layout. The layout is
+// triangulated by the convex hull of its unit vectors, which is their
+// spherical Delaunay triangulation (its vertices are on the sphere); the
+// south pole is added as a closure vertex so the triangles cover every
+// direction down to the horizon. Weights are the barycentric coordinates of
+// the query ray's hit on the flat triangle, so they are exact at sample
+// directions and continuous across edges; the closure vertex's weight is
+// dropped and the rest renormalised, so below the last ring the values of
+// the two nearest boundary samples are blended (constant towards the
+// horizon). Directions below the horizon are clamped onto it.
+#pragma once
+#include <Eigen/Core>
+
+#include <array>
+#include <vector>
+
+namespace dome::btf {
+
+// Parabolic coordinates of a direction (x, y) / (1 + z): the hemisphere maps
+// to the unit disk, as the Bonn tools use to lay out directions.
+inline Eigen::Vector2f parabolicFromDirection(const Eigen::Vector3f& w) {
+  return Eigen::Vector2f(w.x(), w.y()) / (1.0f + w.z());
+}
+Eigen::Vector3f directionFromParabolic(const Eigen::Vector2f& p);
+
+struct DirectionWeights {
+  std::array<int, 3> index{0, 0, 0};       // into the layout
+  std::array<float, 3> weight{1, 0, 0};    // non-negative, sum 1
+};
+
+class HemisphereTriangulation {
+ public:
+  HemisphereTriangulation() = default;
+  // Throws std::invalid_argument when the directions repeat, lie below the
+  // horizon or do not surround the normal (the hull must contain the origin).
+  explicit HemisphereTriangulation(const std::vector<Eigen::Vector3f>& directions);
+  DirectionWeights weights(const Eigen::Vector3f& direction) const;
+  size_t directionCount() const { return points_.size() - 1; }
+  // Hull triangles (outward); index directionCount() is the closure vertex.
+  const std::vector<std::array<int, 3>>& triangles() const { return faces_; }
+
+ private:
+  int locate(const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
+  bool inside(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
+  std::vector<Eigen::Vector3d> points_;
+  std::vector<std::array<int, 3>> faces_;
+  std::vector<std::array<int, 3>> neighbours_;  // across the edge opposite each vertex
+  std::vector<Eigen::Matrix3d> inverse_;        // cone coordinates of a ray per face
+  static constexpr int kGrid = 16;
+  std::vector<int> startFace_;                  // walk start per parabolic grid cell
+};
+
+}  // namespace dome::btf

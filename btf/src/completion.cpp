@@ -1,0 +1,214 @@
+#include "dome/btf/completion.h"
+
+#include "dome/btf/linalg.h"
+#include "dome/datasets/error.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <queue>
+#include <set>
+#include <stdexcept>
+
+namespace dome::btf {
+
+CompletionMethod completionMethodFromName(const std::string& name) {
+  if (name == "lpca") return CompletionMethod::Lpca;
+  if (name == "zero") return CompletionMethod::Zero;
+  if (name == "mean") return CompletionMethod::Mean;
+  if (name == "nearest") return CompletionMethod::Nearest;
+  throw InputError("unknown completion method '" + name + "' (lpca, zero, mean, nearest)");
+}
+
+const char* completionMethodName(CompletionMethod method) {
+  switch (method) {
+    case CompletionMethod::Lpca: return "lpca";
+    case CompletionMethod::Zero: return "zero";
+    case CompletionMethod::Mean: return "mean";
+    case CompletionMethod::Nearest: return "nearest";
+  }
+  return "?";
+}
+
+int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector) {
+  size_t entries = present.size();
+  std::vector<Eigen::Index> rows;
+  for (size_t e = 0; e < entries; ++e)
+    if (present[e])
+      for (int c = 0; c < 3; ++c) rows.push_back(Eigen::Index(3 * e + size_t(c)));
+  int components = model.components();
+  Eigen::Index p = Eigen::Index(rows.size());
+  double lambda = ridge * double(p) / double(3 * entries);
+  int best = 0;
+  double bestResidual = INFINITY;
+  Eigen::VectorXd bestCoeffs;
+  for (int k = 0; k < model.clusters(); ++k) {
+    Eigen::MatrixXd a(p, components);
+    Eigen::VectorXd b(p);
+    for (Eigen::Index i = 0; i < p; ++i) {
+      a.row(i) = model.bases[size_t(k)].row(rows[size_t(i)]).cast<double>();
+      b[i] = double(vector[rows[size_t(i)]]) - double(model.means(k, rows[size_t(i)]));
+    }
+    Eigen::MatrixXd normal = a.transpose() * a;
+    normal.diagonal().array() += lambda;
+    Eigen::VectorXd coeffs = normal.ldlt().solve(a.transpose() * b);
+    double residual = (a * coeffs - b).squaredNorm();
+    if (residual < bestResidual) bestResidual = residual, best = k, bestCoeffs = coeffs;
+  }
+  Eigen::VectorXf full = model.means.row(best).transpose() + model.bases[size_t(best)] * bestCoeffs.cast<float>();
+  for (size_t e = 0; e < entries; ++e)
+    if (!present[e])
+      for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = full[Eigen::Index(3 * e + size_t(c))];
+  return best;
+}
+
+namespace {
+
+float angleBetween(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+// Per direction, all directions of the layout by increasing angle.
+std::vector<std::vector<std::pair<float, int>>> neighbourOrder(const DirectionLayout& layout) {
+  std::vector<std::vector<std::pair<float, int>>> out(layout.size());
+  for (size_t i = 0; i < layout.size(); ++i) {
+    for (size_t j = 0; j < layout.size(); ++j)
+      out[i].push_back({angleBetween(layout.directions[i], layout.directions[j]), int(j)});
+    std::sort(out[i].begin(), out[i].end());
+  }
+  return out;
+}
+
+void fillMean(float* vector, const std::vector<uint8_t>& present) {
+  double sum[3] = {0, 0, 0};
+  size_t n = 0;
+  for (size_t e = 0; e < present.size(); ++e)
+    if (present[e]) {
+      for (int c = 0; c < 3; ++c) sum[c] += vector[3 * e + size_t(c)];
+      ++n;
+    }
+  for (size_t e = 0; e < present.size(); ++e)
+    if (!present[e])
+      for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = n ? float(sum[c] / double(n)) : 0.0f;
+}
+
+// The present entry nearest in (angle of view)^2 + (angle of light)^2, by a
+// best-first walk over the two sorted neighbour lists.
+void fillNearest(float* vector, const std::vector<uint8_t>& present, size_t lights,
+                 const std::vector<std::vector<std::pair<float, int>>>& lightOrder,
+                 const std::vector<std::vector<std::pair<float, int>>>& viewOrder) {
+  std::vector<float> source(vector, vector + 3 * present.size());
+  for (size_t e = 0; e < present.size(); ++e) {
+    if (present[e]) continue;
+    size_t v = e / lights, l = e % lights;
+    const auto& vo = viewOrder[v];
+    const auto& lo = lightOrder[l];
+    using Item = std::pair<float, std::pair<int, int>>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+    std::set<std::pair<int, int>> seen;
+    auto push = [&](int i, int j) {
+      if (size_t(i) >= vo.size() || size_t(j) >= lo.size() || !seen.insert({i, j}).second) return;
+      queue.push({vo[size_t(i)].first * vo[size_t(i)].first + lo[size_t(j)].first * lo[size_t(j)].first, {i, j}});
+    };
+    push(0, 0);
+    bool found = false;
+    while (!queue.empty()) {
+      auto [i, j] = queue.top().second;
+      queue.pop();
+      size_t candidate = size_t(vo[size_t(i)].second) * lights + size_t(lo[size_t(j)].second);
+      if (present[candidate]) {
+        for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = source[3 * candidate + size_t(c)];
+        found = true;
+        break;
+      }
+      push(i + 1, j);
+      push(i, j + 1);
+    }
+    if (!found)
+      for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = 0;
+  }
+}
+
+}  // namespace
+
+CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
+  auto start = std::chrono::steady_clock::now();
+  CompletionReport report;
+  std::vector<uint8_t> complete = completeTexels(btf);
+  std::vector<size_t> incomplete;
+  for (size_t t = 0; t < complete.size(); ++t) (complete[t] ? report.completeTexels : (incomplete.push_back(t), report.incompleteTexels))++;
+  report.filledEntries = btf.missingCount();
+  if (incomplete.empty()) return report;
+  size_t entries = btf.entriesPerTexel(), d = btf.dimension();
+  int minPresent = options.minPresent > 0 ? options.minPresent : options.lpca.components + 1;
+  auto presentOf = [&](size_t t) {
+    std::vector<uint8_t> present(entries);
+    for (size_t e = 0; e < entries; ++e) present[e] = btf.missing[t * entries + e] ? 0 : 1;
+    return present;
+  };
+  RowMatrixXf vectors(Eigen::Index(incomplete.size()), Eigen::Index(d));
+  for (size_t i = 0; i < incomplete.size(); ++i) vectors.row(Eigen::Index(i)) = texelMatrix(btf, incomplete[i], 1).row(0);
+  std::vector<uint8_t> tooFew(incomplete.size(), 0);
+  for (size_t i = 0; i < incomplete.size(); ++i) {
+    std::vector<uint8_t> present = presentOf(incomplete[i]);
+    if (options.method == CompletionMethod::Lpca &&
+        size_t(std::count(present.begin(), present.end(), uint8_t(1))) < size_t(minPresent)) {
+      tooFew[i] = 1;
+      report.tooFewTexels.push_back(incomplete[i]);
+    }
+  }
+
+  if (options.method == CompletionMethod::Lpca) {
+    std::vector<size_t> full;
+    for (size_t t = 0; t < complete.size(); ++t)
+      if (complete[t]) full.push_back(t);
+    if (int(full.size()) < options.lpca.clusters)
+      throw InputError("LPCA completion needs at least " + std::to_string(options.lpca.clusters) + " complete texels, the BTF has " +
+                       std::to_string(full.size()));
+    RowMatrixXf training(Eigen::Index(full.size()), Eigen::Index(d));
+    for (size_t i = 0; i < full.size(); ++i) training.row(Eigen::Index(i)) = texelMatrix(btf, full[i], 1).row(0);
+    RowMatrixXf original = vectors;
+    const RowMatrixXf completeRows = training;
+    for (int round = 0; round <= options.refitIterations; ++round) {
+      LpcaResult fit = fitLpca(training, options.lpca);
+      if (round == 0) report.lpcaRmse = fit.rmse;
+      vectors = original;
+#pragma omp parallel for schedule(dynamic, 4)
+      for (long long i = 0; i < (long long)incomplete.size(); ++i) {
+        std::vector<uint8_t> present = presentOf(incomplete[size_t(i)]);
+        float* row = vectors.row(Eigen::Index(i)).data();
+        if (tooFew[size_t(i)])
+          fillMean(row, present);
+        else
+          completeVector(fit.model, present, options.ridge, row);
+      }
+      if (round < options.refitIterations) {  // next round trains on complete plus completed vectors
+        training.resize(completeRows.rows() + vectors.rows(), Eigen::Index(d));
+        training << completeRows, vectors;
+      }
+    }
+  } else {
+    auto lightOrder = neighbourOrder(btf.lights), viewOrder = neighbourOrder(btf.views);
+#pragma omp parallel for schedule(dynamic, 4)
+    for (long long i = 0; i < (long long)incomplete.size(); ++i) {
+      std::vector<uint8_t> present = presentOf(incomplete[size_t(i)]);
+      float* row = vectors.row(Eigen::Index(i)).data();
+      if (options.method == CompletionMethod::Zero) {
+        for (size_t e = 0; e < entries; ++e)
+          if (!present[e])
+            for (int c = 0; c < 3; ++c) row[3 * e + size_t(c)] = 0;
+      } else if (options.method == CompletionMethod::Mean) {
+        fillMean(row, present);
+      } else {
+        fillNearest(row, present, btf.lightCount(), lightOrder, viewOrder);
+      }
+    }
+  }
+  for (size_t i = 0; i < incomplete.size(); ++i) setTexels(btf, RowMatrixXf(vectors.row(Eigen::Index(i))), incomplete[i]);
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace dome::btf

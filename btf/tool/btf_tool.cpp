@@ -1,0 +1,390 @@
+// dome-btf: BTF files, compression, completion, UBO2014 import/export and
+// the compression benchmarks. (The measurement from captures, `fit`, joins
+// here when parameterisation and resampling exist.)
+#include "dome/btf/btf_file.h"
+#include "dome/btf/codec.h"
+#include "dome/btf/completion.h"
+#include "dome/btf/lpca.h"
+#include "dome/btf/synthetic.h"
+#include "dome/btf/ubo2014.h"
+#include "dome/cli/tool.h"
+#include "dome/datasets/error.h"
+#include "dome/datasets/progress.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace dome::btf {
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+void print(const cli::CommonOptions& common, const json& figures, const std::string& text) {
+  if (common.json)
+    std::cout << figures.dump(2) << "\n";
+  else
+    std::cout << text;
+}
+
+Btf loadRaw(const std::string& path) {
+  if (btfFileKind(path) == "compressed") return decodeCompressed(readCompressedBtf(path));
+  return readBtf(path);
+}
+
+struct CodecArgs {
+  std::string codec = "lpca";
+  int clusters = 16, components = 8, chroma = -1, maxIterations = 40, maxEntries = 2048;
+  double tolerance = 1e-4;
+  bool half = false;
+};
+
+void addCodecOptions(CLI::App* app, CodecArgs& a) {
+  app->add_option("--codec", a.codec, "lpca | pca | perview | fmf | analytic")
+      ->check(CLI::IsMember({"lpca", "pca", "perview", "fmf", "analytic"}));
+  app->add_option("-k,--clusters", a.clusters, "LPCA clusters K")->check(CLI::PositiveNumber);
+  app->add_option("-c,--components", a.components, "Components C (lpca, pca, perview; fmf: luminance)")->check(CLI::PositiveNumber);
+  app->add_option("--chroma-components", a.chroma, "fmf: components of each chroma channel (-1: as --components)");
+  app->add_option("--max-iterations", a.maxIterations, "LPCA iteration limit")->check(CLI::PositiveNumber);
+  app->add_option("--tolerance", a.tolerance, "LPCA: stop when the relative error decrease falls below this");
+  app->add_option("--max-entries", a.maxEntries, "analytic: entries per texel used in the fit");
+  app->add_flag("--half", a.half, "Store the factors as half floats");
+}
+
+json codecParams(const CodecArgs& a, uint64_t seed) {
+  json p = {{"seed", seed}, {"half", a.half}};
+  if (a.codec == "lpca") {
+    p["clusters"] = a.clusters;
+    p["components"] = a.components;
+    p["max_iterations"] = a.maxIterations;
+    p["tolerance"] = a.tolerance;
+  } else if (a.codec == "fmf") {
+    p["components"] = a.components;
+    p["chroma_components"] = a.chroma < 0 ? a.components : a.chroma;
+  } else if (a.codec == "analytic") {
+    p["max_entries"] = a.maxEntries;
+  } else {
+    p["components"] = a.components;
+  }
+  return p;
+}
+
+// ---- bench helpers ----
+
+struct BenchArgs {
+  std::string what = "lpca";
+  int size = 128, rings = 7, materials = 4, plainIterations = 0;
+  std::string codecs = "lpca,pca,perview,fmf,analytic";
+  std::string input;
+};
+
+Btf benchBtf(const BenchArgs& b, uint64_t seed) {
+  if (!b.input.empty()) return loadRaw(b.input);
+  SyntheticBtfSpec spec;
+  spec.width = spec.height = b.size;
+  spec.lights = spec.views = bonnLayout(b.rings);
+  spec.materials = b.materials;
+  spec.seed = seed;
+  return syntheticBtf(spec);
+}
+
+json benchLpca(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions& common) {
+  auto t = std::chrono::steady_clock::now();
+  Btf btf = benchBtf(b, common.seed);
+  RowMatrixXf x = texelMatrix(btf);
+  double prepare = secondsSince(t);
+  LpcaOptions options;
+  options.clusters = a.clusters;
+  options.components = a.components;
+  options.maxIterations = a.maxIterations;
+  options.tolerance = a.tolerance;
+  options.seed = common.seed;
+  LpcaResult fast = fitLpca(x, options);
+  json out;
+  out["texels"] = x.rows();
+  out["dimension"] = x.cols();
+  out["clusters"] = a.clusters;
+  out["components"] = a.components;
+  out["prepare_seconds"] = prepare;
+  out["fast"] = {{"seconds", fast.totalSeconds}, {"seed_seconds", fast.seedSeconds},
+                 {"reduction_seconds", fast.reductionSeconds}, {"iteration_seconds", fast.iterationSeconds},
+                 {"iterations", fast.iterations}, {"reduced_rank", fast.reducedRank}, {"rmse", fast.rmse},
+                 {"rmse_per_iteration", fast.rmsePerIteration}};
+  LpcaOptions plainOptions = options;
+  bool truncated = b.plainIterations > 0 && b.plainIterations < options.maxIterations;
+  if (truncated) plainOptions.maxIterations = b.plainIterations;
+  if (!common.quiet) std::fprintf(stderr, "fast LPCA: %.2f s, %d iterations; running the plain loop...\n", fast.totalSeconds, fast.iterations);
+  LpcaResult plain = fitLpcaPlain(x, plainOptions);
+  double perIteration = plain.iterationSeconds / std::max(1, plain.iterations);
+  bool converged = !truncated || plain.iterations < plainOptions.maxIterations;
+  // A truncated plain run is extrapolated to the iteration count the fast run needed.
+  double plainSeconds = converged ? plain.totalSeconds : plain.seedSeconds + perIteration * std::max(fast.iterations, plain.iterations);
+  out["plain"] = {{"seconds", plainSeconds}, {"measured_seconds", plain.totalSeconds}, {"iterations_run", plain.iterations},
+                  {"seconds_per_iteration", perIteration}, {"extrapolated", !converged}, {"rmse", plain.rmse},
+                  {"rmse_per_iteration", plain.rmsePerIteration}};
+  out["speedup"] = plainSeconds / fast.totalSeconds;
+  out["rmse_ratio"] = fast.rmse / plain.rmse;
+  return out;
+}
+
+std::vector<std::string> splitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+// Completion benchmark: CSV rows pattern,fraction,method,rmse_hidden,seconds
+void benchCompletion(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions& common) {
+  Btf truth = benchBtf(b, common.seed);
+  std::cout << "pattern,fraction,method,hidden_entries,rmse_hidden,relative_rmse_hidden,seconds\n";
+  for (HidePattern pattern : {HidePattern::Random, HidePattern::Cones})
+    for (double fraction : {0.1, 0.2, 0.4, 0.6, 0.8})
+      for (const char* method : {"lpca", "zero", "mean", "nearest"}) {
+        Btf btf = truth;
+        btf.missing.clear();
+        hideEntries(btf, pattern, fraction, 0.5, common.seed);
+        std::vector<uint8_t> hidden = btf.missing;
+        CompletionOptions options;
+        options.method = completionMethodFromName(method);
+        options.lpca.clusters = a.clusters;
+        options.lpca.components = a.components;
+        options.lpca.seed = common.seed;
+        auto t = std::chrono::steady_clock::now();
+        completeBtf(btf, options);
+        double seconds = secondsSince(t);
+        double sum = 0, ref = 0;
+        size_t n = 0;
+        for (size_t i = 0; i < hidden.size(); ++i)
+          if (hidden[i]) {
+            for (int c = 0; c < 3; ++c) {
+              double d = halfToFloat(btf.values[3 * i + size_t(c)]) - halfToFloat(truth.values[3 * i + size_t(c)]);
+              sum += d * d;
+              ref += std::pow(halfToFloat(truth.values[3 * i + size_t(c)]), 2);
+            }
+            ++n;
+          }
+        std::printf("%s,%.2f,%s,%zu,%.6g,%.6g,%.3f\n", pattern == HidePattern::Random ? "random" : "cones", fraction, method, n,
+                    std::sqrt(sum / double(3 * std::max<size_t>(1, n))), std::sqrt(sum / std::max(1e-30, ref)), seconds);
+        std::fflush(stdout);
+      }
+}
+
+// Rate-distortion: CSV rows codec,params,bytes,ratio,rmse,psnr,encode_s,decode_s
+void benchRateDistortion(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions& common) {
+  Btf truth = benchBtf(b, common.seed);
+  double rawBytes = double(truth.texelCount() * truth.dimension() * 2);  // half floats
+  std::cout << "codec,params,bytes,ratio,rmse,psnr,encode_seconds,decode_seconds\n";
+  for (const std::string& codec : splitList(b.codecs)) {
+    std::vector<json> sweep;
+    if (codec == "lpca") {
+      for (int k : {1, 4, 8, 16, 32})
+        for (int c : {2, 4, 8, 16}) sweep.push_back({{"clusters", k}, {"components", c}, {"seed", common.seed}});
+    } else if (codec == "pca" || codec == "perview") {
+      for (int c : {2, 4, 8, 16, 32, 64}) sweep.push_back({{"components", c}, {"seed", common.seed}});
+    } else if (codec == "fmf") {
+      for (int c : {2, 4, 8, 16, 32, 64}) sweep.push_back({{"components", c}, {"chroma_components", std::max(1, c / 2)}, {"seed", common.seed}});
+    } else if (codec == "analytic") {
+      sweep.push_back({{"max_entries", a.maxEntries}});
+    } else {
+      throw InputError("unknown codec '" + codec + "' in --codecs");
+    }
+    for (const json& p : sweep) {
+      auto codecImpl = makeCodec(codec, p);
+      auto t = std::chrono::steady_clock::now();
+      CompressedBtf c = codecImpl->encode(truth);
+      double enc = secondsSince(t);
+      t = std::chrono::steady_clock::now();
+      Btf decoded = codecImpl->decode(c);
+      double dec = secondsSince(t);
+      BtfError e = compareBtf(truth, decoded);
+      std::string params = p.dump();
+      for (char& ch : params) if (ch == ',') ch = ';';
+      std::printf("%s,\"%s\",%zu,%.4f,%.6g,%.3f,%.3f,%.3f\n", codec.c_str(), params.c_str(), c.sizeBytes(),
+                  rawBytes / double(c.sizeBytes()), e.rmse, e.psnr, enc, dec);
+      std::fflush(stdout);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace dome::btf
+
+int runBtfTool(int argc, char** argv) {
+  using namespace dome;
+  using namespace dome::btf;
+  CLI::App app{"dome-btf: BTF files, LPCA compression, completion, baseline codecs, UBO2014 import/export, benchmarks"};
+  cli::configureApp(app);
+  app.require_subcommand(1);
+  cli::CommonOptions common;
+
+  // info
+  std::string infoPath;
+  bool noVerify = false;
+  CLI::App* info = app.add_subcommand("info", "Print what a BTF file holds (checks sizes and checksums)");
+  info->add_option("file", infoPath, "BTF file (folder)")->required();
+  info->add_flag("--no-verify", noVerify, "Skip the checksum pass (sizes are still checked)");
+  cli::addJsonOption(*info, common);
+  info->callback([&] {
+    json j = btfFileInfo(infoPath, !noVerify);
+    std::ostringstream text;
+    text << infoPath << ": " << j.value("kind", "?") << " BTF, format " << j["format"].get<std::string>() << " v"
+         << j["format_version"] << "\n";
+    if (j.contains("codec")) text << "  codec: " << j["codec"].get<std::string>() << " " << j["codec_params"].dump() << "\n";
+    text << "  atlas: " << j["width"] << " x " << j["height"] << " texels\n";
+    text << "  lights: " << j["light_count"] << " (" << j["light_layout"].get<std::string>() << "), views: " << j["view_count"]
+         << " (" << j["view_layout"].get<std::string>() << ")\n";
+    text << "  quantity: " << j["quantity"].get<std::string>() << " (f_r * cos theta_l, linear RGB)\n";
+    for (auto& [name, a] : j["arrays"].items()) text << "  array " << name << ": " << a["dtype"].get<std::string>() << " " << a["shape"].dump() << "\n";
+    text << "  data bytes: " << j["data_bytes"] << (j["checksums_verified"].get<bool>() ? " (checksums verified)" : "") << "\n";
+    if (j.contains("missing_entries"))
+      text << "  missing entries: " << j["missing_entries"] << " (" << j["missing_fraction"].get<double>() * 100 << "%), incomplete texels: "
+           << j["incomplete_texels"] << "\n";
+    print(common, j, text.str());
+  });
+
+  // compress
+  std::string inPath, outPath;
+  CodecArgs codecArgs;
+  CLI::App* compress = app.add_subcommand("compress", "Compress a BTF with one codec");
+  compress->add_option("input", inPath, "Raw BTF file")->required();
+  compress->add_option("output", outPath, "Compressed BTF file to write")->required();
+  addCodecOptions(compress, codecArgs);
+  for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*compress, common);
+  compress->callback([&] {
+    cli::applyThreads(common);
+    Btf btf = loadRaw(inPath);
+    if (btf.hasMissing() && !common.quiet) std::fprintf(stderr, "warning: %s has missing entries; run `dome-btf complete` first\n", inPath.c_str());
+    auto codec = makeCodec(codecArgs.codec, codecParams(codecArgs, common.seed));
+    auto t = std::chrono::steady_clock::now();
+    CompressedBtf c = codec->encode(btf);
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    writeCompressedBtf(outPath, c);
+    BtfError e = compareBtf(btf, codec->decode(c));
+    double raw = double(btf.texelCount() * btf.dimension() * 2);
+    json j = {{"codec", c.codec}, {"params", c.params}, {"bytes", c.sizeBytes()}, {"ratio", raw / double(c.sizeBytes())},
+              {"rmse", e.rmse}, {"psnr", e.psnr}, {"encode_seconds", seconds}};
+    std::ostringstream text;
+    text << c.codec << ": " << c.sizeBytes() << " bytes (ratio " << raw / double(c.sizeBytes()) << " to half floats), RMSE " << e.rmse
+         << ", PSNR " << e.psnr << " dB, " << seconds << " s\n";
+    print(common, j, text.str());
+  });
+
+  // decompress
+  CLI::App* decompress = app.add_subcommand("decompress", "Decode a compressed BTF into a raw one");
+  decompress->add_option("input", inPath, "Compressed BTF file")->required();
+  decompress->add_option("output", outPath, "Raw BTF file to write")->required();
+  decompress->callback([&] { writeBtf(outPath, decodeCompressed(readCompressedBtf(inPath))); });
+
+  // complete
+  std::string method = "lpca";
+  CompletionOptions completion;
+  CLI::App* complete = app.add_subcommand("complete", "Fill the missing entries of a measured BTF");
+  complete->add_option("input", inPath, "Raw BTF file with missing entries")->required();
+  complete->add_option("output", outPath, "Completed raw BTF file to write")->required();
+  complete->add_option("--method", method, "lpca | zero | mean | nearest")->check(CLI::IsMember({"lpca", "zero", "mean", "nearest"}));
+  complete->add_option("-k,--clusters", completion.lpca.clusters, "LPCA clusters K")->check(CLI::PositiveNumber);
+  complete->add_option("-c,--components", completion.lpca.components, "LPCA components C")->check(CLI::PositiveNumber);
+  complete->add_option("--ridge", completion.ridge, "Ridge weight (relative to the present fraction)");
+  complete->add_option("--min-present", completion.minPresent, "Fewest present entries to complete a texel (0: C + 1)");
+  complete->add_option("--refit", completion.refitIterations, "Refit LPCA on the completed vectors this many times");
+  for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*complete, common);
+  complete->callback([&] {
+    cli::applyThreads(common);
+    Btf btf = readBtf(inPath);
+    completion.method = completionMethodFromName(method);
+    completion.lpca.seed = common.seed;
+    CompletionReport r = completeBtf(btf, completion);
+    writeBtf(outPath, btf);
+    json j = {{"method", method}, {"complete_texels", r.completeTexels}, {"incomplete_texels", r.incompleteTexels},
+              {"filled_entries", r.filledEntries}, {"too_few_texels", r.tooFewTexels}, {"lpca_rmse", r.lpcaRmse}, {"seconds", r.seconds}};
+    std::ostringstream text;
+    text << method << ": filled " << r.filledEntries << " entries in " << r.incompleteTexels << " texels (" << r.completeTexels
+         << " complete) in " << r.seconds << " s\n";
+    if (!r.tooFewTexels.empty()) text << "  " << r.tooFewTexels.size() << " texels had too few entries and got their mean\n";
+    print(common, j, text.str());
+  });
+
+  // import / export
+  bool keepCompressed = false;
+  CLI::App* import = app.add_subcommand("import", "Read a Bonn UBO2014 .btf file (DFMF / FMF)");
+  import->add_option("input", inPath, "UBO2014 .btf file")->required();
+  import->add_option("output", outPath, "BTF file to write")->required();
+  import->add_flag("--compressed", keepCompressed, "Keep the factors (an fmf compressed BTF) instead of decoding");
+  import->callback([&] {
+    UboBtf ubo = readUbo2014(inPath);
+    if (keepCompressed) {
+      if (ubo.cosineInData == 0) throw InputError(inPath + ": the data lack cos(theta_l); import without --compressed to add it");
+      writeCompressedBtf(outPath, compressedFromUbo(ubo, inPath));
+    } else {
+      writeBtf(outPath, btfFromUbo(ubo, inPath));
+    }
+  });
+  int exportComponents = 16, exportChroma = 8;
+  std::string precision = "half";
+  CLI::App* exportCmd = app.add_subcommand("export", "Write a BTF as a Bonn UBO2014 DFMF file (colour model 11)");
+  exportCmd->add_option("input", inPath, "BTF file")->required();
+  exportCmd->add_option("output", outPath, "UBO2014 .btf file to write")->required();
+  exportCmd->add_option("-c,--components", exportComponents, "Luminance components")->check(CLI::PositiveNumber);
+  exportCmd->add_option("--chroma-components", exportChroma, "Components of each chroma channel")->check(CLI::PositiveNumber);
+  exportCmd->add_option("--precision", precision, "half | float | double")->check(CLI::IsMember({"half", "float", "double"}));
+  exportCmd->callback([&] {
+    Btf btf = loadRaw(inPath);
+    int size = precision == "half" ? 2 : precision == "float" ? 4 : 8;
+    writeUbo2014(outPath, uboFromBtf(btf, exportComponents, exportChroma, size));
+  });
+
+  // synth
+  dome::btf::SyntheticBtfSpec spec;
+  int synthSize = 32, synthRings = 10;
+  CLI::App* synth = app.add_subcommand("synth", "Write a synthetic BTF (mixture of Lambert + GGX materials with self-shadowing)");
+  synth->add_option("output", outPath, "Raw BTF file to write")->required();
+  synth->add_option("--size", synthSize, "Atlas width = height in texels")->check(CLI::PositiveNumber);
+  synth->add_option("--rings", synthRings, "Bonn dome rings for lights and views (10: 151 directions)")->check(CLI::Range(2, 10));
+  synth->add_option("--materials", spec.materials, "Base materials")->check(CLI::PositiveNumber);
+  cli::addSeedOption(*synth, common);
+  synth->callback([&] {
+    spec.width = spec.height = synthSize;
+    spec.lights = spec.views = bonnLayout(synthRings);
+    spec.seed = common.seed;
+    writeBtf(outPath, syntheticBtf(spec));
+  });
+
+  // bench
+  BenchArgs bench;
+  CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks: lpca (fast vs plain speed), completion (CSV), rd (rate-distortion CSV)");
+  benchCmd->add_option("--what", bench.what, "lpca | completion | rd")->check(CLI::IsMember({"lpca", "completion", "rd"}));
+  benchCmd->add_option("--input", bench.input, "BTF file to use instead of a synthetic one");
+  benchCmd->add_option("--size", bench.size, "Synthetic atlas width = height")->check(CLI::PositiveNumber);
+  benchCmd->add_option("--rings", bench.rings, "Synthetic: Bonn dome rings (7: 79 directions)")->check(CLI::Range(2, 10));
+  benchCmd->add_option("--materials", bench.materials, "Synthetic: base materials")->check(CLI::PositiveNumber);
+  benchCmd->add_option("--plain-iterations", bench.plainIterations,
+                       "lpca: run the plain loop at most this many iterations and extrapolate its time (0: to convergence)");
+  benchCmd->add_option("--codecs", bench.codecs, "rd: comma-separated codecs");
+  addCodecOptions(benchCmd, codecArgs);
+  for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*benchCmd, common);
+  benchCmd->callback([&] {
+    cli::applyThreads(common);
+    if (bench.what == "completion") return benchCompletion(bench, codecArgs, common);
+    if (bench.what == "rd") return benchRateDistortion(bench, codecArgs, common);
+    json j = benchLpca(bench, codecArgs, common);
+    std::ostringstream text;
+    text << "LPCA " << j["texels"] << " texels x " << j["dimension"] << " dims, K=" << j["clusters"] << " C=" << j["components"] << "\n"
+         << "  fast:  " << j["fast"]["seconds"].get<double>() << " s (" << j["fast"]["iterations"] << " iterations, reduction "
+         << j["fast"]["reduction_seconds"].get<double>() << " s), RMSE " << j["fast"]["rmse"].get<double>() << "\n"
+         << "  plain: " << j["plain"]["seconds"].get<double>() << " s" << (j["plain"]["extrapolated"].get<bool>() ? " (extrapolated)" : "")
+         << " (" << j["plain"]["iterations_run"] << " iterations run), RMSE " << j["plain"]["rmse"].get<double>() << "\n"
+         << "  speedup " << j["speedup"].get<double>() << "x, RMSE ratio " << j["rmse_ratio"].get<double>() << "\n";
+    print(common, j, text.str());
+  });
+  return cli::runApp(app, argc, argv);
+}

@@ -1,0 +1,167 @@
+#include "dome/btf/btf_file.h"
+#include "dome/datasets/error.h"
+#include "support/temp_dir.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <fstream>
+
+namespace fs = std::filesystem;
+using namespace dome::btf;
+
+namespace {
+
+// Values exactly representable in half: ((t + 2v + 3l + 5c) mod 17) / 16.
+Btf patternBtf(int width, int height, int rings) {
+  Btf btf = makeBtf(width, height, bonnLayout(rings), bonnLayout(rings));
+  btf.missing.assign(btf.texelCount() * btf.entriesPerTexel(), 0);
+  for (size_t t = 0; t < btf.texelCount(); ++t)
+    for (size_t v = 0; v < btf.viewCount(); ++v)
+      for (size_t l = 0; l < btf.lightCount(); ++l) {
+        Eigen::Vector3f rgb;
+        for (int c = 0; c < 3; ++c) rgb[c] = float((t + 2 * v + 3 * l + 5 * size_t(c)) % 17) / 16.0f;
+        btf.setRgb(t, v, l, rgb);
+        btf.missing[btf.entryIndex(t, v, l)] = (t + v + l) % 5 == 0;
+      }
+  return btf;
+}
+
+void flipBit(const fs::path& file, uint64_t offsetFromEnd) {
+  std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekg(0, std::ios::end);
+  std::streamoff pos = std::streamoff(uint64_t(f.tellg()) - offsetFromEnd);
+  f.seekg(pos);
+  char c;
+  f.get(c);
+  c ^= 0x10;
+  f.seekp(pos);
+  f.put(c);
+}
+
+std::string errorOf(const fs::path& path) {
+  try {
+    readBtf(path);
+  } catch (const dome::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(BtfFile, RoundTripIsExact) {
+  dome::test::TempDir dir;
+  Btf btf = patternBtf(5, 3, 3);
+  writeBtf(dir / "a.btf", btf);
+  Btf back = readBtf(dir / "a.btf");
+  EXPECT_EQ(back.width, 5);
+  EXPECT_EQ(back.height, 3);
+  EXPECT_EQ(back.values, btf.values);
+  EXPECT_EQ(back.missing, btf.missing);
+  ASSERT_EQ(back.lights.size(), btf.lights.size());
+  for (size_t i = 0; i < btf.lights.size(); ++i) EXPECT_EQ(back.lights.directions[i], btf.lights.directions[i]);
+  EXPECT_EQ(back.lights.name, "bonn-rings3");
+  // Writing over an existing file replaces it.
+  btf.values[7] = floatToHalf(0.25f);
+  writeBtf(dir / "a.btf", btf);
+  EXPECT_EQ(readBtf(dir / "a.btf").values, btf.values);
+}
+
+TEST(BtfFile, TexelRangesStream) {
+  dome::test::TempDir dir;
+  Btf btf = patternBtf(4, 4, 2);
+  {
+    BtfStreamWriter writer(dir / "s.btf", 4, 4, btf.lights, btf.views);
+    size_t d = btf.dimension(), e = btf.entriesPerTexel();
+    for (size_t first = 0; first < 16; first += 5) {
+      size_t n = std::min<size_t>(5, 16 - first);
+      writer.write(n, &btf.values[first * d], &btf.missing[first * e]);
+    }
+    writer.commit();
+  }
+  BtfReader reader(dir / "s.btf");
+  reader.verify();
+  Btf part = reader.readTexels(6, 3);
+  for (size_t t = 0; t < 3; ++t)
+    for (size_t i = 0; i < btf.dimension(); ++i) ASSERT_EQ(part.values[t * btf.dimension() + i], btf.values[(6 + t) * btf.dimension() + i]);
+  EXPECT_TRUE(part.isMissing(0, 0, 0) == btf.isMissing(6, 0, 0));
+}
+
+TEST(BtfFile, CompressedRoundTripIsExact) {
+  dome::test::TempDir dir;
+  CompressedBtf c;
+  c.codec = "pca";
+  c.params = {{"components", 2}};
+  c.width = 2;
+  c.height = 1;
+  c.lights = c.views = bonnLayout(2);
+  std::vector<float> f = {1.5f, -2.0f, 3.25f, 0.125f};
+  std::vector<int32_t> ids = {3, 1};
+  c.arrays["a"] = NpyArray::fromFloats({2, 2}, f.data());
+  c.arrays["b"] = NpyArray::fromInts({2}, ids.data());
+  writeCompressedBtf(dir / "c.btf", c);
+  EXPECT_EQ(btfFileKind(dir / "c.btf"), "compressed");
+  CompressedBtf back = readCompressedBtf(dir / "c.btf");
+  EXPECT_EQ(back.codec, "pca");
+  EXPECT_EQ(back.params["components"], 2);
+  EXPECT_EQ(back.arrays["a"].toFloats(), f);
+  EXPECT_EQ(back.arrays["b"].toInts(), ids);
+  EXPECT_EQ(back.sizeBytes(), c.sizeBytes());
+  EXPECT_THROW(readBtf(dir / "c.btf"), dome::InputError);  // not raw
+}
+
+TEST(BtfFile, TruncatedFileIsRefused) {
+  dome::test::TempDir dir;
+  writeBtf(dir / "t.btf", patternBtf(3, 3, 2));
+  fs::resize_file(dir / "t.btf" / "values.npy", fs::file_size(dir / "t.btf" / "values.npy") - 10);
+  std::string error = errorOf(dir / "t.btf");
+  EXPECT_NE(error.find("values.npy"), std::string::npos) << error;
+  EXPECT_NE(error.find("truncated"), std::string::npos) << error;
+}
+
+TEST(BtfFile, BitFlipIsRefused) {
+  dome::test::TempDir dir;
+  writeBtf(dir / "f.btf", patternBtf(3, 3, 2));
+  flipBit(dir / "f.btf" / "values.npy", 7);
+  std::string error = errorOf(dir / "f.btf");
+  EXPECT_NE(error.find("checksum mismatch"), std::string::npos) << error;
+  // The mask too.
+  writeBtf(dir / "g.btf", patternBtf(3, 3, 2));
+  flipBit(dir / "g.btf" / "missing.npy", 1);
+  EXPECT_NE(errorOf(dir / "g.btf").find("missing.npy: checksum mismatch"), std::string::npos);
+}
+
+TEST(BtfFile, WrongVersionIsRefused) {
+  dome::test::TempDir dir;
+  writeBtf(dir / "v.btf", patternBtf(2, 2, 2));
+  auto header = nlohmann::json::parse(std::ifstream(dir / "v.btf" / "header.json"));
+  header["format_version"] = 2;
+  std::ofstream(dir / "v.btf" / "header.json") << header.dump();
+  std::string error = errorOf(dir / "v.btf");
+  EXPECT_NE(error.find("format_version 2 is not supported"), std::string::npos) << error;
+  EXPECT_NE(errorOf(dir / "nothing.btf").find("not a dome BTF"), std::string::npos);
+}
+
+TEST(BtfFile, InfoReportsContents) {
+  dome::test::TempDir dir;
+  writeBtf(dir / "i.btf", patternBtf(3, 2, 2));
+  nlohmann::json info = btfFileInfo(dir / "i.btf", true);
+  EXPECT_EQ(info["kind"], "raw");
+  EXPECT_EQ(info["width"], 3);
+  EXPECT_EQ(info["light_count"], 7);
+  EXPECT_EQ(info["quantity"], "abrdf_cos");
+  size_t expected = 0;
+  for (size_t t = 0; t < 6; ++t)
+    for (size_t v = 0; v < 7; ++v)
+      for (size_t l = 0; l < 7; ++l) expected += (t + v + l) % 5 == 0;
+  EXPECT_EQ(info["missing_entries"], expected);
+}
+
+TEST(BtfFile, PythonWithNumpyReadsIt) {
+  dome::test::TempDir dir;
+  writeBtf(dir / "p.btf", patternBtf(4, 3, 3));
+  std::string command = std::string(DOME_BTF_PYTHON) + " " + DOME_BTF_READ_SCRIPT + " " + (dir / "p.btf").string();
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+}

@@ -1,0 +1,147 @@
+#include "dome/btf/completion.h"
+#include "dome/btf/synthetic.h"
+#include "dome/datasets/random.h"
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+using namespace dome::btf;
+
+namespace {
+
+// A BTF whose texels lie exactly in K affine subspaces of dimension C
+// (values rounded to half, so they lie in them up to half precision).
+Btf subspaceBtf(int k, int c, int width, int height, uint64_t seed, LpcaModel* truth) {
+  DirectionLayout layout = bonnLayout(3);
+  Btf btf = makeBtf(width, height, layout, layout);
+  Eigen::Index d = Eigen::Index(btf.dimension());
+  dome::Rng rng(seed);
+  LpcaModel model;
+  model.means.resize(k, d);
+  for (int i = 0; i < k; ++i) {
+    Eigen::MatrixXf b(d, c);
+    for (Eigen::Index j = 0; j < d; ++j) {
+      model.means(i, j) = 0.5f + 0.4f * rng.uniformFloat();
+      for (int q = 0; q < c; ++q) b(j, q) = rng.uniformFloat() - 0.5f;
+    }
+    Eigen::HouseholderQR<Eigen::MatrixXf> qr(b);
+    model.bases.push_back(qr.householderQ() * Eigen::MatrixXf::Identity(d, c));
+  }
+  RowMatrixXf x(Eigen::Index(btf.texelCount()), d);
+  for (Eigen::Index t = 0; t < x.rows(); ++t) {
+    int cluster = int(t % k);
+    Eigen::VectorXf coeff(c);
+    for (int q = 0; q < c; ++q) coeff[q] = 2 * rng.uniformFloat() - 1;
+    x.row(t) = model.means.row(cluster) + (model.bases[size_t(cluster)] * coeff).transpose();
+  }
+  setTexels(btf, x);
+  if (truth) *truth = model;
+  return btf;
+}
+
+double hiddenRmse(const Btf& truth, const Btf& completed, const std::vector<uint8_t>& hidden) {
+  double sum = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < hidden.size(); ++i)
+    if (hidden[i])
+      for (int c = 0; c < 3; ++c) {
+        double d = halfToFloat(truth.values[3 * i + size_t(c)]) - halfToFloat(completed.values[3 * i + size_t(c)]);
+        sum += d * d;
+        ++n;
+      }
+  return std::sqrt(sum / double(std::max<size_t>(1, n)));
+}
+
+}  // namespace
+
+TEST(Completion, VectorInSubspaceIsCompletedExactly) {
+  LpcaModel model;
+  Btf btf = subspaceBtf(3, 4, 1, 3, 17, &model);
+  size_t e = btf.entriesPerTexel();
+  dome::Rng rng(2);
+  for (size_t t = 0; t < 3; ++t) {
+    RowMatrixXf row = texelMatrix(btf, t, 1);
+    std::vector<uint8_t> present(e);
+    for (size_t i = 0; i < e; ++i) present[i] = rng.uniformFloat() > 0.6f;  // 60% hidden
+    RowMatrixXf damaged = row;
+    for (size_t i = 0; i < e; ++i)
+      if (!present[i]) damaged.row(0).segment<3>(Eigen::Index(3 * i)).setConstant(-7);
+    int cluster = completeVector(model, present, 1e-8, damaged.data());
+    EXPECT_EQ(cluster, int(t % 3));
+    // Exact up to the half rounding of the stored values and the ridge.
+    EXPECT_LT((damaged - row).cwiseAbs().maxCoeff(), 2e-3f);
+  }
+}
+
+TEST(Completion, LpcaCompletesHiddenEntriesOfSubspaceTexels) {
+  Btf truth = subspaceBtf(3, 3, 12, 12, 5, nullptr);
+  Btf btf = truth;
+  hideEntries(btf, HidePattern::Cones, 0.4, 0.5, 9);
+  std::vector<uint8_t> hidden = btf.missing;
+  ASSERT_GT(btf.missingCount(), 0u);
+  CompletionOptions options;
+  options.lpca.clusters = 3;
+  options.lpca.components = 3;
+  options.ridge = 1e-7;
+  CompletionReport report = completeBtf(btf, options);
+  EXPECT_GT(report.incompleteTexels, 0u);
+  EXPECT_TRUE(report.tooFewTexels.empty());
+  EXPECT_LT(hiddenRmse(truth, btf, hidden), 2e-3);
+  // Present entries untouched, mask kept.
+  for (size_t i = 0; i < hidden.size(); ++i)
+    if (!hidden[i]) {
+      ASSERT_EQ(btf.values[3 * i], truth.values[3 * i]);
+    }
+  EXPECT_EQ(btf.missing, hidden);
+  // The baselines are far worse on the same entries.
+  for (const char* method : {"zero", "mean", "nearest"}) {
+    Btf other = truth;
+    other.missing = hidden;
+    CompletionOptions o;
+    o.method = completionMethodFromName(method);
+    completeBtf(other, o);
+    EXPECT_GT(hiddenRmse(truth, other, hidden), 10 * hiddenRmse(truth, btf, hidden)) << method;
+  }
+}
+
+TEST(Completion, BaselinesFillAsDefined) {
+  DirectionLayout layout = bonnLayout(2);
+  Btf btf = makeBtf(1, 1, layout, layout);
+  size_t e = btf.entriesPerTexel();
+  btf.missing.assign(e, 0);
+  for (size_t v = 0; v < btf.viewCount(); ++v)
+    for (size_t l = 0; l < btf.lightCount(); ++l) btf.setRgb(0, v, l, Eigen::Vector3f(float(v), float(l), 1.0f));
+  btf.missing[btf.entryIndex(0, 2, 3)] = 1;  // view 2, light 3
+  Btf zero = btf, mean = btf, nearest = btf;
+  CompletionOptions o;
+  o.method = CompletionMethod::Zero;
+  completeBtf(zero, o);
+  EXPECT_EQ(zero.rgb(0, 2, 3), Eigen::Vector3f::Zero());
+  o.method = CompletionMethod::Mean;
+  completeBtf(mean, o);
+  double sv = 0, sl = 0;
+  for (size_t v = 0; v < 7; ++v)
+    for (size_t l = 0; l < 7; ++l)
+      if (!(v == 2 && l == 3)) sv += double(v), sl += double(l);
+  EXPECT_NEAR(mean.rgb(0, 2, 3).x(), sv / 48, 1e-2);
+  EXPECT_NEAR(mean.rgb(0, 2, 3).y(), sl / 48, 1e-2);
+  o.method = CompletionMethod::Nearest;
+  completeBtf(nearest, o);
+  // The nearest present pair keeps the view or the light and moves the other one ring step.
+  Eigen::Vector3f got = nearest.rgb(0, 2, 3);
+  EXPECT_TRUE((got.x() == 2.0f) != (got.y() == 3.0f)) << got.transpose();
+}
+
+TEST(Completion, ReportsTexelsWithTooFewEntries) {
+  Btf truth = subspaceBtf(2, 2, 6, 6, 3, nullptr);
+  Btf btf = truth;
+  btf.missing.assign(btf.texelCount() * btf.entriesPerTexel(), 0);
+  size_t e = btf.entriesPerTexel();
+  for (size_t i = 0; i < e; ++i) btf.missing[5 * e + i] = i >= 2;  // texel 5 keeps 2 entries
+  CompletionOptions options;
+  options.lpca.clusters = 2;
+  options.lpca.components = 2;
+  CompletionReport r = completeBtf(btf, options);
+  ASSERT_EQ(r.tooFewTexels.size(), 1u);
+  EXPECT_EQ(r.tooFewTexels[0], 5u);
+}

@@ -1,0 +1,148 @@
+#include "dome/btf/analytic_brdf.h"
+#include "dome/btf/btf_eval.h"
+#include "dome/btf/hemisphere.h"
+#include "dome/btf/synthetic.h"
+#include "dome/datasets/random.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace dome::btf;
+
+namespace {
+
+float smooth(const Eigen::Vector3f& w) { return 0.3f + w.x() * 0.5f + w.y() * w.z() + 0.2f * w.z() * w.z(); }
+
+float interpolate(const HemisphereTriangulation& tri, const DirectionLayout& layout, const Eigen::Vector3f& w) {
+  DirectionWeights dw = tri.weights(w);
+  float sum = 0;
+  for (int k = 0; k < 3; ++k) sum += dw.weight[size_t(k)] * smooth(layout.directions[size_t(dw.index[size_t(k)])]);
+  return sum;
+}
+
+Eigen::Vector3f randomDirection(dome::Rng& rng, float maxTheta) {
+  float cosMax = std::cos(maxTheta);
+  float z = cosMax + (1 - cosMax) * rng.uniformFloat(), phi = 6.2831853f * rng.uniformFloat();
+  float r = std::sqrt(std::max(0.0f, 1 - z * z));
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+}  // namespace
+
+TEST(Hemisphere, ParabolicCoordinatesInvert) {
+  Eigen::Vector3f w = Eigen::Vector3f(0.3f, -0.4f, 0.8f).normalized();
+  EXPECT_LT((directionFromParabolic(parabolicFromDirection(w)) - w).norm(), 1e-6f);
+  EXPECT_NEAR(parabolicFromDirection(Eigen::Vector3f(1, 0, 0)).norm(), 1.0f, 1e-6f);  // horizon -> unit circle
+}
+
+TEST(Hemisphere, ExactAtSampleDirections) {
+  for (int rings : {3, 7, 10}) {
+    DirectionLayout layout = bonnLayout(rings);
+    HemisphereTriangulation tri(layout.directions);
+    EXPECT_EQ(tri.directionCount(), layout.size());
+    for (size_t i = 0; i < layout.size(); ++i) {
+      DirectionWeights w = tri.weights(layout.directions[i]);
+      float best = 0;
+      int index = -1;
+      for (int k = 0; k < 3; ++k)
+        if (w.weight[size_t(k)] > best) best = w.weight[size_t(k)], index = w.index[size_t(k)];
+      EXPECT_EQ(index, int(i));
+      EXPECT_NEAR(best, 1.0f, 1e-6f);
+      EXPECT_NEAR(interpolate(tri, layout, layout.directions[i]), smooth(layout.directions[i]), 1e-6f);
+    }
+  }
+}
+
+TEST(Hemisphere, WeightsArePartitionOfUnity) {
+  DirectionLayout layout = bonnLayout(10);
+  HemisphereTriangulation tri(layout.directions);
+  dome::Rng rng(3);
+  for (int i = 0; i < 2000; ++i) {
+    DirectionWeights w = tri.weights(randomDirection(rng, 1.5707f));
+    float sum = 0;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(w.weight[size_t(k)], 0.0f);
+      sum += w.weight[size_t(k)];
+      EXPECT_LT(w.index[size_t(k)], int(layout.size()));
+    }
+    EXPECT_NEAR(sum, 1.0f, 1e-5f);
+  }
+}
+
+TEST(Hemisphere, InterpolationIsContinuous) {
+  // Nearby directions (1e-4 rad) give nearby values everywhere, including
+  // across triangle edges and in the closure band down to the horizon.
+  for (int rings : {7, 10}) {
+    DirectionLayout layout = bonnLayout(rings);
+    HemisphereTriangulation tri(layout.directions);
+    dome::Rng rng(5);
+    float worst = 0;
+    for (int i = 0; i < 20000; ++i) {
+      Eigen::Vector3f a = randomDirection(rng, 1.5707f);
+      Eigen::Vector3f b = (a + 1e-4f * randomDirection(rng, 3.14159f)).normalized();
+      worst = std::max(worst, std::abs(interpolate(tri, layout, a) - interpolate(tri, layout, b)));
+    }
+    EXPECT_LT(worst, 5e-3f) << rings;  // a jump would show as O(0.1)
+  }
+}
+
+TEST(Hemisphere, BelowHorizonClampsOntoIt) {
+  DirectionLayout layout = bonnLayout(10);
+  HemisphereTriangulation tri(layout.directions);
+  Eigen::Vector3f below = Eigen::Vector3f(0.6f, 0.7f, -0.2f).normalized();
+  Eigen::Vector3f horizon = Eigen::Vector3f(0.6f, 0.7f, 0).normalized();
+  EXPECT_NEAR(interpolate(tri, layout, below), interpolate(tri, layout, horizon), 1e-6f);
+}
+
+TEST(Hemisphere, RejectsBadLayouts) {
+  std::vector<Eigen::Vector3f> cap = {Eigen::Vector3f(0, 0, 1), Eigen::Vector3f(0.1f, 0, 1).normalized(),
+                                      Eigen::Vector3f(0, 0.1f, 1).normalized()};
+  EXPECT_THROW(HemisphereTriangulation{cap}, std::invalid_argument);  // does not surround the normal
+  auto twice = bonnLayout(3).directions;
+  twice.push_back(twice[4]);
+  EXPECT_THROW(HemisphereTriangulation{twice}, std::invalid_argument);
+}
+
+// Stated error: an isotropic GGX lobe (alpha 0.5) plus Lambert, sampled at the
+// 151 Bonn directions and interpolated (3 x 3 samples) at random unsampled
+// directions with theta < 65 degrees: relative RMSE under 3% (measured 1.2%).
+TEST(BtfEvaluator, ReproducesSmoothGgxAtUnsampledDirections) {
+  AnalyticMaterial m;
+  m.kd = Eigen::Vector3f(0.5f, 0.4f, 0.3f);
+  m.ks = Eigen::Vector3f(0.3f, 0.3f, 0.3f);
+  m.alphaX = m.alphaY = 0.5f;
+  Btf btf = analyticBtf(1, 1, bonnLayout(), bonnLayout(), [&](size_t) { return m; });
+  BtfEvaluator eval(btf);
+  dome::Rng rng(11);
+  double err = 0, ref = 0;
+  for (int i = 0; i < 4000; ++i) {
+    Eigen::Vector3f l = randomDirection(rng, 65 * float(M_PI) / 180), v = randomDirection(rng, 65 * float(M_PI) / 180);
+    Eigen::Vector3f truth = evaluateAnalytic(m, l, v), got = eval.evaluate({0.5f, 0.5f}, l, v);
+    err += (got - truth).squaredNorm();
+    ref += truth.squaredNorm();
+  }
+  double relative = std::sqrt(err / ref);
+  EXPECT_LT(relative, 0.03) << relative;
+  std::printf("GGX alpha 0.5 interpolation: relative RMSE %.4f\n", relative);
+}
+
+TEST(BtfEvaluator, BilinearOverTexelsAndMipLevels) {
+  DirectionLayout layout = bonnLayout(2);
+  Btf btf = analyticBtf(4, 4, layout, layout, [](size_t t) {
+    AnalyticMaterial m;
+    m.kd = Eigen::Vector3f::Constant(0.1f * float(t % 4) + 0.4f * float(t / 4));  // linear in x and y
+    m.ks.setZero();
+    return m;
+  });
+  BtfEvaluator eval(btf);
+  EXPECT_EQ(eval.levelCount(), 3);
+  const Eigen::Vector3f l = layout.directions[0], v = layout.directions[3];
+  auto texel = [&](float x, float y) { return (0.1f * x + 0.4f * y) * float(M_1_PI) * l.z(); };
+  // Texel centres are exact; between them the value is linear (the field is linear).
+  EXPECT_NEAR(eval.evaluate({0.125f, 0.125f}, l, v).x(), texel(0, 0), 1e-3f);
+  EXPECT_NEAR(eval.evaluate({0.5f, 0.375f}, l, v).x(), texel(1.5f, 1), 1e-3f);
+  EXPECT_NEAR(eval.evaluateTexel(6, l, v).x(), texel(2, 1), 1e-3f);
+  // A footprint covering the atlas reads the coarsest level: the mean.
+  EXPECT_NEAR(eval.evaluate({0.3f, 0.8f}, l, v, 1.0f).x(), texel(1.5f, 1.5f), 2e-3f);
+}
