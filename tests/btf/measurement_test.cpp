@@ -1,0 +1,135 @@
+#include "dome/btf/measurement.h"
+
+#include <gtest/gtest.h>
+#include <cmath>
+
+#include "dome/datasets/dome_layout.h"
+#include "dome/datasets/ground_truth_objects.h"
+#include "dome/datasets/shapes.h"
+#include "dome/eval/synthetic_capture.h"
+#include "support/temp_dir.h"
+
+using namespace dome;
+using namespace dome::btf;
+
+namespace {
+
+// Texels on the top face z = top of a planar sample: a w x h grid of spacing `step` around the origin.
+TexelSurface planarTexels(int w, int h, float step, float top) {
+  TexelSurface s;
+  s.width = w, s.height = h;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      s.position.emplace_back((x - (w - 1) / 2.f) * step, (y - (h - 1) / 2.f) * step, top);
+      s.normal.emplace_back(Eigen::Vector3f::UnitZ());
+      s.tangent.emplace_back(Eigen::Vector3f::UnitX());
+      s.covered.push_back(1);
+    }
+  return s;
+}
+
+}  // namespace
+
+TEST(BtfMeasurement, LambertSampleMeasuresItsAlbedoTimesCosine) {
+  const int rings = 4;
+  eval::SynthSpec spec;
+  spec.object.shape = "sample";
+  spec.object.size = 0.08;
+  spec.material = makeMesoMaterial("plain");
+  spec.material.plainAlbedo = Eigen::Vector3d(0.6, 0.4, 0.2);
+  spec.material.plainSpecular = 0;
+  spec.rings = rings;
+  spec.width = 64;
+  spec.height = 48;
+  spec.target = Eigen::Vector3d(0, 0, 0.004);
+  test::TempDir dir;
+  eval::writeSyntheticCapture(spec, dir.path());
+  Capture capture = readCapture(dir.path());
+  eval::GroundTruth truth = eval::readGroundTruth(dir.path());
+
+  MeasurementOptions options;
+  options.lights = options.views = bonnLayout(rings);
+  TexelSurface texels = planarTexels(6, 5, 0.004f, 0.004f);
+  MeasurementReport report;
+  Btf btf = measureBtf(capture, truth.surface, texels, options, &report);
+  EXPECT_EQ(report.coveredTexels, 30u);
+  // Flat and unoccluded: nothing is missing (every common direction is above the horizon).
+  EXPECT_EQ(report.missingEntries, 0u);
+  EXPECT_EQ(report.completeTexels, 30u);
+  double worst = 0;
+  for (size_t t = 0; t < btf.texelCount(); ++t)
+    for (size_t v = 0; v < btf.viewCount(); ++v)
+      for (size_t l = 0; l < btf.lightCount(); ++l) {
+        ASSERT_FALSE(btf.isMissing(t, v, l));
+        float cosL = btf.lights.directions[l].z();
+        Eigen::Vector3f rgb = btf.rgb(t, v, l);
+        for (int c = 0; c < 3; ++c) {
+          double expected = spec.material.plainAlbedo[c] / M_PI * cosL;
+          double e = std::abs(rgb[c] - expected) / expected;
+          worst = std::max(worst, e);
+        }
+      }
+  EXPECT_LT(worst, 0.01);
+}
+
+TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
+  // A dome so far away that every texel sees the rig's directions (no
+  // parallax): each common direction then takes one camera and one light, and
+  // an entry must be missing exactly when the bump blocks its view or light ray.
+  const int rings = 5;
+  const double R = 0.01;
+  const Eigen::Vector3d bump(0, 0, 0.004);
+  TriangleMesh hull = mergeMeshes({makePlanarSample(0.08, 0.004, 16), makeIcosphere(R, 6, bump)});
+  DomeRigSpec rigSpec;
+  rigSpec.directions = bonnDomeDirections(rings);
+  rigSpec.radius = 2000;
+  rigSpec.width = 16;
+  rigSpec.height = 16;
+  rigSpec.focalPx = 16 * 2000 / 0.1;
+  rigSpec.target = Eigen::Vector3d(0, 0, 0.004);
+  test::TempDir dir;
+  Rig rig = buildDomeRig(rigSpec);
+  rig.images.pattern = "images/c{camera:03}/l{light:03}.exr";
+  Capture capture{dir.path(), rig};
+  for (const Camera& c : rig.cameras)
+    for (const Light& l : rig.lights) writeExr(capture.imagePath(c.id, l.id), Image(16, 16, 1.f));
+  writeRig(dir.path(), rig);
+  capture = readCapture(dir.path(), {false});
+
+  MeasurementOptions options;
+  options.lights = options.views = bonnLayout(rings);
+  TexelSurface texels = planarTexels(12, 12, 0.003f, 0.004f);
+  // Texels under the bump are not on the visible surface: leave them out.
+  for (size_t t = 0; t < texels.texelCount(); ++t)
+    texels.covered[t] = (texels.position[t].cast<double>() - bump).norm() > R + 1e-3;
+  Btf btf = measureBtf(capture, hull, texels, options);
+
+  auto blocked = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& d, double* margin) {
+    // Analytic ray-sphere test: the ray p + s d (s > 0) passes within R of the centre.
+    double s = (bump - p).dot(d);
+    double dist = (p + s * d - bump).norm();
+    *margin = std::abs(dist - R);
+    return s > 0 && dist < R;
+  };
+  size_t missing = 0, checked = 0;
+  for (size_t t = 0; t < btf.texelCount(); ++t) {
+    if (!texels.covered[t]) continue;
+    Eigen::Vector3d p = texels.position[t].cast<double>();
+    for (size_t v = 0; v < btf.viewCount(); ++v)
+      for (size_t l = 0; l < btf.lightCount(); ++l) {
+        double mv, ml;
+        bool hidden = blocked(p, btf.views.directions[v].cast<double>(), &mv) ||
+                      blocked(p, btf.lights.directions[l].cast<double>(), &ml);
+        blocked(p, btf.views.directions[v].cast<double>(), &mv);  // both margins, whatever || short-circuited
+        blocked(p, btf.lights.directions[l].cast<double>(), &ml);
+        // Skip rays that graze the sphere: visibility rays start rayOffset
+        // (0.1 mm) off the surface, which moves them sideways by up to that.
+        if (std::min(mv, ml) < 2 * options.rayOffset) continue;
+        EXPECT_EQ(btf.isMissing(t, v, l), hidden) << "texel " << t << " view " << v << " light " << l << " mv " << mv << " ml " << ml;
+        missing += hidden;
+        ++checked;
+      }
+  }
+  EXPECT_GT(missing, 1000u);
+  EXPECT_GT(checked, 100000u);
+}
