@@ -163,6 +163,14 @@ ImageError computeImageError(const Image& test, const Image& reference, const Im
 
   ImageError error;
   error.options = options;
+  // CIEDE2000 per pixel in parallel; the sums run in pixel order, so they do not depend on threads.
+  std::vector<double> pixelDeltaE(n, 0.0);
+#pragma omp parallel for schedule(static)
+  for (long long i = 0; i < (long long)n; ++i) {
+    if (!mask.empty() && !mask[size_t(i)]) continue;
+    pixelDeltaE[size_t(i)] = ciede2000(toneMappedLab(&test.pixels[3 * size_t(i)], options.exposureStops),
+                                       toneMappedLab(&reference.pixels[3 * size_t(i)], options.exposureStops));
+  }
   double squared = 0, relative = 0, squaredSrgb = 0;
   std::vector<double> deltaE;
   for (size_t i = 0; i < n; ++i) {
@@ -176,7 +184,7 @@ ImageError computeImageError(const Image& test, const Image& reference, const Im
       const double ds = double(toneMapSrgb(a[k], options.exposureStops)) - toneMapSrgb(b[k], options.exposureStops);
       squaredSrgb += ds * ds;
     }
-    deltaE.push_back(ciede2000(toneMappedLab(a, options.exposureStops), toneMappedLab(b, options.exposureStops)));
+    deltaE.push_back(pixelDeltaE[i]);
   }
   if (deltaE.empty()) throw InputError("the mask selects no pixel");
   error.pixels = deltaE.size();

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <omp.h>
 
 #include <cmath>
 #include <cstdio>
@@ -182,6 +183,14 @@ TEST(ImageError, DeltaE2000IsOfTheToneMappedColours) {
   // Exposure saturating both at white: no colour difference left.
   options.exposureStops = 4;
   EXPECT_EQ(computeImageError(a, b, {}, options).deltaE2000Max, 0.0);
+}
+
+TEST(ImageError, IsIdenticalForAnyThreadCount) {
+  Image a = pattern(64, 48, 8, 0.3f), b = pattern(64, 48, 9, 0.1f);
+  omp_set_num_threads(1);
+  const std::string one = jsonFromImageError(computeImageError(a, b)).dump();
+  omp_set_num_threads(2);
+  EXPECT_EQ(jsonFromImageError(computeImageError(a, b)).dump(), one);
 }
 
 TEST(ImageError, BadInput) {
