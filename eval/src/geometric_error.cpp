@@ -46,6 +46,7 @@ DirectedDistances directedDistances(const SurfaceSamples& samples, const PointMe
     out.normalDots[size_t(i)] = samples.normals[size_t(i)].dot(triangleNormal(target.mesh(), c.triangle));
     if ((i & 1023) == 1023) advance(progress, 1024);
   }
+  advance(progress, samples.size() % 1024);
   return out;
 }
 
