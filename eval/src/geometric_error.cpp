@@ -14,7 +14,8 @@ namespace dome::eval {
 
 double percentile(const std::vector<double>& sorted, double q) {
   if (sorted.empty()) return std::nan("");
-  size_t rank = size_t(std::ceil(std::clamp(q, 0.0, 1.0) * double(sorted.size())));
+  // The small offset keeps q n that is an integer up to rounding (0.07 * 100 = 7.000000000000001) at that integer.
+  size_t rank = size_t(std::ceil(std::clamp(q, 0.0, 1.0) * double(sorted.size()) - 1e-9));
   return sorted[std::clamp<size_t>(rank, 1, sorted.size()) - 1];
 }
 

@@ -28,6 +28,10 @@ TEST(Percentile, NearestRank) {
   EXPECT_EQ(percentile(v, 0.9), 9);
   EXPECT_EQ(percentile(v, 0.5), 5);
   EXPECT_EQ(percentile(v, 0.0), 1);
+  std::vector<double> hundred(100);
+  for (int i = 0; i < 100; ++i) hundred[size_t(i)] = i + 1;
+  EXPECT_EQ(percentile(hundred, 0.07), 7);  // 0.07 * 100 rounds to 7.000000000000001
+  EXPECT_EQ(percentile(hundred, 0.071), 8);
   DistanceStats s = distanceStats({3, 4});
   EXPECT_DOUBLE_EQ(s.mean, 3.5);
   EXPECT_DOUBLE_EQ(s.rms, std::sqrt(12.5));
