@@ -2,8 +2,13 @@
 
 #include "dome/datasets/error.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <new>
 
 namespace dome::recon {
 
@@ -118,8 +123,10 @@ bool ViewProjection::boxRect(const Eigen::AlignedBox3d& box, double marginPx, Pi
   return true;
 }
 
-SilhouetteViews::SilhouetteViews(const std::vector<Camera>& cameras, const std::vector<Mask>& masks)
-    : cameras_(cameras), masks_(masks) {
+SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask> masksIn)
+    : cameras_(std::move(camerasIn)), masks_(std::move(masksIn)) {
+  const std::vector<Camera>& cameras = cameras_;
+  const std::vector<Mask>& masks = masks_;
   if (cameras.size() != masks.size()) throw std::invalid_argument("SilhouetteViews: one mask per camera");
   for (size_t v = 0; v < cameras.size(); ++v) {
     projections_.emplace_back(cameras[v]);
@@ -127,34 +134,64 @@ SilhouetteViews::SilhouetteViews(const std::vector<Camera>& cameras, const std::
       throw InputError("camera " + std::to_string(cameras[v].id) + ": mask size differs from the camera's image size");
   }
   sats_.resize(cameras.size());
+  // Bounds of the inside pixels, row by row, 8 bytes at a time.
 #pragma omp parallel for schedule(dynamic, 1)
   for (int v = 0; v < int(cameras.size()); ++v) {
     const Mask& m = masks_[v];
-    // The table only spans the inside pixels' bounding rectangle: outside it
-    // the mask is 0, and most of a dome view is background.
     PixelRect b{m.width, m.height, -1, -1};
     for (int y = 0; y < m.height; ++y) {
       const uint8_t* row = &m.pixels[size_t(y) * m.width];
-      int first = -1, last = -1;
-      for (int x = 0; x < m.width; ++x)
+      int first = -1, last = -1, x = 0;
+      for (; x + 8 <= m.width; x += 8) {
+        uint64_t word;
+        std::memcpy(&word, row + x, 8);
+        if (word) break;
+      }
+      for (; x < m.width; ++x)
         if (row[x]) {
-          if (first < 0) first = x;
-          last = x;
+          first = x;
+          break;
         }
       if (first < 0) continue;
+      for (int xr = m.width - 1; xr >= first; --xr)
+        if (row[xr]) {
+          last = xr;
+          break;
+        }
       b.x0 = std::min(b.x0, first), b.x1 = std::max(b.x1, last);
       b.y0 = std::min(b.y0, y), b.y1 = std::max(b.y1, y);
     }
-    Sat& sat = sats_[v];
-    sat.bounds = b;
+    sats_[v].bounds = b;
+  }
+  size_t total = 0;
+  for (Sat& sat : sats_) {
+    sat.offset = total;
+    if (!sat.bounds.empty())
+      total += size_t(sat.bounds.x1 - sat.bounds.x0 + 2) * (sat.bounds.y1 - sat.bounds.y0 + 2);
+  }
+  const size_t hugePage = size_t(2) << 20;
+  size_t bytes = std::max<size_t>((total * sizeof(uint32_t) + hugePage - 1) / hugePage * hugePage, hugePage);
+  void* block = std::aligned_alloc(hugePage, bytes);
+  if (!block) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  madvise(block, bytes, MADV_HUGEPAGE);
+#endif
+  satStorage_.reset(static_cast<uint32_t*>(block));
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int v = 0; v < int(cameras.size()); ++v) {
+    const Mask& m = masks_[v];
+    const Sat& sat = sats_[v];
+    const PixelRect& b = sat.bounds;
     if (b.empty()) continue;
     int w = b.x1 - b.x0 + 1, h = b.y1 - b.y0 + 1;
-    sat.table.assign(size_t(w + 1) * (h + 1), 0);
+    uint32_t* table = satStorage_.get() + sat.offset;
+    std::fill(table, table + (w + 1), 0u);
     for (int y = 0; y < h; ++y) {
       const uint8_t* row = &m.pixels[size_t(y + b.y0) * m.width + b.x0];
-      const uint32_t* above = &sat.table[size_t(y) * (w + 1)];
-      uint32_t* out = &sat.table[size_t(y + 1) * (w + 1)];
+      const uint32_t* above = table + size_t(y) * (w + 1);
+      uint32_t* out = table + size_t(y + 1) * (w + 1);
       uint32_t run = 0;
+      out[0] = 0;
       for (int x = 0; x < w; ++x) {
         run += row[x] != 0;
         out[x + 1] = above[x + 1] + run;
@@ -162,6 +199,8 @@ SilhouetteViews::SilhouetteViews(const std::vector<Camera>& cameras, const std::
     }
   }
 }
+
+void SilhouetteViews::FreeDeleter::operator()(uint32_t* p) const { std::free(p); }
 
 size_t SilhouetteViews::insideInRect(size_t v, PixelRect r, size_t* clippedArea) const {
   const ViewProjection& p = projections_[v];
@@ -175,7 +214,7 @@ size_t SilhouetteViews::insideInRect(size_t v, PixelRect r, size_t* clippedArea)
   const size_t stride = size_t(sat.bounds.x1 - sat.bounds.x0 + 2);
   size_t x0 = r.x0 - sat.bounds.x0, x1 = r.x1 - sat.bounds.x0 + 1;
   size_t y0 = r.y0 - sat.bounds.y0, y1 = r.y1 - sat.bounds.y0 + 1;
-  const uint32_t* t = sat.table.data();
+  const uint32_t* t = satStorage_.get() + sat.offset;
   return size_t(t[y1 * stride + x1]) - t[y0 * stride + x1] - t[y1 * stride + x0] + t[y0 * stride + x0];
 }
 

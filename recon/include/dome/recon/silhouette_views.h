@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace dome::recon {
@@ -47,7 +48,9 @@ struct ViewProjection {
 class SilhouetteViews {
  public:
   SilhouetteViews() = default;
-  SilhouetteViews(const std::vector<Camera>& cameras, const std::vector<Mask>& masks);
+  // Builds the summed-area tables (OpenMP over views); pass the masks by
+  // rvalue to avoid a copy.
+  SilhouetteViews(std::vector<Camera> cameras, std::vector<Mask> masks);
 
   size_t size() const { return projections_.size(); }
   const ViewProjection& projection(size_t v) const { return projections_[v]; }
@@ -79,13 +82,19 @@ class SilhouetteViews {
 
  private:
   struct Sat {
-    PixelRect bounds;             // bounding rectangle of the inside pixels (empty: none)
-    std::vector<uint32_t> table;  // (w+1) x (h+1) over bounds
+    PixelRect bounds;  // bounding rectangle of the inside pixels (empty: none)
+    size_t offset = 0; // of its (w+1) x (h+1) table over bounds in satStorage_
+  };
+  struct FreeDeleter {
+    void operator()(uint32_t* p) const;
   };
   std::vector<Camera> cameras_;
   std::vector<ViewProjection> projections_;
   std::vector<Mask> masks_;
   std::vector<Sat> sats_;
+  // All tables in one block on huge pages where the kernel allows: lookups
+  // are scattered, and 4 KiB pages made TLB misses the carver's main cost.
+  std::unique_ptr<uint32_t[], FreeDeleter> satStorage_;
 };
 
 // Margins (pixels) added around projected rectangles so that rounding in the
