@@ -110,10 +110,10 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
                          ProgressBar* progress) {
   auto start = std::chrono::steady_clock::now();
   const Rig& rig = capture.rig;
-  const size_t nTexels = surface.texelCount(), nCameras = rig.cameras.size(), nLights = rig.lights.size();
+  const size_t nTexels = surface.size(), nCameras = rig.cameras.size(), nLights = rig.lights.size();
   const size_t nTargetLights = options.lights.size(), nTargetViews = options.views.size();
-  if (surface.position.size() != nTexels || surface.normal.size() != nTexels || surface.tangent.size() != nTexels ||
-      surface.covered.size() != nTexels)
+  if (surface.px.size() != nTexels || surface.nx.size() != nTexels || surface.tx.size() != nTexels ||
+      surface.kind.size() != nTexels)
     throw std::invalid_argument("measureBtf: texel surface arrays do not match the atlas size");
   if (nCameras == 0 || nLights == 0) throw InputError(capture.folder.string() + ": the rig has no cameras or no lights");
   if (nCameras > 65535 || nLights > 65535) throw InputError("measureBtf: at most 65535 cameras and lights");
@@ -133,7 +133,7 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
 
   std::vector<uint32_t> texels;  // covered texels, in atlas order
   for (size_t t = 0; t < nTexels; ++t)
-    if (surface.covered[t]) texels.push_back(uint32_t(t));
+    if (surface.kindOf(t) != TexelKind::Empty) texels.push_back(uint32_t(t));
   const size_t n = texels.size();
 
   // Per covered texel: which lights reach it, and the light blend of each common light direction.
@@ -142,8 +142,8 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
   #pragma omp parallel for schedule(dynamic, 64)
   for (long i = 0; i < long(n); ++i) {
     size_t t = texels[size_t(i)];
-    const Eigen::Vector3f p = surface.position[t];
-    TexelFrame f = frameOf(surface.normal[t], surface.tangent[t]);
+    const Eigen::Vector3f p = surface.position(t);
+    TexelFrame f = frameOf(surface.normal(t), surface.tangent(t));
     Eigen::Vector3f origin = p + options.rayOffset * f.z;
     std::vector<Eigen::Vector3f> fromTexel(nLights);
     for (size_t l = 0; l < nLights; ++l) {
@@ -189,8 +189,8 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
     #pragma omp parallel for schedule(dynamic, 64)
     for (long i = 0; i < long(n); ++i) {
       size_t t = texels[size_t(i)];
-      const Eigen::Vector3f p = surface.position[t];
-      Eigen::Vector3f nrm = surface.normal[t].normalized();
+      const Eigen::Vector3f p = surface.position(t);
+      Eigen::Vector3f nrm = surface.normal(t).normalized();
       Eigen::Vector3f toEye = eye - p;
       float dist = toEye.norm();
       if (toEye.dot(nrm) <= 0) continue;
@@ -255,8 +255,8 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
     for (long local = 0; local < long(count); ++local) {
       size_t t = first + size_t(local), i = coveredIndex[t];
       if (i == size_t(-1)) continue;
-      const Eigen::Vector3f p = surface.position[t];
-      TexelFrame f = frameOf(surface.normal[t], surface.tangent[t]);
+      const Eigen::Vector3f p = surface.position(t);
+      TexelFrame f = frameOf(surface.normal(t), surface.tangent(t));
       std::vector<Eigen::Vector3f> fromTexel(nCameras);
       for (size_t c = 0; c < nCameras; ++c) fromTexel[c] = (rig.cameras[c].center().cast<float>() - p).normalized();
       size_t missingHere = 0;
@@ -302,6 +302,7 @@ Btf measureBtf(const Capture& capture, const TriangleMesh& hull, const TexelSurf
                const MeasurementOptions& options, MeasurementReport* report, ProgressBar* progress) {
   Btf btf = makeBtf(surface.width, surface.height, options.lights, options.views);
   btf.missing.assign(btf.texelCount() * btf.entriesPerTexel(), 1);
+  if (btf.texelCount() == 0) return btf;
   const size_t dimension = btf.dimension(), entries = btf.entriesPerTexel();
   measureBtfStreaming(capture, hull, surface, options,
                       [&](size_t first, const Btf& part) {

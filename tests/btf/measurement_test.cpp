@@ -20,10 +20,12 @@ TexelSurface planarTexels(int w, int h, float step, float top) {
   s.width = w, s.height = h;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      s.position.emplace_back((x - (w - 1) / 2.f) * step, (y - (h - 1) / 2.f) * step, top);
-      s.normal.emplace_back(Eigen::Vector3f::UnitZ());
-      s.tangent.emplace_back(Eigen::Vector3f::UnitX());
-      s.covered.push_back(1);
+      s.px.push_back((x - (w - 1) / 2.f) * step), s.py.push_back((y - (h - 1) / 2.f) * step), s.pz.push_back(top);
+      s.nx.push_back(0), s.ny.push_back(0), s.nz.push_back(1);
+      s.tx.push_back(1), s.ty.push_back(0), s.tz.push_back(0);
+      s.bx.push_back(0), s.by.push_back(1), s.bz.push_back(0);
+      s.chart.push_back(0), s.triangle.push_back(0);
+      s.kind.push_back(uint8_t(TexelKind::Interior));
     }
   return s;
 }
@@ -100,8 +102,8 @@ TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
   options.lights = options.views = bonnLayout(rings);
   TexelSurface texels = planarTexels(12, 12, 0.003f, 0.004f);
   // Texels under the bump are not on the visible surface: leave them out.
-  for (size_t t = 0; t < texels.texelCount(); ++t)
-    texels.covered[t] = (texels.position[t].cast<double>() - bump).norm() > R + 1e-3;
+  for (size_t t = 0; t < texels.size(); ++t)
+    if ((texels.position(t).cast<double>() - bump).norm() < R + 1e-3) texels.kind[t] = uint8_t(TexelKind::Empty);
   Btf btf = measureBtf(capture, hull, texels, options);
 
   auto blocked = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& d, double* margin) {
@@ -113,8 +115,8 @@ TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
   };
   size_t missing = 0, checked = 0;
   for (size_t t = 0; t < btf.texelCount(); ++t) {
-    if (!texels.covered[t]) continue;
-    Eigen::Vector3d p = texels.position[t].cast<double>();
+    if (texels.kindOf(t) == TexelKind::Empty) continue;
+    Eigen::Vector3d p = texels.position(t).cast<double>();
     for (size_t v = 0; v < btf.viewCount(); ++v)
       for (size_t l = 0; l < btf.lightCount(); ++l) {
         double mv, ml;

@@ -20,6 +20,7 @@
 // measurement, or when no measured direction lies within maxGapDeg of it.
 #pragma once
 #include "dome/btf/btf.h"
+#include "dome/btf/texel_surface.h"
 #include "dome/datasets/capture.h"
 #include "dome/datasets/mesh.h"
 #include "dome/datasets/progress.h"
@@ -30,14 +31,6 @@
 #include <vector>
 
 namespace dome::btf {
-
-// The surface behind each atlas texel (world coordinates; tangent along +u).
-struct TexelSurface {
-  int width = 0, height = 0;
-  std::vector<uint8_t> covered;  // 1 where a chart covers the texel (including gutter fill)
-  std::vector<Eigen::Vector3f> position, normal, tangent;
-  size_t texelCount() const { return size_t(width) * size_t(height); }
-};
 
 struct MeasurementOptions {
   DirectionLayout views = bonnLayout(), lights = bonnLayout();
@@ -54,7 +47,8 @@ struct MeasurementReport {
   size_t bufferBytes = 0;  // the intermediate light-resampled buffer
 };
 
-// Measure a BTF; uncovered texels are all missing. The intermediate buffer
+// Measure a BTF over the atlas of `surface` (texel_surface.h); empty texels
+// are all missing, gutter texels are measured at the point they copy. The intermediate buffer
 // holds covered texels x cameras x common lights x RGB as half floats (plus a
 // bit per entry); the result is handed over in chunks of texels in atlas order
 // (each chunk a Btf `count` texels wide and 1 high), so it never has to be in
