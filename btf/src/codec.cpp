@@ -125,6 +125,7 @@ class LpcaCodec : public Codec {
     options_.maxIterations = param(params_, "max_iterations", 40);
     options_.tolerance = param(params_, "tolerance", 1e-4);
     options_.reducedRank = param(params_, "reduced_rank", 0);
+    options_.powerIterations = param(params_, "power_iterations", 0);
     options_.seed = param<uint64_t>(params_, "seed", 1);
   }
   std::string name() const override { return "lpca"; }

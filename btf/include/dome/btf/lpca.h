@@ -36,7 +36,7 @@ struct LpcaOptions {
   double tolerance = 1e-4;  // stop when (E_prev - E) / E_prev < tolerance
   int reducedRank = 0;      // 0: K (C + 1) + 32, capped by N and D
   int oversample = 16;
-  int powerIterations = 1;
+  int powerIterations = 0;  // the spectrum of ABRDF data decays fast; 1-2 for flatter data
   uint64_t seed = 1;
   ProgressBar* progress = nullptr;                            // advanced once per iteration
   std::function<void(int iteration, double rmse)> onIteration;  // called after each iteration
