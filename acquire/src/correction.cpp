@@ -4,6 +4,8 @@
 #include "dome/datasets/error.h"
 
 #include <Eigen/LU>
+#include <Imath/half.h>
+#include <immintrin.h>
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
@@ -112,93 +114,360 @@ Image readEncodedImage(const fs::path& path) {
 
 namespace {
 
-// out(p) = sum over channels of matrix * bilinear(source, K distort(K^-1 p)).
-Image resample(const Image& source, const Camera& camera, bool undistort, const Eigen::Matrix3f& colour) {
-  const int w = source.width, h = source.height;
-  Image out(w, h);
-  const Eigen::Matrix3d Kinv = camera.K.inverse();
-  const auto& d = camera.distortion;
-  const double fx = camera.K(0, 0), s = camera.K(0, 1), cx = camera.K(0, 2), fy = camera.K(1, 1), cy = camera.K(1, 2);
-  const bool distorted = undistort && camera.hasDistortion();
-  const float* src = source.pixels.data();
-  for (int y = 0; y < h; ++y) {
-    float* row = out.at(0, y);
-    for (int x = 0; x < w; ++x) {
-      const float* sample;
-      float rgb[3];
-      if (!distorted) {
-        sample = src + (size_t(y) * w + x) * 3;
-      } else {
-        // Normalised undistorted coordinates of the output pixel, then the
-        // OpenCV model (as in dome::distortNormalized, written out for speed).
-        double nx = Kinv(0, 0) * x + Kinv(0, 1) * y + Kinv(0, 2);
-        double ny = Kinv(1, 1) * y + Kinv(1, 2);
-        double r2 = nx * nx + ny * ny;
-        double radial = 1 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
-        double xd = nx * radial + 2 * d[2] * nx * ny + d[3] * (r2 + 2 * nx * nx);
-        double yd = ny * radial + d[2] * (r2 + 2 * ny * ny) + 2 * d[3] * nx * ny;
-        float sx = float(fx * xd + s * yd + cx), sy = float(fy * yd + cy);
-        // Pixel centres are integers; the image spans [-0.5, w - 0.5].
-        if (!(sx >= -0.5f && sx <= w - 0.5f && sy >= -0.5f && sy <= h - 0.5f)) {
-          row[3 * x] = row[3 * x + 1] = row[3 * x + 2] = 0.f;
-          continue;
-        }
-        sx = std::clamp(sx, 0.f, float(w - 1));
-        sy = std::clamp(sy, 0.f, float(h - 1));
-        int x0 = std::min(int(sx), w - 2 < 0 ? 0 : w - 2), y0 = std::min(int(sy), h - 2 < 0 ? 0 : h - 2);
-        int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
-        float ax = sx - float(x0), ay = sy - float(y0);
-        const float* p00 = src + (size_t(y0) * w + x0) * 3;
-        const float* p01 = src + (size_t(y0) * w + x1) * 3;
-        const float* p10 = src + (size_t(y1) * w + x0) * 3;
-        const float* p11 = src + (size_t(y1) * w + x1) * 3;
-        for (int c = 0; c < 3; ++c) {
-          float top = p00[c] + ax * (p01[c] - p00[c]);
-          float bottom = p10[c] + ax * (p11[c] - p10[c]);
-          rgb[c] = top + ay * (bottom - top);
-        }
-        sample = rgb;
-      }
-      for (int c = 0; c < 3; ++c)
-        row[3 * x + c] = colour(c, 0) * sample[0] + colour(c, 1) * sample[1] + colour(c, 2) * sample[2];
+// The source of a resampling: fetch(i, rgb) gives the linear value of pixel index i.
+struct FloatSource {
+  const float* pixels;
+  void fetch(size_t i, float* rgb) const {
+    const float* p = pixels + i * 3;
+    rgb[0] = p[0];
+    rgb[1] = p[1];
+    rgb[2] = p[2];
+  }
+};
+// 8-bit stored values through a 256-entry table per channel, minus the dark
+// frame (templated so the common case has no per-sample branches).
+template <bool Rgb, bool Dark>
+struct ByteSource {
+  const unsigned char* bytes;
+  int channels;  // 1 (grey), 3 or 4 (alpha ignored)
+  const float (*table)[256];
+  const float* dark;
+  void fetch(size_t i, float* rgb) const {
+    const unsigned char* b = bytes + i * size_t(channels);
+    rgb[0] = table[0][b[0]];
+    rgb[1] = table[1][b[Rgb ? 1 : 0]];
+    rgb[2] = table[2][b[Rgb ? 2 : 0]];
+    if (Dark) {
+      const float* d = dark + i * 3;
+      rgb[0] -= d[0];
+      rgb[1] -= d[1];
+      rgb[2] -= d[2];
     }
   }
-  return out;
+};
+
+// The lens and colour constants of a resampling, in single precision (ample:
+// 1e-7 of a normalised coordinate is 1e-3 pixel at f = 10000).
+struct Lens {
+  Eigen::Matrix3f Kinv;
+  float k1, k2, p1, p2, k3, fx, s, cx, fy, cy;
+  bool distorted;
+  float m[9];
+  int w, h;
+  Lens(const Camera& camera, bool undistort, const Eigen::Matrix3f& colour, int width, int height)
+      : Kinv(camera.K.inverse().cast<float>()),
+        k1(float(camera.distortion[0])), k2(float(camera.distortion[1])), p1(float(camera.distortion[2])),
+        p2(float(camera.distortion[3])), k3(float(camera.distortion[4])), fx(float(camera.K(0, 0))),
+        s(float(camera.K(0, 1))), cx(float(camera.K(0, 2))), fy(float(camera.K(1, 1))), cy(float(camera.K(1, 2))),
+        distorted(undistort && camera.hasDistortion()), w(width), h(height) {
+    for (int i = 0; i < 9; ++i) m[i] = colour(i / 3, i % 3);
+  }
+};
+
+// out = colour * source(K distort(K^-1 (x, y))), bilinear; 0 outside the source.
+template <class Source>
+inline void samplePixel(const Source& source, const Lens& L, int x, int y, float* out) {
+  const int w = L.w, h = L.h;
+  float rgb[3];
+  if (!L.distorted) {
+    source.fetch(size_t(y) * w + x, rgb);
+  } else {
+    // The OpenCV model (as dome::distortNormalized, written out for speed).
+    const float ny = L.Kinv(1, 1) * float(y) + L.Kinv(1, 2);
+    const float nx = L.Kinv(0, 0) * float(x) + L.Kinv(0, 1) * float(y) + L.Kinv(0, 2);
+    const float r2 = nx * nx + ny * ny;
+    const float radial = 1 + r2 * (L.k1 + r2 * (L.k2 + r2 * L.k3));
+    const float xd = nx * radial + 2 * L.p1 * nx * ny + L.p2 * (r2 + 2 * nx * nx);
+    const float yd = ny * radial + L.p1 * (r2 + 2 * ny * ny) + 2 * L.p2 * nx * ny;
+    float sx = L.fx * xd + L.s * yd + L.cx, sy = L.fy * yd + L.cy;
+    // Pixel centres are integers; the image spans [-0.5, w - 0.5].
+    if (!(sx >= -0.5f && sx <= w - 0.5f && sy >= -0.5f && sy <= h - 0.5f)) {
+      out[0] = out[1] = out[2] = 0.f;
+      return;
+    }
+    sx = std::clamp(sx, 0.f, float(w - 1));
+    sy = std::clamp(sy, 0.f, float(h - 1));
+    const int x0 = std::min(int(sx), std::max(0, w - 2)), y0 = std::min(int(sy), std::max(0, h - 2));
+    const float ax = sx - float(x0), ay = sy - float(y0);
+    const size_t i00 = size_t(y0) * w + x0, dx = w > 1 ? 1 : 0, dy = h > 1 ? size_t(w) : 0;
+    float a[3], b[3], c[3], d[3];
+    source.fetch(i00, a);
+    source.fetch(i00 + dx, b);
+    source.fetch(i00 + dy, c);
+    source.fetch(i00 + dy + dx, d);
+    for (int ch = 0; ch < 3; ++ch) {
+      const float top = a[ch] + ax * (b[ch] - a[ch]);
+      const float bottom = c[ch] + ax * (d[ch] - c[ch]);
+      rgb[ch] = top + ay * (bottom - top);
+    }
+  }
+  for (int c = 0; c < 3; ++c) out[c] = L.m[3 * c] * rgb[0] + L.m[3 * c + 1] * rgb[1] + L.m[3 * c + 2] * rgb[2];
+}
+
+// Rows are handed to `sink(y, row)` as they are finished.
+template <class Source, class Sink>
+void resampleRows(const Source& source, int w, int h, const Camera& camera, bool undistort, const Eigen::Matrix3f& colour,
+                  std::vector<float>& rowBuffer, const Sink& sink) {
+  rowBuffer.resize(size_t(w) * 3);
+  const Lens lens(camera, undistort, colour, w, h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) samplePixel(source, lens, x, y, &rowBuffer[size_t(x) * 3]);
+    sink(y, static_cast<const float*>(rowBuffer.data()));
+  }
+}
+
+// The common case, 8-bit RGB with lens distortion, eight pixels at a time
+// with AVX2 gathers (the scalar resampleRows is the reference; the tests
+// compare the two). `bytes` must be readable 4 bytes past the last pixel.
+struct VectorRowJob {
+  const unsigned char* bytes;
+  const float (*table)[256];
+  const float* dark;  // or null
+  int w, h;
+  const Camera* camera;
+  const float* colour;  // row-major 3x3
+};
+
+__attribute__((target("avx2,fma"))) void resampleRowAvx2(const VectorRowJob& job, int y, float* row) {
+  const Camera& camera = *job.camera;
+  const int w = job.w, h = job.h;
+  const Eigen::Matrix3f Kinv = camera.K.inverse().cast<float>();
+  const float k1 = float(camera.distortion[0]), k2 = float(camera.distortion[1]), p1 = float(camera.distortion[2]),
+              p2 = float(camera.distortion[3]), k3 = float(camera.distortion[4]);
+  const __m256 ny = _mm256_set1_ps(Kinv(1, 1) * float(y) + Kinv(1, 2));
+  const __m256 rowX = _mm256_set1_ps(Kinv(0, 1) * float(y) + Kinv(0, 2));
+  const __m256 kx = _mm256_set1_ps(Kinv(0, 0));
+  const __m256 one = _mm256_set1_ps(1.f), two = _mm256_set1_ps(2.f);
+  const __m256 vk1 = _mm256_set1_ps(k1), vk2 = _mm256_set1_ps(k2), vk3 = _mm256_set1_ps(k3);
+  const __m256 vp1 = _mm256_set1_ps(p1), vp2 = _mm256_set1_ps(p2);
+  const __m256 fx = _mm256_set1_ps(float(camera.K(0, 0))), sk = _mm256_set1_ps(float(camera.K(0, 1)));
+  const __m256 cx = _mm256_set1_ps(float(camera.K(0, 2))), fy = _mm256_set1_ps(float(camera.K(1, 1)));
+  const __m256 cy = _mm256_set1_ps(float(camera.K(1, 2)));
+  const __m256 lo = _mm256_set1_ps(-0.5f), hiX = _mm256_set1_ps(float(w) - 0.5f), hiY = _mm256_set1_ps(float(h) - 0.5f);
+  const __m256 zero = _mm256_setzero_ps(), xMax = _mm256_set1_ps(float(w - 1)), yMax = _mm256_set1_ps(float(h - 1));
+  const __m256i x0Max = _mm256_set1_epi32(w - 2), y0Max = _mm256_set1_epi32(h - 2);
+  const __m256i width = _mm256_set1_epi32(w), three = _mm256_set1_epi32(3), byteMask = _mm256_set1_epi32(0xff);
+  const __m256i steps = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  int x = 0;
+  for (; x + 8 <= w; x += 8) {
+    __m256 px = _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(x), steps));
+    __m256 nx = _mm256_fmadd_ps(kx, px, rowX);
+    __m256 r2 = _mm256_fmadd_ps(nx, nx, _mm256_mul_ps(ny, ny));
+    __m256 radial = _mm256_fmadd_ps(r2, _mm256_fmadd_ps(r2, _mm256_fmadd_ps(r2, vk3, vk2), vk1), one);
+    __m256 nxny = _mm256_mul_ps(nx, ny);
+    __m256 xd = _mm256_fmadd_ps(nx, radial, _mm256_fmadd_ps(_mm256_mul_ps(two, vp1), nxny,
+                                                             _mm256_mul_ps(vp2, _mm256_fmadd_ps(two, _mm256_mul_ps(nx, nx), r2))));
+    __m256 yd = _mm256_fmadd_ps(ny, radial, _mm256_fmadd_ps(vp1, _mm256_fmadd_ps(two, _mm256_mul_ps(ny, ny), r2),
+                                                             _mm256_mul_ps(_mm256_mul_ps(two, vp2), nxny)));
+    __m256 sx = _mm256_fmadd_ps(fx, xd, _mm256_fmadd_ps(sk, yd, cx));
+    __m256 sy = _mm256_fmadd_ps(fy, yd, cy);
+    __m256 inside = _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(sx, lo, _CMP_GE_OQ), _mm256_cmp_ps(sx, hiX, _CMP_LE_OQ)),
+                                  _mm256_and_ps(_mm256_cmp_ps(sy, lo, _CMP_GE_OQ), _mm256_cmp_ps(sy, hiY, _CMP_LE_OQ)));
+    sx = _mm256_min_ps(_mm256_max_ps(sx, zero), xMax);
+    sy = _mm256_min_ps(_mm256_max_ps(sy, zero), yMax);
+    __m256i x0 = _mm256_min_epi32(_mm256_cvttps_epi32(sx), x0Max);
+    __m256i y0 = _mm256_min_epi32(_mm256_cvttps_epi32(sy), y0Max);
+    __m256 ax = _mm256_sub_ps(sx, _mm256_cvtepi32_ps(x0)), ay = _mm256_sub_ps(sy, _mm256_cvtepi32_ps(y0));
+    __m256i i00 = _mm256_add_epi32(_mm256_mullo_epi32(y0, width), x0);
+    __m256i corner[4] = {i00, _mm256_add_epi32(i00, _mm256_set1_epi32(1)), _mm256_add_epi32(i00, width),
+                         _mm256_add_epi32(i00, _mm256_add_epi32(width, _mm256_set1_epi32(1)))};
+    __m256 value[4][3];
+    for (int k = 0; k < 4; ++k) {
+      __m256i packed = _mm256_i32gather_epi32(reinterpret_cast<const int*>(job.bytes), _mm256_mullo_epi32(corner[k], three), 1);
+      for (int c = 0; c < 3; ++c) {
+        __m256i index = _mm256_and_si256(_mm256_srli_epi32(packed, 8 * c), byteMask);
+        value[k][c] = _mm256_i32gather_ps(job.table[c], index, 4);
+        if (job.dark)
+          value[k][c] = _mm256_sub_ps(value[k][c], _mm256_i32gather_ps(job.dark + c, _mm256_mullo_epi32(corner[k], three), 4));
+      }
+    }
+    __m256 rgb[3];
+    for (int c = 0; c < 3; ++c) {
+      __m256 top = _mm256_fmadd_ps(ax, _mm256_sub_ps(value[1][c], value[0][c]), value[0][c]);
+      __m256 bottom = _mm256_fmadd_ps(ax, _mm256_sub_ps(value[3][c], value[2][c]), value[2][c]);
+      rgb[c] = _mm256_fmadd_ps(ay, _mm256_sub_ps(bottom, top), top);
+    }
+    alignas(32) float out[3][8];
+    for (int c = 0; c < 3; ++c) {
+      __m256 v = _mm256_mul_ps(_mm256_set1_ps(job.colour[3 * c]), rgb[0]);
+      v = _mm256_fmadd_ps(_mm256_set1_ps(job.colour[3 * c + 1]), rgb[1], v);
+      v = _mm256_fmadd_ps(_mm256_set1_ps(job.colour[3 * c + 2]), rgb[2], v);
+      _mm256_store_ps(out[c], _mm256_and_ps(v, inside));
+    }
+    for (int i = 0; i < 8; ++i)
+      for (int c = 0; c < 3; ++c) row[3 * (x + i) + c] = out[c][i];
+  }
+  // The last few pixels of the row: the scalar path handles them (see correctFile).
+}
+
+bool haveAvx2() {
+  static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return yes;
+}
+
+template <class Source>
+void resample(const Source& source, int w, int h, const Camera& camera, bool undistort, const Eigen::Matrix3f& colour,
+              Image& out) {
+  if (out.width != w || out.height != h || out.pixels.size() != size_t(w) * h * 3) out = Image(w, h);
+  std::vector<float> row;
+  resampleRows(source, w, h, camera, undistort, colour, row,
+               [&](int y, const float* values) { std::copy_n(values, size_t(w) * 3, out.at(0, y)); });
+}
+
+// Float to half: F16C when the CPU has it (checked at run time, so the binary stays portable).
+__attribute__((target("f16c"))) void halfFromFloatF16c(const float* in, uint16_t* out, size_t n) {
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8)
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm256_cvtps_ph(_mm256_loadu_ps(in + i), _MM_FROUND_TO_NEAREST_INT));
+  for (; i < n; ++i) out[i] = Imath::half(in[i]).bits();
+}
+void halfFromFloat(const float* in, uint16_t* out, size_t n) {
+  static const bool f16c = __builtin_cpu_supports("f16c");
+  if (f16c) return halfFromFloatF16c(in, out, n);
+  for (size_t i = 0; i < n; ++i) out[i] = Imath::half(in[i]).bits();
+}
+
+// RGB half EXR, written under a temporary name and renamed.
+void writeHalfExr(const fs::path& path, const uint16_t* pixels, int w, int h, const std::string& compression) {
+  if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  fs::path partial = partialPathFor(path);
+  OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::HALF);
+  spec.channelnames = {"R", "G", "B"};
+  spec.attribute("compression", compression);
+  auto output = OIIO::ImageOutput::create(path.string());
+  if (!output || !output->open(partial.string(), spec) || !output->write_image(OIIO::TypeDesc::HALF, pixels) ||
+      !output->close()) {
+    std::string error = output ? output->geterror() : OIIO::geterror();
+    std::error_code ignored;
+    fs::remove(partial, ignored);
+    throw std::runtime_error(path.string() + ": cannot write image: " + error);
+  }
+  commitPartial(partial, path);
+}
+
+void checkSize(int w, int h, const CameraCorrection& k) {
+  if (w != k.camera.width || h != k.camera.height)
+    throw InputError("image is " + std::to_string(w) + "x" + std::to_string(h) + " but camera " +
+                     std::to_string(k.camera.id) + " is " + std::to_string(k.camera.width) + "x" +
+                     std::to_string(k.camera.height));
+  if (k.dark && (k.dark->width != w || k.dark->height != h))
+    throw InputError("dark frame of camera " + std::to_string(k.camera.id) + " differs in size from its images");
+}
+
+// Linearise (and subtract the dark frame) in place.
+void lineariseInPlace(std::vector<float>& pixels, const CameraCorrection& k) {
+  if (k.linearisation != Linearisation::None) {
+    // A 4096-entry table per channel, interpolated: within 1e-6 of the sRGB curve.
+    const ResponseCurve table = k.linearisation == Linearisation::Srgb ? srgbResponseCurve() : k.curve;
+    for (size_t i = 0; i < pixels.size(); i += 3)
+      for (int c = 0; c < 3; ++c) pixels[i + c] = table.linear(c, pixels[i + c]);
+  }
+  if (k.dark)
+    for (size_t i = 0; i < pixels.size(); ++i) pixels[i] -= k.dark->pixels[i];
+}
+
+Eigen::Matrix3f colourFor(const CameraCorrection& k, double exposure) {
+  if (!(exposure > 0)) throw InputError("exposure must be positive");
+  return (k.colour.combined() / exposure).cast<float>();
 }
 
 }  // namespace
 
 Image undistortImage(const Image& image, const Camera& camera) {
-  return resample(image, camera, true, Eigen::Matrix3f::Identity());
+  Image out;
+  resample(FloatSource{image.pixels.data()}, image.width, image.height, camera, true, Eigen::Matrix3f::Identity(), out);
+  return out;
 }
 
 Image correctImage(const Image& encoded, const CameraCorrection& k, double exposure) {
-  if (encoded.width != k.camera.width || encoded.height != k.camera.height)
-    throw InputError("image is " + std::to_string(encoded.width) + "x" + std::to_string(encoded.height) + " but camera " +
-                     std::to_string(k.camera.id) + " is " + std::to_string(k.camera.width) + "x" +
-                     std::to_string(k.camera.height));
-  if (!(exposure > 0)) throw InputError("exposure must be positive");
-  Image linear = encoded;
-  if (k.linearisation != Linearisation::None) {
-    // A 4096-entry table per channel, interpolated: exact for 8-bit input
-    // and within 1e-6 of the sRGB curve elsewhere.
-    const ResponseCurve table = k.linearisation == Linearisation::Srgb ? srgbResponseCurve() : k.curve;
-    for (size_t i = 0; i < linear.pixels.size(); ++i) linear.pixels[i] = table.linear(int(i % 3), linear.pixels[i]);
+  checkSize(encoded.width, encoded.height, k);
+  Eigen::Matrix3f colour = colourFor(k, exposure);
+  std::vector<float> linear = encoded.pixels;
+  lineariseInPlace(linear, k);
+  Image out;
+  resample(FloatSource{linear.data()}, encoded.width, encoded.height, k.camera, k.undistort, colour, out);
+  return out;
+}
+
+void correctFile(const fs::path& input, const fs::path& output, const CameraCorrection& k, double exposure,
+                 const std::string& compression, CorrectionScratch& scratch) {
+  auto in = OIIO::ImageInput::open(input.string());
+  if (!in) throw InputError(input.string() + ": cannot read image: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  const int w = spec.width, h = spec.height, channels = spec.nchannels;
+  if (w <= 0 || h <= 0 || channels <= 0) throw InputError(input.string() + ": empty image");
+  checkSize(w, h, k);
+  Eigen::Matrix3f colour = colourFor(k, exposure);
+  size_t n = size_t(w) * h;
+  // Rows go straight to half floats: the EXR gets no float copy of the image.
+  scratch.half.resize(n * 3);
+  auto toHalf = [&](int y, const float* row) { halfFromFloat(row, scratch.half.data() + size_t(y) * w * 3, size_t(w) * 3); };
+  if (spec.format == OIIO::TypeDesc::UINT8) {
+    // JPEGs: decode to bytes and linearise through exact 256-entry tables
+    // while resampling: no float copy of the input is ever made.
+    scratch.bytes.resize(n * channels + 4);  // the vector path reads 4 bytes at a time
+    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, scratch.bytes.data()))
+      throw InputError(input.string() + ": cannot decode image: " + in->geterror());
+    float table[3][256];
+    for (int c = 0; c < 3; ++c)
+      for (int v = 0; v < 256; ++v) {
+        float e = float(v) / 255.f;
+        table[c][v] = k.linearisation == Linearisation::None   ? e
+                      : k.linearisation == Linearisation::Srgb ? linearFromSrgb(e)
+                                                               : k.curve.linear(c, e);
+      }
+    const float* dark = k.dark ? k.dark->pixels.data() : nullptr;
+    auto run = [&](auto source) { resampleRows(source, w, h, k.camera, k.undistort, colour, scratch.row, toHalf); };
+    if (channels == 3 && w >= 16 && h >= 2 && k.undistort && k.camera.hasDistortion() && haveAvx2()) {
+      // Vector rows, with the scalar path finishing each row's last pixels.
+      float m[9];
+      for (int i = 0; i < 9; ++i) m[i] = colour(i / 3, i % 3);
+      VectorRowJob job{scratch.bytes.data(), table, dark, w, h, &k.camera, m};
+      const int vectorWidth = w / 8 * 8;
+      const Lens lens(k.camera, true, colour, w, h);
+      scratch.row.resize(size_t(w) * 3);
+      for (int y = 0; y < h; ++y) {
+        resampleRowAvx2(job, y, scratch.row.data());
+        for (int x = vectorWidth; x < w; ++x) {
+          float* out = &scratch.row[size_t(x) * 3];
+          if (dark)
+            samplePixel(ByteSource<true, true>{scratch.bytes.data(), 3, table, dark}, lens, x, y, out);
+          else
+            samplePixel(ByteSource<true, false>{scratch.bytes.data(), 3, table, dark}, lens, x, y, out);
+        }
+        toHalf(y, scratch.row.data());
+      }
+    } else if (channels >= 3)
+      dark ? run(ByteSource<true, true>{scratch.bytes.data(), channels, table, dark})
+           : run(ByteSource<true, false>{scratch.bytes.data(), channels, table, dark});
+    else
+      dark ? run(ByteSource<false, true>{scratch.bytes.data(), channels, table, dark})
+           : run(ByteSource<false, false>{scratch.bytes.data(), channels, table, dark});
+  } else {
+    std::vector<float> raw(n * channels);
+    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
+      throw InputError(input.string() + ": cannot decode image: " + in->geterror());
+    scratch.floats.resize(n * 3);
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c) scratch.floats[i * 3 + c] = raw[i * channels + (channels >= 3 ? c : 0)];
+    lineariseInPlace(scratch.floats, k);
+    resampleRows(FloatSource{scratch.floats.data()}, w, h, k.camera, k.undistort, colour, scratch.row, toHalf);
   }
-  if (k.dark) {
-    if (k.dark->width != linear.width || k.dark->height != linear.height)
-      throw InputError("dark frame of camera " + std::to_string(k.camera.id) + " differs in size from its images");
-    for (size_t i = 0; i < linear.pixels.size(); ++i) linear.pixels[i] -= k.dark->pixels[i];
-  }
-  Eigen::Matrix3f colour = (k.colour.combined() / exposure).cast<float>();
-  return resample(linear, k.camera, k.undistort, colour);
+  in.reset();
+  writeHalfExr(output, scratch.half.data(), w, h, compression);
+}
+
+void useSingleThreadedImageIo() {
+  // Parallelism comes from whole images; OpenEXR's and OpenImageIO's own
+  // threads would only compete with the workers.
+  OIIO::attribute("exr_threads", -1);  // -1: OpenEXR works in the calling thread
+  OIIO::attribute("threads", 1);
 }
 
 CorrectionPool::CorrectionPool(std::map<int, CameraCorrection> corrections, int threads, size_t capacity,
                                std::string exrCompression)
     : corrections_(std::move(corrections)), compression_(std::move(exrCompression)), capacity_(std::max<size_t>(1, capacity)) {
-  // Parallelism comes from whole images; OpenEXR's own threads would only compete.
-  OIIO::attribute("exr_threads", 1);
+  useSingleThreadedImageIo();
   for (int i = 0; i < std::max(1, threads); ++i) threads_.emplace_back([this] { work(); });
 }
 
@@ -232,6 +501,7 @@ size_t CorrectionPool::done() const {
 }
 
 void CorrectionPool::work() {
+  CorrectionScratch scratch;  // buffers reused image after image (no page faults on fresh memory)
   for (;;) {
     CorrectionJob job;
     {
@@ -245,10 +515,7 @@ void CorrectionPool::work() {
     }
     try {
       const CameraCorrection& k = corrections_.at(job.camera);
-      Image corrected = correctImage(readEncodedImage(job.input), k, job.exposure);
-      ExrOptions options;
-      options.compression = compression_;
-      writeExr(job.output, corrected, options);
+      correctFile(job.input, job.output, k, job.exposure, compression_, scratch);
       if (onDone_) onDone_(job);
     } catch (const InputError& e) {
       std::lock_guard<std::mutex> lock(mutex_);

@@ -34,7 +34,7 @@ struct CorrectionOptions {
   std::string colour;              // colour.json
   bool noUndistort = false;
   bool noExposure = false;
-  std::string compression = "zip";
+  std::string compression = "none";  // fastest; see README for the trade-off
 };
 
 void addCorrectionOptions(CLI::App* app, CorrectionOptions& o, bool withColour) {

@@ -221,12 +221,16 @@ TEST(Correction, PoolWritesTheSameImagesAsASingleCorrection) {
   CameraCorrection k;
   k.camera = c;
   k.colour.gains = {1.2, 1.0, 0.8};
+  auto dark = std::make_shared<Image>(c.width, c.height);
+  for (size_t i = 0; i < dark->pixels.size(); ++i) dark->pixels[i] = 0.001f * float(i % 7);
+  k.dark = dark;
   std::vector<CorrectionJob> jobs;
   for (int i = 0; i < 6; ++i) {
     Image encoded = scene;
     for (float& v : encoded.pixels) v = std::min(1.f, v * (0.5f + 0.1f * float(i)));
-    fs::path input = dir / ("in" + std::to_string(i) + ".tif");
-    writeImage(input, encoded, ImageTransfer::Srgb, 16);
+    // 16-bit TIFFs take the float path, 8-bit PNGs the table path.
+    fs::path input = dir / ("in" + std::to_string(i) + (i % 2 ? ".png" : ".tif"));
+    writeImage(input, encoded, ImageTransfer::Srgb, i % 2 ? 8 : 16);
     jobs.push_back({c.id, i, input, dir / ("out/c004/l00" + std::to_string(i) + ".exr"), 0.5});
   }
   {

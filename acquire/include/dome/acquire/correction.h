@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -70,6 +71,22 @@ Image undistortImage(const Image& image, const Camera& camera);
 // (8 and 16-bit integers scaled by their maximum), through OpenImageIO.
 Image readEncodedImage(const std::filesystem::path& path);
 
+// Buffers one worker reuses from image to image.
+struct CorrectionScratch {
+  std::vector<unsigned char> bytes;
+  std::vector<float> floats, row;
+  std::vector<uint16_t> half;  // the output, as half floats
+};
+// Decode, correct and write one file as linear EXR (the pool's path): 8-bit
+// files are linearised through exact 256-entry tables while resampling.
+// Gives the same result as correctImage(readEncodedImage(input), ...).
+void correctFile(const std::filesystem::path& input, const std::filesystem::path& output,
+                 const CameraCorrection& correction, double exposure, const std::string& exrCompression,
+                 CorrectionScratch& scratch);
+// One thread per image decode/encode inside OpenImageIO and OpenEXR (set by
+// CorrectionPool: the parallelism is across images).
+void useSingleThreadedImageIo();
+
 struct CorrectionJob {
   int camera = 0, light = 0;
   std::filesystem::path input, output;
@@ -81,7 +98,7 @@ struct CorrectionJob {
 class CorrectionPool {
  public:
   CorrectionPool(std::map<int, CameraCorrection> corrections, int threads, size_t capacity = 64,
-                 std::string exrCompression = "zip");
+                 std::string exrCompression = "none");
   ~CorrectionPool();
   void submit(CorrectionJob job);
   // Wait for every job; rethrows the first failure.
