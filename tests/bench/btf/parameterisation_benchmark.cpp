@@ -1,0 +1,47 @@
+// Parameterisation of the glmark2 bunny scaled to 0.1 m (largest extent) at
+// 0.5 mm texels: segmentation, LSCM + ARAP, packing and texel surface, with
+// the atlas and distortion figures as counters.
+#include "dome/btf/parameterisation.h"
+
+#include <benchmark/benchmark.h>
+
+namespace {
+
+dome::TriangleMesh bunny() {
+  dome::TriangleMesh m = dome::readMesh(DOME_TEST_BUNNY);
+  const Eigen::AlignedBox3f box = dome::boundingBox(m);
+  const float scale = 0.1f / box.sizes().maxCoeff();
+  for (Eigen::Vector3f& p : m.positions) p = (p - box.center()) * scale;
+  m.normals.clear();
+  return m;
+}
+
+void BM_ParameteriseBunny(benchmark::State& state) {
+  const dome::TriangleMesh mesh = bunny();
+  dome::btf::ParameterisationOptions options;
+  options.packing.texelSize = 0.0005;
+  dome::btf::ParameterisationReport report;
+  for (auto _ : state) {
+    const dome::btf::AtlasParameterisation atlas = dome::btf::parameterise(mesh, options);
+    report = atlas.report;
+    benchmark::DoNotOptimize(atlas.texels.px.data());
+  }
+  state.counters["faces"] = report.faces;
+  state.counters["charts"] = report.charts;
+  state.counters["width"] = report.width;
+  state.counters["height"] = report.height;
+  state.counters["utilisation"] = report.utilisation;
+  state.counters["area_mean"] = report.overall.areaMean;
+  state.counters["area_min"] = report.overall.areaMin;
+  state.counters["area_max"] = report.overall.areaMax;
+  state.counters["area_sym_mean"] = report.overall.areaSymmetricMean;
+  state.counters["angle_mean"] = report.overall.angleMean;
+  state.counters["angle_max"] = report.overall.angleMax;
+  state.counters["flipped"] = report.overall.flipped;
+  state.counters["invalid_charts"] = report.invalidCharts;
+}
+BENCHMARK(BM_ParameteriseBunny)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();
