@@ -82,11 +82,35 @@ struct Carver {
     if (mixed.empty()) return fill(lo, hi, 1);
     int extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
     if (extent <= kLeafSize) {
+      // Neighbouring voxels tend to be rejected by the same view: move the
+      // last rejecting view to the front (the verdict does not depend on order).
       for (int k = lo[2]; k < hi[2]; ++k)
         for (int j = lo[1]; j < hi[1]; ++j)
           for (int i = lo[0]; i < hi[0]; ++i) {
-            out.inside[grid.index(i, j, k)] = voxelInside(views, grid, i, j, k, mixed, mixed.size(), rejected, options);
-            voxelTests += mixed.size();
+            int count = rejected;
+            bool inside = true;
+            if (options.conservative) {
+              Eigen::AlignedBox3d cube = voxelCube(grid, i, j, k);
+              for (size_t n = 0; n < mixed.size(); ++n) {
+                ++voxelTests;
+                if (!views.footprintInside(mixed[n], cube) && ++count > options.tolerance) {
+                  std::swap(mixed[0], mixed[n]);
+                  inside = false;
+                  break;
+                }
+              }
+            } else {
+              const Eigen::Vector3d c = grid.center(i, j, k);
+              for (size_t n = 0; n < mixed.size(); ++n) {
+                ++voxelTests;
+                if (!views.inside(mixed[n], c) && ++count > options.tolerance) {
+                  std::swap(mixed[0], mixed[n]);
+                  inside = false;
+                  break;
+                }
+              }
+            }
+            out.inside[grid.index(i, j, k)] = inside;
           }
       return;
     }

@@ -382,7 +382,32 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
         Eigen::Vector3d hi = grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
         Eigen::Vector3d pin = ev.insideLow ? lo : hi, pout = ev.insideLow ? hi : lo;
         double t = 0.5;
-        if (refine) {
+        if (refine && carve.tolerance == 0 && preRejected == 0) {
+          // The first exit over all views: a view that still accepts the
+          // point at the best exit so far cannot exit earlier, so most views
+          // cost one test and only the ones that do exit earlier are bisected.
+          double best = 1.0;
+          bool any = false;
+          for (uint16_t v : candidates) {
+            if (views->inside(v, pout)) continue;
+            any = true;
+            if (best < 1.0 && views->inside(v, pin + best * (pout - pin))) continue;
+            if (!views->inside(v, pin)) {
+              best = 0.0;
+              break;
+            }
+            double a = 0, z = best;
+            for (int s = 0; s < options.refineSteps; ++s) {
+              double mid = 0.5 * (a + z);
+              if (views->inside(v, pin + mid * (pout - pin))) a = mid;
+              else z = mid;
+            }
+            best = 0.5 * (a + z);
+          }
+          if (any) t = best, ++refined;
+          if (!gridBox.contains(pout)) t = std::min(t, 0.5);
+          t = std::clamp(t, 1e-3, 1 - 1e-3);
+        } else if (refine) {
           exits.assign(preRejected, 0.0);
           for (uint16_t v : candidates) {
             if (views->inside(v, pout)) continue;

@@ -39,20 +39,26 @@ def main():
         volume = read_occupancy(occ_path)
     # The same padding dome-recon applies, as float32 (what skimage works on).
     padded = np.pad(volume, 1).astype(np.float32)
-    best = float("inf")
+    best = best_cpu = float("inf")
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         verts, faces, _, _ = measure.marching_cubes(padded, level=0.5)
-        best = min(best, time.perf_counter() - t0)
+        wall = time.perf_counter() - t0
+        if wall < best:
+            best, best_cpu = wall, time.process_time() - c0
     result = {
         "dims": ours["dims"],
         "domeRefinedSeconds": ours["refinedSeconds"],
         "domeMidpointSeconds": ours["midpointSeconds"],
         "domeTriangles": ours["triangles"],
+        "domeRefinedCpuSeconds": ours["refinedCpuSeconds"],
+        "domeMidpointCpuSeconds": ours["midpointCpuSeconds"],
         "skimageSeconds": round(best, 4),
+        "skimageCpuSeconds": round(best_cpu, 4),
         "skimageTriangles": int(len(faces)),
         "speedupRefined": round(best / ours["refinedSeconds"], 2),
         "speedupMidpoint": round(best / ours["midpointSeconds"], 2),
+        "speedupRefinedCpu": round(best_cpu / ours["refinedCpuSeconds"], 2),
     }
     print(json.dumps(result, indent=2))
 

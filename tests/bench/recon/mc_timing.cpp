@@ -6,6 +6,7 @@
 #include "recon/bench_scene.h"
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 
@@ -21,21 +22,26 @@ int main(int argc, char** argv) {
   VoxelGrid grid = gridForBox(hullBounds(views), resolution);
   Occupancy occ = carveHierarchical(views, grid);
   writeOccupancy(argv[2], occ);
-  auto best = [&](const SilhouetteViews* v, int steps, size_t& triangles) {
+  // Best wall time of the repeats, and the process CPU time (all threads) of that run.
+  auto best = [&](const SilhouetteViews* v, int steps, size_t& triangles, double& cpu) {
     double b = 1e30;
     for (int r = 0; r < repeats; ++r) {
       auto t0 = std::chrono::steady_clock::now();
+      std::clock_t c0 = std::clock();
       MarchingCubesOptions o;
       o.refineSteps = steps;
       triangles = marchingCubes(occ, v, {}, o).triangleCount();
-      b = std::min(b, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (wall < b) b = wall, cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
     }
     return b;
   };
   size_t trianglesRefined = 0, trianglesPlain = 0;
-  double refined = best(&views, 10, trianglesRefined), plain = best(nullptr, 0, trianglesPlain);
+  double cpuRefined = 0, cpuPlain = 0;
+  double refined = best(&views, 10, trianglesRefined, cpuRefined), plain = best(nullptr, 0, trianglesPlain, cpuPlain);
   std::printf("{\"dims\": [%d, %d, %d], \"inside\": %zu, \"triangles\": %zu, \"refinedSeconds\": %.4f, "
-              "\"midpointSeconds\": %.4f}\n",
-              grid.dims.x(), grid.dims.y(), grid.dims.z(), occ.insideCount(), trianglesRefined, refined, plain);
+              "\"refinedCpuSeconds\": %.4f, \"midpointSeconds\": %.4f, \"midpointCpuSeconds\": %.4f}\n",
+              grid.dims.x(), grid.dims.y(), grid.dims.z(), occ.insideCount(), trianglesRefined, refined, cpuRefined,
+              plain, cpuPlain);
   return 0;
 }
