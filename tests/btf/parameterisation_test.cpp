@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <set>
 
 namespace dome::btf {
@@ -129,6 +131,25 @@ TEST(Parameterisation, UvMeshPlyRoundTripAndDeterminism) {
   // Seam vertices differ in uv, so none were merged back: the same arrays.
   EXPECT_EQ(back.triangles, a.uvMesh.triangles);
   EXPECT_EQ(back.uvs, a.uvMesh.uvs);
+}
+
+TEST(Parameterisation, SameResultForAnyThreadCount) {
+  ParameterisationOptions options;
+  options.segmentation.facesPerChart = 60;
+  options.packing.texelSize = 0.003;
+  const TriangleMesh torus = makeTorus(0.05, 0.02, 40, 16);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const AtlasParameterisation one = parameterise(torus, options);
+  omp_set_num_threads(std::max(2, threads));
+  const AtlasParameterisation many = parameterise(torus, options);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(one.chartOfFace, many.chartOfFace);
+  EXPECT_EQ(one.uvMesh.uvs, many.uvMesh.uvs);
+  EXPECT_EQ(one.texels.px, many.texels.px);
+  EXPECT_EQ(one.texels.nz, many.texels.nz);
+  EXPECT_EQ(one.texels.ty, many.texels.ty);
+  EXPECT_EQ(one.texels.kind, many.texels.kind);
 }
 
 TEST(Parameterisation, RejectsBadInput) {

@@ -5,6 +5,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+#include <fstream>
+
 namespace {
 
 dome::TriangleMesh bunny() {
@@ -20,6 +23,8 @@ void BM_ParameteriseBunny(benchmark::State& state) {
   const dome::TriangleMesh mesh = bunny();
   dome::btf::ParameterisationOptions options;
   options.packing.texelSize = 0.0005;
+  // Argument: the normal cone of the charts in degrees (55 is the default).
+  options.segmentation.maxNormalAngleDeg = double(state.range(0));
   dome::btf::ParameterisationReport report;
   for (auto _ : state) {
     const dome::btf::AtlasParameterisation atlas = dome::btf::parameterise(mesh, options);
@@ -39,8 +44,13 @@ void BM_ParameteriseBunny(benchmark::State& state) {
   state.counters["angle_max"] = report.overall.angleMax;
   state.counters["flipped"] = report.overall.flipped;
   state.counters["invalid_charts"] = report.invalidCharts;
+  int arap = 0;
+  for (const auto& c : report.perChart) arap += c.arap;
+  state.counters["arap_charts"] = arap;
+  // DOME_PARAM_BENCH_JSON=file writes the full report (for PARAMETERISATION.md).
+  if (const char* path = std::getenv("DOME_PARAM_BENCH_JSON"); path && state.range(0) == 55) std::ofstream(path) << dome::btf::reportToJson(report).dump(1);
 }
-BENCHMARK(BM_ParameteriseBunny)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ParameteriseBunny)->Arg(55)->Arg(75)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
