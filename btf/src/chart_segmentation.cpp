@@ -274,17 +274,27 @@ std::vector<int> segmentCharts(const TriangleMesh& mesh, const FaceAdjacency& ad
     for (size_t c = 0; c < seeds.size(); ++c) start.emplace_back(seeds[c], int(c));
     growCharts(g, adjacency, label, start, cosMax, options.compactness, radius);
     // Faces no chart could take (outside every cone) seed new charts, the one
-    // farthest from all seeds first.
-    nearest.assign(n, std::numeric_limits<double>::infinity());
-    for (int s : seeds) addSeedDistances(s);
-    for (;;) {
-      int best = -1;
-      for (size_t f = 0; f < n; ++f)
-        if (label[f] == -1 && (best < 0 || nearest[f] > nearest[best])) best = int(f);
-      if (best < 0) break;
+    // farthest from all seeds first; distances are kept for those faces only.
+    std::vector<int> left;
+    for (size_t f = 0; f < n; ++f)
+      if (label[f] == -1) left.push_back(int(f));
+    std::vector<double> leftNearest(left.size(), std::numeric_limits<double>::infinity());
+    for (size_t i = 0; i < left.size(); ++i)
+      for (int s : seeds) leftNearest[i] = std::min(leftNearest[i], (g.centroid[left[i]] - g.centroid[s]).squaredNorm());
+    while (!left.empty()) {
+      const size_t bi = size_t(std::max_element(leftNearest.begin(), leftNearest.end()) - leftNearest.begin());
+      const int best = left[bi];
       seeds.push_back(best);
-      addSeedDistances(best);
       growCharts(g, adjacency, label, {{best, int(seeds.size()) - 1}}, cosMax, options.compactness, radius);
+      size_t kept = 0;
+      for (size_t i = 0; i < left.size(); ++i) {
+        if (label[left[i]] != -1) continue;
+        left[kept] = left[i];
+        leftNearest[kept] = std::min(leftNearest[i], (g.centroid[left[i]] - g.centroid[best]).squaredNorm());
+        ++kept;
+      }
+      left.resize(kept);
+      leftNearest.resize(kept);
     }
     if (iteration >= options.lloydIterations) break;
     // Lloyd step: the new seed of a chart is its face closest to the chart's

@@ -2,6 +2,7 @@
 // 0.5 mm texels: segmentation, LSCM + ARAP, packing and texel surface, with
 // the atlas and distortion figures as counters.
 #include "dome/btf/parameterisation.h"
+#include "dome/datasets/shapes.h"
 
 #include <benchmark/benchmark.h>
 
@@ -51,6 +52,24 @@ void BM_ParameteriseBunny(benchmark::State& state) {
   if (const char* path = std::getenv("DOME_PARAM_BENCH_JSON"); path && state.range(0) == 55) std::ofstream(path) << dome::btf::reportToJson(report).dump(1);
 }
 BENCHMARK(BM_ParameteriseBunny)->Arg(55)->Arg(75)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Scaling to a large, uniform mesh: an icosphere of radius 5 cm with
+// 20 * 4^k faces (k = 7: 327,680 faces), 0.5 mm texels.
+void BM_ParameteriseIcosphere(benchmark::State& state) {
+  dome::TriangleMesh mesh = dome::makeIcosphere(0.05, int(state.range(0)));
+  mesh.normals.clear();
+  dome::btf::ParameterisationOptions options;
+  options.packing.texelSize = 0.0005;
+  dome::btf::ParameterisationReport report;
+  for (auto _ : state) report = dome::btf::parameterise(mesh, options).report;
+  state.counters["faces"] = report.faces;
+  state.counters["charts"] = report.charts;
+  state.counters["utilisation"] = report.utilisation;
+  state.counters["area_sym_mean"] = report.overall.areaSymmetricMean;
+  state.counters["angle_mean"] = report.overall.angleMean;
+  state.counters["flipped"] = report.overall.flipped;
+}
+BENCHMARK(BM_ParameteriseIcosphere)->Arg(5)->Arg(7)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 
