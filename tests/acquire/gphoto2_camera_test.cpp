@@ -23,11 +23,23 @@ namespace {
 class Gphoto2 : public ::testing::Test {
  protected:
   void SetUp() override {
-    // Point libgphoto2 at the installed drivers in case its built-in paths differ.
-    if (!std::getenv("CAMLIBS")) setenv("CAMLIBS", DOME_GPHOTO2_CAMLIBS, 0);
-    if (!std::getenv("IOLIBS")) setenv("IOLIBS", DOME_GPHOTO2_IOLIBS, 0);
-    if (!fs::exists(fs::path(std::getenv("CAMLIBS")) / "directory.so"))
-      GTEST_SKIP() << "libgphoto2's directory driver is not installed in " << std::getenv("CAMLIBS");
+    // libgphoto2 loads every driver in CAMLIBS and IOLIBS; the tests need only
+    // the directory camera driver and the disk port driver, so they get
+    // folders holding just those (this also keeps libusb, whose device lists
+    // libgphoto2 never frees, out of the sanitizer runs).
+    fs::path camlib = fs::path(DOME_GPHOTO2_CAMLIBS) / "directory.so", iolib = fs::path(DOME_GPHOTO2_IOLIBS) / "disk.so";
+    if (!fs::exists(camlib) || !fs::exists(iolib))
+      GTEST_SKIP() << "libgphoto2's directory or disk driver is not installed (" << camlib << ", " << iolib << ")";
+    static const test::TempDir folder;  // removed at exit
+    static const fs::path drivers = [&] {
+      fs::create_directories(folder.path() / "camlibs");
+      fs::create_directories(folder.path() / "iolibs");
+      fs::create_symlink(camlib, folder.path() / "camlibs/directory.so");
+      fs::create_symlink(iolib, folder.path() / "iolibs/disk.so");
+      return folder.path();
+    }();
+    setenv("CAMLIBS", (drivers / "camlibs").c_str(), 1);
+    setenv("IOLIBS", (drivers / "iolibs").c_str(), 1);
     writeImage(dir / "DCIM/100TEST/IMG_0001.jpg", test::pairImage(24, 16, 1, 2), ImageTransfer::Srgb, 8);
     writeImage(dir / "DCIM/100TEST/IMG_0002.jpg", test::pairImage(24, 16, 3, 4), ImageTransfer::Srgb, 8);
     writeImage(dir / "IMG_0003.jpg", test::pairImage(24, 16, 5, 6), ImageTransfer::Srgb, 8);
@@ -38,7 +50,8 @@ class Gphoto2 : public ::testing::Test {
 }  // namespace
 
 TEST_F(Gphoto2, DetectionRunsWithoutHardware) {
-  // No camera on this machine's USB bus; whatever is found is well formed.
+  // Only the disk port driver is loaded and no camera is attached: whatever
+  // is found is well formed.
   for (const DetectedCamera& camera : detectCameras()) {
     EXPECT_FALSE(camera.model.empty());
     EXPECT_FALSE(camera.port.empty());
