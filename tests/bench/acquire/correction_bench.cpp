@@ -109,6 +109,7 @@ void BM_Decode(benchmark::State& state) {
   Inputs& in = inputs();
   for (auto _ : state) benchmark::DoNotOptimize(readEncodedImage(in.jpegs[0]));
   state.SetItemsProcessed(state.iterations());
+  state.counters["jpeg_MB"] = double(fs::file_size(in.jpegs[0])) / 1e6;
 }
 BENCHMARK(BM_Decode)->Unit(benchmark::kMillisecond);
 
