@@ -132,6 +132,10 @@ const std::vector<Case>& caseTable() {
   return table;
 }
 
+// Vertices are refined in bricks of kBrick^3 lower samples: each brick
+// classifies the views once (larger: fewer classifications, more candidate views).
+constexpr int kBrick = 8;
+
 struct EdgeVertex {
   int i, j, k;  // the lower sample (padded grid: -1 .. n)
   uint8_t axis;
@@ -336,10 +340,11 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   const size_t centroidTotal = centroidOffset[layers];
   mesh.positions.resize(edgeVertexCount + centroidTotal);
 
-  const int bdx = grid.dims.x() / 8 + 1, bdy = grid.dims.y() / 8 + 1, bdz = grid.dims.z() / 8 + 1;
+  const int B = kBrick;
+  const int bdx = grid.dims.x() / B + 1, bdy = grid.dims.y() / B + 1, bdz = grid.dims.z() / B + 1;
   const size_t bricks = size_t(bdx) * bdy * bdz;
   auto brickOf = [&](const EdgeVertex& v) {
-    return (size_t((v.k + 1) >> 3) * bdy + ((v.j + 1) >> 3)) * bdx + ((v.i + 1) >> 3);
+    return (size_t((v.k + 1) / B) * bdy + ((v.j + 1) / B)) * bdx + ((v.i + 1) / B);
   };
   std::vector<uint32_t> brickStart(bricks + 1, 0);
   for (const EdgeVertex& v : edgeVertices) ++brickStart[brickOf(v) + 1];
@@ -367,8 +372,8 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
       candidates.clear();
       int preRejected = 0;
       if (refine) {
-        Eigen::AlignedBox3d box(grid.center(8 * bi - 1, 8 * bj - 1, 8 * bk - 1),
-                                grid.center(8 * bi + 7, 8 * bj + 7, 8 * bk + 7));
+        Eigen::AlignedBox3d box(grid.center(B * bi - 1, B * bj - 1, B * bk - 1),
+                                grid.center(B * bi + B - 1, B * bj + B - 1, B * bk + B - 1));
         for (size_t v = 0; v < views->size(); ++v) {
           Coverage c = views->classifyCenters(v, box);
           if (c == Coverage::Outside) ++preRejected;

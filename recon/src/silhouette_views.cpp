@@ -34,6 +34,19 @@ Interval square(Interval a) {
   return {0.0, std::max(a.lo * a.lo, a.hi * a.hi)};
 }
 
+// Blocks of 2 MiB-aligned memory the kernel may back with huge pages
+// (lookups into the tables are scattered: 4 KiB pages cost TLB misses).
+void* allocateHugePages(size_t bytes) {
+  const size_t hugePage = size_t(2) << 20;
+  bytes = std::max<size_t>((bytes + hugePage - 1) / hugePage * hugePage, hugePage);
+  void* block = std::aligned_alloc(hugePage, bytes);
+  if (!block) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  madvise(block, bytes, MADV_HUGEPAGE);
+#endif
+  return block;
+}
+
 constexpr double kDepthEpsilon = 1e-9;  // metres: boxes this close to a camera plane are not classified
 
 }  // namespace
@@ -169,14 +182,16 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
     if (!sat.bounds.empty())
       total += size_t(sat.bounds.x1 - sat.bounds.x0 + 2) * (sat.bounds.y1 - sat.bounds.y0 + 2);
   }
-  const size_t hugePage = size_t(2) << 20;
-  size_t bytes = std::max<size_t>((total * sizeof(uint32_t) + hugePage - 1) / hugePage * hugePage, hugePage);
-  void* block = std::aligned_alloc(hugePage, bytes);
-  if (!block) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-  madvise(block, bytes, MADV_HUGEPAGE);
-#endif
-  satStorage_.reset(static_cast<uint32_t*>(block));
+  size_t totalWords = 0;
+  for (Sat& sat : sats_) {
+    sat.bitOffset = totalWords;
+    if (sat.bounds.empty()) continue;
+    sat.bitStride = size_t(sat.bounds.x1 - sat.bounds.x0 + 1);
+    totalWords += (sat.bitStride * (sat.bounds.y1 - sat.bounds.y0 + 1) + 63) / 64;
+  }
+  satStorage_.reset(static_cast<uint32_t*>(allocateHugePages(total * sizeof(uint32_t))));
+  bits_.reset(static_cast<uint64_t*>(allocateHugePages((totalWords + 1) * sizeof(uint64_t))));
+  std::memset(bits_.get(), 0, (totalWords + 1) * sizeof(uint64_t));
 #pragma omp parallel for schedule(dynamic, 1)
   for (int v = 0; v < int(cameras.size()); ++v) {
     const Mask& m = masks_[v];
@@ -192,15 +207,19 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
       uint32_t* out = table + size_t(y + 1) * (w + 1);
       uint32_t run = 0;
       out[0] = 0;
+      uint64_t* bits = bits_.get() + sat.bitOffset;
+      const size_t rowBit = size_t(y) * sat.bitStride;
       for (int x = 0; x < w; ++x) {
-        run += row[x] != 0;
+        const uint32_t in = row[x] != 0;
+        run += in;
         out[x + 1] = above[x + 1] + run;
+        if (in) bits[(rowBit + x) >> 6] |= uint64_t(1) << ((rowBit + x) & 63);
       }
     }
   }
 }
 
-void SilhouetteViews::FreeDeleter::operator()(uint32_t* p) const { std::free(p); }
+void SilhouetteViews::FreeDeleter::operator()(void* p) const { std::free(p); }
 
 size_t SilhouetteViews::insideInRect(size_t v, PixelRect r, size_t* clippedArea) const {
   const ViewProjection& p = projections_[v];

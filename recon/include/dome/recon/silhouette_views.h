@@ -64,7 +64,13 @@ class SilhouetteViews {
     const ViewProjection& p = projections_[v];
     if (!p.pixelIndex(X, ix, iy)) return false;
     if (ix < 0 || iy < 0 || ix >= p.width || iy >= p.height) return false;
-    return masks_[v].pixels[size_t(iy) * p.width + ix] != 0;
+    // Read from the bit-packed copy of the mask over its inside bounds (outside
+    // them the mask is 0): a few MB instead of a byte per pixel, which keeps
+    // these scattered reads in cache.
+    const Sat& s = sats_[v];
+    if (ix < s.bounds.x0 || ix > s.bounds.x1 || iy < s.bounds.y0 || iy > s.bounds.y1) return false;
+    size_t bit = size_t(iy - s.bounds.y0) * s.bitStride + size_t(ix - s.bounds.x0);
+    return (bits_.get()[s.bitOffset + (bit >> 6)] >> (bit & 63)) & 1;
   }
   // Inside pixels of the rectangle (clipped to the frame), and its clipped area.
   size_t insideInRect(size_t v, PixelRect rect, size_t* clippedArea = nullptr) const;
@@ -84,9 +90,10 @@ class SilhouetteViews {
   struct Sat {
     PixelRect bounds;  // bounding rectangle of the inside pixels (empty: none)
     size_t offset = 0; // of its (w+1) x (h+1) table over bounds in satStorage_
+    size_t bitOffset = 0, bitStride = 0;  // the packed mask over bounds in bits_ (words; bits per row)
   };
   struct FreeDeleter {
-    void operator()(uint32_t* p) const;
+    void operator()(void* p) const;
   };
   std::vector<Camera> cameras_;
   std::vector<ViewProjection> projections_;
@@ -95,6 +102,7 @@ class SilhouetteViews {
   // All tables in one block on huge pages where the kernel allows: lookups
   // are scattered, and 4 KiB pages made TLB misses the carver's main cost.
   std::unique_ptr<uint32_t[], FreeDeleter> satStorage_;
+  std::unique_ptr<uint64_t[], FreeDeleter> bits_;
 };
 
 // Margins (pixels) added around projected rectangles so that rounding in the
