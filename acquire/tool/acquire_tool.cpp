@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <set>
 #include <thread>
 
 namespace fs = std::filesystem;
@@ -50,7 +51,9 @@ void addCorrectionOptions(CLI::App* app, CorrectionOptions& o, bool withColour) 
   }
 }
 
-std::map<int, CameraCorrection> buildCorrections(const Rig& rig, const CorrectionOptions& o) {
+// Corrections for the rig's cameras (or only those in `cameras`, when given).
+std::map<int, CameraCorrection> buildCorrections(const Rig& rig, const CorrectionOptions& o,
+                                                 const std::set<int>* cameras = nullptr) {
   Linearisation lin = Linearisation::None;
   std::string mode = o.linearise == "auto" ? (rig.images.encoding == Encoding::Srgb ? "srgb" : "none") : o.linearise;
   ResponseCurve curve;
@@ -67,6 +70,7 @@ std::map<int, CameraCorrection> buildCorrections(const Rig& rig, const Correctio
     sharedDark = std::make_shared<Image>(readImage(fs::path(o.dark) / "dark.exr", ImageTransfer::Linear));
   std::map<int, CameraCorrection> out;
   for (const Camera& c : rig.cameras) {
+    if (cameras && !cameras->count(c.id)) continue;
     CameraCorrection k;
     k.camera = c;
     k.undistort = !o.noUndistort;
@@ -394,7 +398,9 @@ int runAcquireTool(int argc, char** argv) {
     writeCorrectedRig(correctOut, source.rig, correctOptions);
     int threads = common.threads > 0 ? common.threads : int(std::max(1u, std::thread::hardware_concurrency()));
     ProgressBar bar("correct", jobs.size(), common.quiet);
-    CorrectionPool pool(buildCorrections(source.rig, correctOptions), threads, 16, correctOptions.compression);
+    std::set<int> withImages;
+    for (const CorrectionJob& job : jobs) withImages.insert(job.camera);
+    CorrectionPool pool(buildCorrections(source.rig, correctOptions, &withImages), threads, 16, correctOptions.compression);
     pool.setOnDone([&bar](const CorrectionJob&) { bar.advance(); });
     for (const CorrectionJob& job : jobs) pool.submit(job);
     pool.finish();
