@@ -249,7 +249,17 @@ std::vector<int> segmentCharts(const TriangleMesh& mesh, const FaceAdjacency& ad
                                const ChartSegmentationOptions& options) {
   const size_t n = mesh.triangleCount();
   if (n == 0) return {};
-  const FaceGeometry g = faceGeometry(mesh);
+  FaceGeometry g = faceGeometry(mesh);
+  for (int pass = 0; pass < options.normalSmoothingIterations; ++pass) {
+    std::vector<Eigen::Vector3d> smoothed(n);
+    for (size_t f = 0; f < n; ++f) {
+      Eigen::Vector3d sum = g.area[f] * g.normal[f];
+      for (int nb : adjacency.neighbours[f])
+        if (nb >= 0) sum += g.area[nb] * g.normal[nb];
+      smoothed[f] = sum.norm() > 0 ? Eigen::Vector3d(sum.normalized()) : g.normal[f];
+    }
+    g.normal = std::move(smoothed);
+  }
   const int k0 = std::max(1, int(std::lround(double(n) / std::max(1, options.facesPerChart))));
   const double radius = std::max(1e-12, std::sqrt(g.totalArea / (k0 * M_PI)));
   const double cosMax = std::cos(options.maxNormalAngleDeg * M_PI / 180.0);

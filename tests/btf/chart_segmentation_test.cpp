@@ -52,6 +52,7 @@ TEST(ChartSegmentation, BoxFacesBecomeCharts) {
   options.facesPerChart = 1000;
   options.maxNormalAngleDeg = 45;
   options.minChartFaces = 1;
+  options.normalSmoothingIterations = 0;  // the raw face normals
   const std::vector<int> charts = segmentCharts(box, buildFaceAdjacency(box), options);
   const auto faces = facesOfCharts(charts);
   ASSERT_EQ(faces.size(), 6u);

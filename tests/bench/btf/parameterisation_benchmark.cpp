@@ -11,7 +11,9 @@
 
 namespace {
 
+// DOME_PARAM_BENCH_MESH=file parameterises that mesh instead (in metres, not rescaled).
 dome::TriangleMesh bunny() {
+  if (const char* other = std::getenv("DOME_PARAM_BENCH_MESH")) return dome::readMesh(other);
   dome::TriangleMesh m = dome::readMesh(DOME_TEST_BUNNY);
   const Eigen::AlignedBox3f box = dome::boundingBox(m);
   const float scale = 0.1f / box.sizes().maxCoeff();

@@ -17,6 +17,10 @@ struct ChartSegmentationOptions {
   double compactness = 0.5;       // weight of distance from the seed (in chart radii) against 1 - cos
   int lloydIterations = 3;        // reseed at each chart's best-fitting face and regrow
   int minChartFaces = 12;         // smaller charts are merged into a neighbour when that stays a disc
+  // Passes of averaging each face normal with its edge neighbours (area
+  // weighted) before clustering, so that the face-to-face noise of a carved
+  // hull does not break charts up; flattening uses the true geometry.
+  int normalSmoothingIterations = 2;
 };
 
 // Neighbour of each face across its edge (v[i], v[i+1]); -1 on a boundary or
