@@ -30,7 +30,10 @@ set(DOME_EVAL_SYNTH_SOURCES
   src/ground_truth_material.cpp
   src/sensor_model.cpp
   src/synthetic_capture.cpp
+  src/pipeline_step.cpp
+  src/report.cpp
 )
 target_sources(dome_eval PRIVATE ${DOME_EVAL_SYNTH_SOURCES})
 target_link_libraries(dome_eval PUBLIC dome_render)
-target_sources(dome_eval_tool PRIVATE tool/synth_command.cpp)
+target_compile_definitions(dome_eval PRIVATE DOME_EVAL_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
+target_sources(dome_eval_tool PRIVATE tool/synth_command.cpp tool/report_command.cpp tool/demo_command.cpp)

@@ -17,3 +17,12 @@ target_link_libraries(dome_render PUBLIC dome_datasets Eigen3::Eigen nlohmann_js
   PRIVATE embree OpenMP::OpenMP_CXX)
 
 dome_add_stage_tool(render tool/render_tool.cpp)
+# The tool also knows the materials other stages define (they build on dome_render).
+if("btf" IN_LIST DOME_STAGES)
+  target_link_libraries(dome_render_tool PRIVATE dome_btf)
+  target_compile_definitions(dome_render_tool PRIVATE DOME_RENDER_WITH_BTF=1)
+endif()
+if("eval" IN_LIST DOME_STAGES)
+  target_link_libraries(dome_render_tool PRIVATE dome_eval)
+  target_compile_definitions(dome_render_tool PRIVATE DOME_RENDER_WITH_GROUND_TRUTH=1)
+endif()

@@ -1,5 +1,11 @@
 #include "dome/eval/ground_truth_material.h"
 
+#include "dome/datasets/atomic_file.h"
+#include "dome/datasets/error.h"
+#include "dome/render/scene_file.h"
+
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -18,6 +24,23 @@ render::PlasticLobes lobesFromSvbrdf(const SvbrdfSample& s) {
   // A coat with no reflectance would have eta = 1: keep a hair above so the Fresnel term stays defined.
   lobes.eta = std::max(1.0001f, etaFromF0(s.specular));
   return lobes;
+}
+
+void registerGroundTruthMaterialType() {
+  render::registerMaterialType(
+      "groundtruth", [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
+        auto it = j.find("file");
+        if (it == j.end() || !it->is_string()) throw InputError(where + ": key 'file': missing or not a string");
+        std::filesystem::path path = it->get<std::string>();
+        if (path.is_relative()) path = baseDir / path;
+        nlohmann::json material;
+        try {
+          material = nlohmann::json::parse(readFile(path));
+        } catch (const nlohmann::json::parse_error& e) {
+          throw InputError(path.string() + ": not valid JSON: " + e.what());
+        }
+        return std::make_shared<const GroundTruthMaterial>(mesoMaterialFromJson(material, path.string()));
+      });
 }
 
 }  // namespace dome::eval

@@ -8,5 +8,6 @@ namespace dome::eval {
 void addGeomCommand(CLI::App& app);   // geom_command.cpp: mesh against ground-truth mesh
 void addImageCommand(CLI::App& app);  // image_command.cpp: image against reference image
 void addSynthCommand(CLI::App& app);  // synth_command.cpp: synthetic dome capture with ground truth
+void addReportCommand(CLI::App& app); // report_command.cpp: HTML report of a run folder
 
 }  // namespace dome::eval

@@ -11,5 +11,6 @@ int runEvalTool(int argc, char** argv) {
   dome::eval::addGeomCommand(app);
   dome::eval::addImageCommand(app);
   dome::eval::addSynthCommand(app);
+  dome::eval::addReportCommand(app);
   return dome::cli::runApp(app, argc, argv);
 }

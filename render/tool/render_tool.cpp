@@ -112,7 +112,22 @@ void run(const Options& o, const cli::CommonOptions& common) {
 
 }  // namespace
 
+// Material types other stages add to scene files: "btf" (btf/) and
+// "groundtruth" (eval/, the synthetic captures' materials).
+#ifdef DOME_RENDER_WITH_BTF
+#include "dome/btf/btf_material.h"
+#endif
+#ifdef DOME_RENDER_WITH_GROUND_TRUTH
+#include "dome/eval/ground_truth_material.h"
+#endif
+
 int runRenderTool(int argc, char** argv) {
+#ifdef DOME_RENDER_WITH_BTF
+  dome::btf::registerBtfMaterialType();
+#endif
+#ifdef DOME_RENDER_WITH_GROUND_TRUTH
+  dome::eval::registerGroundTruthMaterialType();
+#endif
   CLI::App app{"Render a scene file (JSON, see render/README.md), or a mesh from options alone, with the Embree path tracer."};
   dome::cli::configureApp(app);
   Options o;

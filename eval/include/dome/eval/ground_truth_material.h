@@ -40,4 +40,8 @@ class GroundTruthMaterial final : public render::Material {
   MesoMaterial material_;
 };
 
+// Make "groundtruth" a material type of the renderer's scene files:
+// {"type": "groundtruth", "file": "groundtruth/material.json"}.
+void registerGroundTruthMaterialType();
+
 }  // namespace dome::eval

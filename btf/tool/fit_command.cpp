@@ -1,0 +1,113 @@
+// dome-btf fit: measure the BTF of a captured object over a texture atlas of
+// its hull (parameterisation, then resampling with visibility).
+#include "dome/btf/btf_file.h"
+#include "dome/btf/measurement.h"
+#include "dome/btf/parameterisation.h"
+#include "dome/cli/tool.h"
+#include "dome/datasets/capture.h"
+#include "dome/datasets/error.h"
+#include "dome/datasets/mesh.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+namespace dome::btf {
+namespace {
+
+struct FitArgs {
+  cli::CommonOptions common;
+  std::string capture, hull, output, uvMesh, report;
+  double texelSizeMm = 0;
+  int atlasResolution = 256;
+  int gutter = 2;
+  int layoutRings = 10;
+  MeasurementOptions measurement;
+};
+
+void runFit(FitArgs& a) {
+  cli::applyThreads(a.common);
+  auto start = std::chrono::steady_clock::now();
+  Capture capture = readCapture(a.capture, {false});
+  TriangleMesh hull = readMesh(a.hull);
+  if (hull.normals.size() != hull.positions.size()) hull.normals = computeVertexNormals(hull);
+
+  ParameterisationOptions param;
+  if (a.texelSizeMm > 0) {
+    param.packing.texelSize = a.texelSizeMm * 1e-3;
+    param.packing.atlasResolution = 0;
+  } else {
+    param.packing.atlasResolution = a.atlasResolution;
+  }
+  param.packing.gutter = a.gutter;
+  AtlasParameterisation atlas = parameterise(hull, param);
+  if (!a.uvMesh.empty()) writeUvMesh(a.uvMesh, atlas);
+
+  a.measurement.lights = a.measurement.views = bonnLayout(a.layoutRings);
+  ProgressBar progress("measure", capture.rig.cameras.size(), a.common.quiet);
+  MeasurementReport report;
+  measureBtfToFile(capture, hull, atlas.texels, a.measurement, a.output, &report, &progress);
+  progress.finish();
+
+  nlohmann::json figures{
+      {"btf", a.output},
+      {"parameterisation", reportToJson(atlas.report)},
+      {"measurement",
+       {{"texels", report.texels},
+        {"covered_texels", report.coveredTexels},
+        {"complete_texels", report.completeTexels},
+        {"entries", report.entries},
+        {"missing_entries", report.missingEntries},
+        {"missing_fraction", report.entries ? double(report.missingEntries) / double(report.entries) : 0.0},
+        {"images_read", report.imagesRead},
+        {"buffer_bytes", report.bufferBytes},
+        {"seconds", report.seconds}}},
+      {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
+  if (!a.uvMesh.empty()) figures["uv_mesh"] = a.uvMesh;
+  if (!a.report.empty()) {
+    FILE* f = std::fopen(a.report.c_str(), "w");
+    if (!f) throw std::runtime_error("cannot write " + a.report);
+    std::fprintf(f, "%s\n", figures.dump(2).c_str());
+    std::fclose(f);
+  }
+  if (a.common.json) {
+    std::printf("%s\n", figures.dump(2).c_str());
+  } else {
+    std::printf("btf               %s\natlas             %d x %d texels, %d charts\n", a.output.c_str(),
+                atlas.report.width, atlas.report.height, atlas.report.charts);
+    std::printf("covered texels    %zu (%zu complete)\nmissing entries   %.2f%%\nseconds           %.2f\n",
+                report.coveredTexels, report.completeTexels,
+                report.entries ? 100.0 * double(report.missingEntries) / double(report.entries) : 0.0,
+                figures["seconds"].get<double>());
+  }
+}
+
+}  // namespace
+
+void addFitCommand(CLI::App& app) {
+  auto a = std::make_shared<FitArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "fit", "Measure a BTF from a capture folder and its hull mesh: texture atlas of the hull, then every texel "
+             "resampled onto common local directions with occluded or shadowed entries marked missing");
+  cmd->add_option("capture", a->capture, "Capture folder (rig.json and images)")->required();
+  cmd->add_option("hull", a->hull, "Hull mesh (PLY/OBJ/OFF), e.g. from dome-recon hull")->required();
+  cmd->add_option("-o,--output", a->output, "BTF file to write (a .btf folder)")->required();
+  cmd->add_option("--uv-mesh", a->uvMesh, "Also write the hull with its atlas uvs (PLY), for rendering");
+  cmd->add_option("--texel-size", a->texelSizeMm, "Texel size in millimetres (overrides --atlas)");
+  cmd->add_option("--atlas", a->atlasResolution, "Atlas resolution (square) when no texel size is given")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--gutter", a->gutter, "Free texels around each chart")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--rings", a->layoutRings, "Common directions: the first N rings of the Bonn layout")
+      ->check(CLI::Range(1, 10));
+  cmd->add_option("--max-gap", a->measurement.maxGapDeg,
+                  "A common direction farther than this (degrees) from the measured ones is missing");
+  cmd->add_option("--report", a->report, "Also write the figures as JSON to this file");
+  cli::addThreadsOption(*cmd, a->common);
+  cli::addQuietOption(*cmd, a->common);
+  cli::addJsonOption(*cmd, a->common);
+  cmd->callback([a] { runFit(*a); });
+}
+
+}  // namespace dome::btf

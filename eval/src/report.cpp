@@ -1,0 +1,259 @@
+#include "dome/eval/report.h"
+
+#include "dome/datasets/atomic_file.h"
+#include "dome/datasets/capture.h"
+#include "dome/datasets/error.h"
+#include "dome/datasets/image.h"
+#include "dome/datasets/mesh.h"
+#include "dome/datasets/ray_caster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace dome::eval {
+namespace {
+
+std::string base64(const std::string& data) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((data.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < data.size(); i += 3) {
+    uint32_t v = uint32_t(uint8_t(data[i])) << 16;
+    if (i + 1 < data.size()) v |= uint32_t(uint8_t(data[i + 1])) << 8;
+    if (i + 2 < data.size()) v |= uint32_t(uint8_t(data[i + 2]));
+    out += table[(v >> 18) & 63];
+    out += table[(v >> 12) & 63];
+    out += i + 1 < data.size() ? table[(v >> 6) & 63] : '=';
+    out += i + 2 < data.size() ? table[v & 63] : '=';
+  }
+  return out;
+}
+
+std::string embed(const fs::path& png, const std::string& caption, int width = 0) {
+  if (!fs::exists(png)) return "<p><em>missing: " + png.filename().string() + "</em></p>";
+  std::ostringstream s;
+  s << "<figure><img src=\"data:image/png;base64," << base64(readFile(png)) << "\"";
+  if (width > 0) s << " width=\"" << width << "\"";
+  s << "><figcaption>" << caption << "</figcaption></figure>";
+  return s.str();
+}
+
+const json* stepOutput(const json& metrics, const std::string& name) {
+  for (const json& s : metrics["steps"])
+    if (s["name"] == name && !s["output"].is_null()) return &s["output"];
+  return nullptr;
+}
+
+double value(const json* j, std::initializer_list<const char*> path) {
+  if (!j) return std::nan("");
+  const json* at = j;
+  for (const char* key : path) {
+    if (!at->is_object() || !at->contains(key)) return std::nan("");
+    at = &(*at)[key];
+  }
+  return at->is_number() ? at->get<double>() : std::nan("");
+}
+
+// A grid of capture images (rows: lights, columns: cameras), tone-mapped.
+void writeCaptureMosaic(const fs::path& captureFolder, const fs::path& png) {
+  Capture capture = readCapture(captureFolder, {false});
+  const Rig& rig = capture.rig;
+  size_t n = std::min<size_t>(6, rig.cameras.size());
+  std::vector<size_t> picks;
+  for (size_t k = 0; k < n; ++k) picks.push_back(k * rig.cameras.size() / n);
+  const Camera& first = rig.cameras[0];
+  Image mosaic(int(n) * first.width, int(n) * first.height);
+  for (size_t r = 0; r < n; ++r)
+    for (size_t c = 0; c < n; ++c) {
+      int camera = rig.cameras[picks[c]].id, light = rig.lights[picks[r]].id;
+      if (!capture.hasImage(camera, light)) continue;
+      Image image = capture.loadImage(camera, light);
+      for (int y = 0; y < image.height && y < first.height; ++y)
+        for (int x = 0; x < image.width && x < first.width; ++x)
+          for (int k = 0; k < 3; ++k)
+            mosaic.at(int(c) * first.width + x, int(r) * first.height + y)[k] = image.at(x, y)[k] * 2.f;
+    }
+  writePngSrgb(png, mosaic);
+}
+
+void writeMaskMosaic(const fs::path& masks, const fs::path& png) {
+  std::vector<fs::path> files;
+  if (fs::is_directory(masks))
+    for (const auto& e : fs::directory_iterator(masks))
+      if (e.path().extension() == ".png") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) return;
+  size_t n = std::min<size_t>(files.size(), 12);
+  Image first = readImage(files[0], ImageTransfer::Linear);
+  Image mosaic(int(n) * first.width, first.height);
+  for (size_t k = 0; k < n; ++k) {
+    Image m = readImage(files[k * files.size() / n], ImageTransfer::Linear);
+    for (int y = 0; y < m.height && y < first.height; ++y)
+      for (int x = 0; x < m.width && x < first.width; ++x)
+        for (int c = 0; c < 3; ++c) mosaic.at(int(k) * first.width + x, y)[c] = m.at(x, y)[c];
+  }
+  writePngSrgb(png, mosaic);
+}
+
+// The error-coloured hull seen from above at an angle, ray cast with its vertex colours.
+void writeColouredMeshView(const fs::path& ply, const fs::path& png) {
+  TriangleMesh mesh = readMesh(ply);
+  if (mesh.colors.size() != mesh.positions.size()) return;
+  RayCaster caster(mesh);
+  Eigen::AlignedBox3f box = boundingBox(mesh);
+  Eigen::Vector3f centre = box.center();
+  float radius = 0.5f * box.sizes().norm();
+  Eigen::Vector3f eye = centre + 2.6f * radius * Eigen::Vector3f(0.55f, -0.45f, 0.7f).normalized();
+  Eigen::Vector3f forward = (centre - eye).normalized(), right = forward.cross(Eigen::Vector3f::UnitZ()).normalized();
+  Eigen::Vector3f up = right.cross(forward);
+  const int w = 320, h = 240;
+  Image image(w, h, 1.f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      float sx = (x + 0.5f) / w * 2 - 1, sy = 1 - (y + 0.5f) / h * 2;
+      Eigen::Vector3f d = (forward + 0.42f * (sx * right * float(w) / h + sy * up)).normalized();
+      RayHit hit = caster.intersect(eye, d);
+      if (!hit.valid()) continue;
+      const auto& t = mesh.triangles[hit.triangleId];
+      Eigen::Vector3f colour = (1 - hit.u - hit.v) * mesh.colors[size_t(t[0])] + hit.u * mesh.colors[size_t(t[1])] +
+                               hit.v * mesh.colors[size_t(t[2])];
+      float shade = 0.35f + 0.65f * std::abs(hit.geometricNormal.normalized().dot(d));
+      for (int c = 0; c < 3; ++c) image.at(x, y)[c] = linearFromSrgb(colour[c]) * shade;
+    }
+  writePngSrgb(png, image);
+}
+
+std::string number(double v, int precision = 4) {
+  if (!std::isfinite(v)) return "&ndash;";
+  std::ostringstream s;
+  s.precision(precision);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+void printDemoSummary(const json& metrics, FILE* out) {
+  const json* geom = stepOutput(metrics, "geometry");
+  const json* fit = stepOutput(metrics, "btf-fit");
+  const json* complete = stepOutput(metrics, "btf-complete");
+  const json* compress = stepOutput(metrics, "btf-compress");
+  std::fprintf(out, "%-44s %s\n", "stage / metric", "value");
+  std::fprintf(out, "%-44s %.3g mm\n", "hull accuracy (mean, hull -> truth)", 1e3 * value(geom, {"accuracy", "mean"}));
+  std::fprintf(out, "%-44s %.3g mm\n", "hull completeness (mean, seen truth)", 1e3 * value(geom, {"completeness", "mean"}));
+  std::fprintf(out, "%-44s %.3g mm\n", "hull Hausdorff", 1e3 * value(geom, {"hausdorff"}));
+  std::fprintf(out, "%-44s %.3f\n", "hull F-score", value(geom, {"f_score"}));
+  std::fprintf(out, "%-44s %.1f %%\n", "BTF entries missing (occlusion, coverage)",
+               100 * value(fit, {"measurement", "missing_fraction"}));
+  std::fprintf(out, "%-44s %.4g\n", "LPCA completion fit RMSE", value(complete, {"lpca_rmse"}));
+  std::fprintf(out, "%-44s %.4g (ratio %.1f)\n", "LPCA compression RMSE", value(compress, {"rmse"}),
+               value(compress, {"ratio"}));
+  for (const json& env : metrics["environments"]) {
+    const json* image = stepOutput(metrics, "image-" + env.get<std::string>());
+    std::string e = env.get<std::string>();
+    std::fprintf(out, "%-44s %.2f dB, SSIM %.3f, dE00 %.2f\n", ("render vs truth (" + e + ")").c_str(),
+                 value(image, {"psnr_srgb"}), value(image, {"ssim"}), value(image, {"delta_e2000_mean"}));
+  }
+  double total = 0, peak = 0;
+  for (const json& s : metrics["steps"]) total += s["seconds"].get<double>(), peak = std::max(peak, s["peak_memory_mb"].get<double>());
+  std::fprintf(out, "%-44s %.1f s, peak %.0f MB\n", "total time", total, peak);
+}
+
+fs::path writeReport(const fs::path& folder) {
+  fs::path metricsPath = folder / "metrics.json";
+  json metrics;
+  try {
+    metrics = json::parse(readFile(metricsPath));
+  } catch (const json::parse_error& e) {
+    throw InputError(metricsPath.string() + ": not valid JSON: " + e.what());
+  }
+  if (!metrics.contains("steps")) throw InputError(metricsPath.string() + ": key 'steps': missing");
+  fs::path assets = folder / "report";
+  fs::create_directories(assets);
+  if (fs::exists(folder / "capture" / "rig.json")) writeCaptureMosaic(folder / "capture", assets / "capture.png");
+  writeMaskMosaic(folder / "recon" / "masks", assets / "masks.png");
+  if (fs::exists(folder / "recon" / "hull_error.ply")) writeColouredMeshView(folder / "recon" / "hull_error.ply", assets / "hull_error.png");
+  // Plots by matplotlib, when Debian's python3-matplotlib is there.
+  std::string plot = "python3 '" + (fs::path(DOME_EVAL_SCRIPTS_DIR) / "plot_stages.py").string() + "' '" +
+                     metricsPath.string() + "' '" + (assets / "stages.png").string() + "' 2>/dev/null";
+  bool plotted = std::system(plot.c_str()) == 0;
+
+  const json* geom = stepOutput(metrics, "geometry");
+  const json* fit = stepOutput(metrics, "btf-fit");
+  const json* complete = stepOutput(metrics, "btf-complete");
+  const json* compress = stepOutput(metrics, "btf-compress");
+  std::ostringstream h;
+  h << "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>Dome report</title><style>"
+       "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse}"
+       "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
+       "figure{display:inline-block;margin:6px}figcaption{font-size:small;text-align:center}</style></head><body>";
+  h << "<h1>Dome: pipeline report</h1><p>Run folder: <code>" << folder.string() << "</code></p>";
+  h << "<h2>Capture</h2>" << embed(assets / "capture.png", "rows: lights, columns: cameras (exposure +1 stop)");
+  h << "<h2>Silhouettes</h2>" << embed(assets / "masks.png", "masks of the cameras under their own flash");
+  h << "<h2>Geometry: hull against ground truth</h2>" << embed(assets / "hull_error.png", "hull coloured by distance to the ground truth (viridis, 0 to tau)");
+  h << "<table><tr><th>metric</th><th>value</th></tr>";
+  for (auto [name, path, scale, unit] : std::vector<std::tuple<const char*, std::vector<const char*>, double, const char*>>{
+           {"accuracy mean (hull to truth)", {"accuracy", "mean"}, 1e3, "mm"},
+           {"accuracy RMS", {"accuracy", "rms"}, 1e3, "mm"},
+           {"completeness mean (observed truth to hull)", {"completeness", "mean"}, 1e3, "mm"},
+           {"Chamfer L1", {"chamfer_l1"}, 1e3, "mm"},
+           {"Hausdorff", {"hausdorff"}, 1e3, "mm"},
+           {"Hausdorff 95%", {"hausdorff_95"}, 1e3, "mm"},
+           {"F-score at tau", {"f_score"}, 1, ""},
+           {"tau", {"tau"}, 1e3, "mm"},
+           {"normal consistency", {"normal_consistency"}, 1, ""},
+           {"volume IoU", {"volume_iou", "iou"}, 1, ""}}) {
+    const json* at = geom;
+    double v = std::nan("");
+    if (at) {
+      const json* cur = at;
+      bool ok = true;
+      for (const char* k : path) {
+        if (!cur->is_object() || !cur->contains(k)) { ok = false; break; }
+        cur = &(*cur)[k];
+      }
+      if (ok && cur->is_number()) v = cur->get<double>();
+    }
+    h << "<tr><td>" << name << "</td><td>" << number(v * scale) << " " << unit << "</td></tr>";
+  }
+  h << "</table>";
+  h << "<h2>BTF</h2><table><tr><th>metric</th><th>value</th></tr>";
+  h << "<tr><td>atlas</td><td>" << number(value(fit, {"parameterisation", "width"})) << " x "
+    << number(value(fit, {"parameterisation", "height"})) << ", " << number(value(fit, {"parameterisation", "charts"}))
+    << " charts</td></tr>";
+  h << "<tr><td>covered texels</td><td>" << number(value(fit, {"measurement", "covered_texels"}), 8) << "</td></tr>";
+  h << "<tr><td>complete texels (nothing hidden)</td><td>" << number(value(fit, {"measurement", "complete_texels"}), 8) << "</td></tr>";
+  h << "<tr><td>entries missing</td><td>" << number(100 * value(fit, {"measurement", "missing_fraction"})) << " %</td></tr>";
+  h << "<tr><td>LPCA completion: fit RMSE on complete texels</td><td>" << number(value(complete, {"lpca_rmse"})) << "</td></tr>";
+  h << "<tr><td>LPCA compression: RMSE / PSNR / ratio</td><td>" << number(value(compress, {"rmse"})) << " / "
+    << number(value(compress, {"psnr"})) << " dB / " << number(value(compress, {"ratio"})) << "</td></tr></table>";
+  h << "<h2>Renders from a camera not in the rig</h2>";
+  for (const json& env : metrics["environments"]) {
+    std::string e = env.get<std::string>();
+    const json* image = stepOutput(metrics, "image-" + e);
+    h << "<h3>" << e << "</h3>" << embed(folder / "renders" / ("recon_" + e + ".png"), "reconstruction (hull + LPCA BTF)")
+      << embed(folder / "renders" / ("truth_" + e + ".png"), "ground truth")
+      << embed(folder / "renders" / ("error_" + e + ".png"), "error (CIEDE2000, viridis)");
+    h << "<table><tr><th>RMSE</th><th>relMSE</th><th>PSNR linear</th><th>PSNR sRGB</th><th>SSIM</th><th>CIEDE2000 mean</th></tr><tr><td>"
+      << number(value(image, {"rmse"})) << "</td><td>" << number(value(image, {"rel_mse"})) << "</td><td>"
+      << number(value(image, {"psnr_linear"})) << "</td><td>" << number(value(image, {"psnr_srgb"})) << "</td><td>"
+      << number(value(image, {"ssim"})) << "</td><td>" << number(value(image, {"delta_e2000_mean"})) << "</td></tr></table>";
+  }
+  h << "<h2>Time and memory per stage</h2>";
+  if (plotted) h << embed(assets / "stages.png", "wall time and peak resident memory of each stage's process");
+  h << "<table><tr><th>stage</th><th>wall (s)</th><th>CPU (s)</th><th>peak memory (MB)</th></tr>";
+  for (const json& s : metrics["steps"])
+    h << "<tr><td>" << s["name"].get<std::string>() << "</td><td>" << number(s["seconds"].get<double>()) << "</td><td>"
+      << number(s["cpu_seconds"].get<double>()) << "</td><td>" << number(s["peak_memory_mb"].get<double>()) << "</td></tr>";
+  h << "</table><p>Figures: <code>metrics.json</code> beside this page.</p></body></html>\n";
+  fs::path report = folder / "report.html";
+  writeFileAtomically(report, h.str());
+  return report;
+}
+
+}  // namespace dome::eval

@@ -1,0 +1,187 @@
+// `dome demo`: the built-in echinite with leather mesostructure through every
+// stage, each run as its own process exactly as from the shell: synthetic
+// capture, silhouettes and visual hull, atlas and BTF measurement, LPCA
+// completion and compression, renders of reconstruction and ground truth
+// under the built-in sky from a camera not in the rig, geometric and
+// appearance error, and the report. Prints a summary table and the report's path.
+#include "dome/cli/tool.h"
+#include "dome/datasets/atomic_file.h"
+#include "dome/datasets/capture.h"
+#include "dome/datasets/error.h"
+#include "dome/datasets/image.h"
+#include "dome/datasets/ray_caster.h"
+#include "dome/eval/pipeline_step.h"
+#include "dome/eval/report.h"
+#include "dome/render/scene.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace dome::eval {
+namespace {
+
+struct DemoArgs {
+  cli::CommonOptions common;
+  std::string output = "dome-demo";
+  std::string material = "leather";
+  int rings = 7, width = 128, height = 96;
+  int hullResolution = 128, hullFaces = 20000;
+  int atlas = 128, layoutRings = 5;
+  int clusters = 16, components = 8;
+  int renderWidth = 256, renderHeight = 192, spp = 64;
+  std::string environment;  // empty: the built-in sky (a blender-data map when present is used as a second one)
+};
+
+// A novel view: between the rig's cameras, looking at the object.
+json novelCamera(const DemoArgs& a) {
+  double theta = 40.0 * M_PI / 180, phi = 22.0 * M_PI / 180, distance = 0.36;
+  Eigen::Vector3d target(0, 0, 0.02);
+  Eigen::Vector3d eye = target + distance * Eigen::Vector3d(std::sin(theta) * std::cos(phi),
+                                                            std::sin(theta) * std::sin(phi), std::cos(theta));
+  return {{"eye", {eye.x(), eye.y(), eye.z()}}, {"target", {target.x(), target.y(), target.z()}},
+          {"up", {0, 0, 1}}, {"fovY", 19.0}, {"width", a.renderWidth}, {"height", a.renderHeight}};
+}
+
+json environmentJson(const std::string& file) {
+  if (!file.empty()) return {{"file", fs::absolute(file).string()}};
+  return {{"sky", {{"sunElevation", 35.0}, {"sunAzimuth", 120.0}}}};
+}
+
+void writeScene(const fs::path& path, const fs::path& mesh, const json& material, const json& camera, const json& env,
+                int spp, uint64_t seed) {
+  json scene{{"meshes", json::array({{{"file", fs::absolute(mesh).string()}, {"material", material}}})},
+             {"environment", env},
+             {"camera", camera},
+             {"render", {{"spp", spp}, {"maxDepth", 4}, {"seed", seed}}}};
+  writeFileAtomically(path, scene.dump(2) + "\n");
+}
+
+// The object's pixels in a render: camera rays that hit the ground-truth surface.
+void writeObjectMask(const fs::path& path, const TriangleMesh& surface, const Camera& camera) {
+  RayCaster caster(surface);
+  Image mask(camera.width, camera.height);
+  for (int y = 0; y < camera.height; ++y)
+    for (int x = 0; x < camera.width; ++x) {
+      Ray r = worldRayFromPixel(camera, {double(x), double(y)});
+      float v = caster.intersect(r.origin.cast<float>(), r.direction.cast<float>()).valid() ? 1.f : 0.f;
+      for (int c = 0; c < 3; ++c) mask.at(x, y)[c] = v;
+    }
+  writeImage(path, mask, ImageTransfer::Linear, 8);
+}
+
+void runDemoPipeline(const DemoArgs& a) {
+  fs::path out = fs::absolute(a.output);
+  fs::create_directories(out);
+  fs::path exe = currentExecutable();
+  auto withQuiet = [&](std::vector<std::string> args) {
+    if (a.common.quiet) args.push_back("-q");
+    return args;
+  };
+  std::string seed = std::to_string(a.common.seed);
+  std::vector<StepResult> steps;
+  auto step = [&](const std::string& name, const std::vector<std::string>& args) {
+    if (!a.common.quiet) std::fprintf(stderr, "== %s\n", name.c_str());
+    steps.push_back(runStep(name, exe, args));
+    return steps.back().output;
+  };
+  fs::path capture = out / "capture", recon = out / "recon", btfDir = out / "btf", renders = out / "renders";
+  for (const fs::path& d : {recon, btfDir, renders}) fs::create_directories(d);
+
+  step("capture", withQuiet({"eval", "synth", "-o", capture.string(), "--object", "echinite", "--material", a.material,
+                             "--rings", std::to_string(a.rings), "--width", std::to_string(a.width), "--height",
+                             std::to_string(a.height), "--seed", seed, "--json"}));
+  step("hull", withQuiet({"recon", "hull", capture.string(), "--resolution", std::to_string(a.hullResolution),
+                          "--faces", std::to_string(a.hullFaces), "--out", (recon / "hull.ply").string(),
+                          "--masks-out", (recon / "masks").string(), "--json"}));
+  step("geometry", {"eval", "geom", (recon / "hull.ply").string(), (capture / "groundtruth" / "surface.ply").string(),
+                    "--rig", capture.string(), "--colored-out", (recon / "hull_error.ply").string(), "--json"});
+  step("btf-fit", withQuiet({"btf", "fit", capture.string(), (recon / "hull.ply").string(), "-o",
+                             (btfDir / "measured.btf").string(), "--uv-mesh", (btfDir / "hull_uv.ply").string(),
+                             "--atlas", std::to_string(a.atlas), "--rings", std::to_string(a.layoutRings), "--json"}));
+  step("btf-complete", {"btf", "complete", (btfDir / "measured.btf").string(), (btfDir / "completed.btf").string(),
+                        "--method", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
+                        "--json"});
+  step("btf-compress", {"btf", "compress", (btfDir / "completed.btf").string(), (btfDir / "lpca.btf").string(),
+                        "--codec", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
+                        "--json"});
+  step("btf-decode", {"btf", "decompress", (btfDir / "lpca.btf").string(), (btfDir / "lpca_decoded.btf").string()});
+
+  // Renders from a camera not in the rig, under the built-in sky (and a
+  // blender-data map when one is installed).
+  json camera = novelCamera(a);
+  std::vector<std::pair<std::string, json>> environments = {{"sky", environmentJson(a.environment)}};
+  fs::path extra = "/usr/share/blender/datafiles/studiolights/world/courtyard.exr";
+  if (a.environment.empty() && fs::exists(extra)) environments.push_back({"courtyard", environmentJson(extra.string())});
+  auto vec = [](const json& v) { return Eigen::Vector3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>()); };
+  Camera maskCamera = render::makeLookAtCamera(vec(camera["eye"]), vec(camera["target"]), Eigen::Vector3d::UnitZ(),
+                                               19.0, a.renderWidth, a.renderHeight);
+  writeObjectMask(renders / "mask.png", readMesh(capture / "groundtruth" / "surface.ply"), maskCamera);
+  for (const auto& [name, env] : environments) {
+    fs::path reconScene = renders / ("recon_" + name + ".json"), truthScene = renders / ("truth_" + name + ".json");
+    writeScene(reconScene, btfDir / "hull_uv.ply", {{"type", "btf"}, {"file", (btfDir / "lpca_decoded.btf").string()}},
+               camera, env, a.spp, a.common.seed);
+    writeScene(truthScene, capture / "groundtruth" / "surface.ply",
+               {{"type", "groundtruth"}, {"file", (capture / "groundtruth" / "material.json").string()}}, camera, env,
+               a.spp, a.common.seed);
+    step("render-recon-" + name, withQuiet({"render", reconScene.string(), "-o", (renders / ("recon_" + name + ".exr")).string(),
+                                            "--png", (renders / ("recon_" + name + ".png")).string()}));
+    step("render-truth-" + name, withQuiet({"render", truthScene.string(), "-o", (renders / ("truth_" + name + ".exr")).string(),
+                                            "--png", (renders / ("truth_" + name + ".png")).string()}));
+    step("image-" + name, {"eval", "image", (renders / ("recon_" + name + ".exr")).string(),
+                           (renders / ("truth_" + name + ".exr")).string(), "--mask", (renders / "mask.png").string(),
+                           "--error-map", (renders / ("error_" + name + ".png")).string(), "--json"});
+  }
+
+  json metrics{{"format", "dome-demo-metrics"}, {"version", 1}, {"steps", json::array()}};
+  for (const StepResult& s : steps)
+    metrics["steps"].push_back({{"name", s.name},
+                                {"arguments", s.arguments},
+                                {"seconds", s.seconds},
+                                {"cpu_seconds", s.cpuSeconds},
+                                {"peak_memory_mb", s.peakMemoryMb},
+                                {"output", s.output}});
+  metrics["environments"] = json::array();
+  for (const auto& e : environments) metrics["environments"].push_back(e.first);
+  writeFileAtomically(out / "metrics.json", metrics.dump(2) + "\n");
+  fs::path report = writeReport(out);
+  printDemoSummary(metrics, stdout);
+  std::printf("report: %s\n", report.string().c_str());
+}
+
+}  // namespace
+
+}  // namespace dome::eval
+
+int runDemo(int argc, char** argv) {
+  using namespace dome;
+  auto a = std::make_shared<eval::DemoArgs>();
+  CLI::App app("Run the whole pipeline on the built-in echinite with leather mesostructure: synthetic capture, "
+               "visual hull, BTF measurement, LPCA completion and compression, renders, evaluation, report",
+               "dome demo");
+  cli::configureApp(app);
+  app.add_option("-o,--output", a->output, "Folder for everything the demo writes");
+  app.add_option("--material", a->material, "Mesostructure of the echinite: leather, fabric, wood or plain");
+  app.add_option("--rings", a->rings, "Rings of the Bonn dome to capture with")->check(CLI::Range(2, 10));
+  app.add_option("--width", a->width, "Capture image width")->check(CLI::PositiveNumber);
+  app.add_option("--height", a->height, "Capture image height")->check(CLI::PositiveNumber);
+  app.add_option("--hull-resolution", a->hullResolution, "Voxels along the hull grid's longest side");
+  app.add_option("--hull-faces", a->hullFaces, "Decimate the hull to this many triangles");
+  app.add_option("--atlas", a->atlas, "BTF atlas resolution (texels a side)");
+  app.add_option("--layout-rings", a->layoutRings, "Common BTF directions: the first N rings of the Bonn layout")
+      ->check(CLI::Range(1, 10));
+  app.add_option("-k,--clusters", a->clusters, "LPCA clusters");
+  app.add_option("-c,--components", a->components, "LPCA components per cluster");
+  app.add_option("--render-width", a->renderWidth, "Render width");
+  app.add_option("--render-height", a->renderHeight, "Render height");
+  app.add_option("--spp", a->spp, "Render samples per pixel");
+  app.add_option("--env", a->environment, "Environment map for the renders (default: the built-in sky)");
+  cli::addSeedOption(app, a->common);
+  cli::addQuietOption(app, a->common);
+  app.callback([a] { eval::runDemoPipeline(*a); });
+  return cli::runApp(app, argc, argv);
+}
