@@ -43,11 +43,15 @@ ImageEnvironment::ImageEnvironment(Image image, float rotation, float scale, Env
     for (int x = 0; x < w; ++x) {
       float l = lum[size_t(y) * w + x];
       if (filter_ == EnvironmentFilter::Bilinear) {
-        // Bilinear lookup spreads a texel over its neighbours' cells.
+        // The integral of the bilinearly interpolated map over this pixel:
+        // the separable kernel [1 6 1] / 8 (positive wherever the lookup can
+        // be, so every direction with radiance can be drawn).
+        const float k[3] = {1.f / 8, 6.f / 8, 1.f / 8};
+        l = 0;
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
             int yy = std::clamp(y + dy, 0, h - 1), xx = (x + dx + w) % w;
-            l = std::max(l, lum[size_t(yy) * w + xx]);
+            l += k[dy + 1] * k[dx + 1] * lum[size_t(yy) * w + xx];
           }
       }
       values[size_t(y) * w + x] = l * sinTheta;
@@ -82,7 +86,9 @@ RGB ImageEnvironment::lookup(const Vec2& uv) const {
   float x = uv.x() * float(w) - 0.5f, y = uv.y() * float(h) - 0.5f;
   float fx = std::floor(x), fy = std::floor(y);
   float tx = x - fx, ty = y - fy;
-  int x0 = ((int(fx) % w) + w) % w, x1 = (x0 + 1) % w;
+  int x0 = int(fx), x1 = x0 + 1;  // fx is in [-1, w): wrap without divisions
+  if (x0 < 0) x0 += w;
+  if (x1 >= w) x1 -= w;
   int y0 = std::clamp(int(fy), 0, h - 1), y1 = std::clamp(int(fy) + 1, 0, h - 1);
   RGB c = (1 - ty) * ((1 - tx) * texel(x0, y0) + tx * texel(x1, y0)) +
           ty * ((1 - tx) * texel(x0, y1) + tx * texel(x1, y1));
@@ -100,11 +106,20 @@ EnvironmentSample ImageEnvironment::sample(const Vec2& u) const {
   float sinTheta = std::sin(kPi * uv.y());
   if (!(pdfUv > 0) || !(sinTheta > 0)) return s;
   s.direction = worldFromMap(directionFromLatLong(uv));
-  // Recomputed from the direction (not from uv) so that a direction that
-  // rounds onto a neighbouring pixel reports exactly what pdf() says.
-  s.pdf = pdf(s.direction);
-  s.radiance = radiance(s.direction);
+  // Pdf and radiance recomputed from the direction (not from uv) so that a
+  // direction that rounds onto a neighbouring pixel reports exactly what pdf() says.
+  EnvironmentSample e = evaluate(s.direction);
+  s.pdf = e.pdf;
+  s.radiance = e.radiance;
   return s;
+}
+
+EnvironmentSample ImageEnvironment::evaluate(const Vec3& direction) const {
+  Vec3 d = mapFromWorld(direction);
+  Vec2 uv = latLongFromDirection(d);
+  float sinTheta = std::sqrt(std::max(0.f, d.x() * d.x() + d.y() * d.y()));
+  float pdf = sinTheta > 0 ? distribution_.pdf(uv) / (2 * kPi * kPi * sinTheta) : 0.f;
+  return {direction, lookup(uv), pdf};
 }
 
 float ImageEnvironment::pdf(const Vec3& direction) const {

@@ -125,9 +125,12 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
     auto hit = scene.intersect(o, d);
     if (!hit) {
       if (env) {
-        RGB le = env->radiance(d);
-        if (depth == 0 || specularBounce) L += beta * le;
-        else L += beta * le * powerHeuristic(prevPdf, env->pdf(d));
+        if (depth == 0 || specularBounce) {
+          L += beta * env->radiance(d);
+        } else {
+          EnvironmentSample e = env->evaluate(d);
+          L += beta * e.radiance * powerHeuristic(prevPdf, e.pdf);
+        }
       }
       break;
     }

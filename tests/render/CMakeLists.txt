@@ -3,8 +3,9 @@ dome_add_test_suite(dome_render_tests
     chi_square.cpp
     environment_test.cpp
     film_test.cpp
+    render_tool_test.cpp
     integrator_test.cpp
     materials_test.cpp
     sampling_test.cpp
     scene_test.cpp
-  LIBS dome_render dome_datasets OpenMP::OpenMP_CXX)
+  LIBS dome_render dome_render_tool dome_datasets OpenMP::OpenMP_CXX)

@@ -129,12 +129,13 @@ TEST(Sky, HasASunWhereAsked) {
   EXPECT_GT(env->radiance(sun)[0], 1000.f);
   EXPECT_LT(env->radiance(-sun)[0], 1.f);
   EXPECT_GT(env->radiance(Vec3(0, 0, 1))[2], env->radiance(Vec3(0, 0, 1))[0]);  // blue zenith
-  // Most of the sampled power comes from the sun.
+  // Importance sampling favours the sun: uniform sampling would put 0.25% of
+  // the samples within 0.1 rad of it.
   int nearSun = 0;
   Rng rng(1);
   for (int i = 0; i < 1000; ++i)
     nearSun += env->sample(Vec2(rng.uniformFloat(), rng.uniformFloat())).direction.dot(sun) > std::cos(0.1f);
-  EXPECT_GT(nearSun, 500);
+  EXPECT_GT(nearSun, 250);
 }
 
 }  // namespace

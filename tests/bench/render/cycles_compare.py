@@ -9,9 +9,13 @@ Cycles with denoising, adaptive sampling, clamping and glossy blur off.
 Reports, per material:
   (a) relMSE between the two high-sample references (and with the references'
       own noise, estimated from the fits below, taken out);
-  (b) for each renderer, relMSE against its own reference at a ladder of sample
-      counts, fitted as relMSE(s) = a / s + b (b: the reference's own noise) and
-      time(s) = t0 + s * tp; the time to reach a target relMSE is t0 + tp * a / target.
+  (b) for each renderer, relMSE against its own reference and wall time at a
+      ladder of sample counts; the time to reach a target relMSE (by default
+      Cycles' at the largest count) is interpolated (or extrapolated from the
+      last two points) on the measured log-log curve of relMSE against time:
+      with stratified samples relMSE falls faster than 1/spp, so no 1/spp model.
+      The references' own noise is estimated from a / spp_ref, a fitted as
+      relMSE(s) = a / s + b over the ladder.
 Timings: dome-render's whole process (mesh and map loading, BVH build, EXR
 writing included); Cycles' render operator (scene sync, BVH build and EXR
 writing included, Blender's start-up excluded). Both with the same thread count
@@ -86,6 +90,16 @@ def fit(points):
     return a, max(b, 0.0), tp, max(t0, 0.0)
 
 
+def seconds_to_reach(times, errors, target):
+    """Log-log interpolation of time against relMSE along the ladder."""
+    pts = sorted(zip(errors, times), reverse=True)  # falling error
+    for (e0, t0), (e1, t1) in zip(pts, pts[1:]):
+        if e1 <= target <= e0 or (e1, t1) == pts[-1]:
+            slope = math.log(t1 / t0) / math.log(e1 / e0)
+            return t0 * (target / e0) ** slope
+    return pts[0][1]
+
+
 def relmse(compare, ref, images):
     out = subprocess.run([compare, ref] + images, check=True, capture_output=True, text=True).stdout
     return [json.loads(line)["relMSE"] for line in out.splitlines()]
@@ -107,6 +121,7 @@ def main():
     ap.add_argument("--ladder", default="4,8,16,32", help="sample counts timed against the reference")
     ap.add_argument("--target", type=float, default=0.0, help="relMSE to reach (default: the largest ladder count's, Cycles)")
     ap.add_argument("--blender", default="blender")
+    ap.add_argument("--reuse-references", action="store_true", help="keep reference renders already in --out")
     args = ap.parse_args()
 
     os.makedirs(args.out, exist_ok=True)
@@ -163,16 +178,19 @@ def main():
         for spp in ladder:
             d_times.append(dome(spp, os.path.join(args.out, f"{material}-dome-{spp}.exr")))
             c_times += cycles([[spp, os.path.join(args.out, f"{material}-cycles-{spp}.exr")]])
-        d_ref_time = dome(args.ref_spp, d_ref)
-        c_ref_time = cycles([[args.ref_spp, c_ref]])[0]
+        if args.reuse_references and os.path.exists(d_ref) and os.path.exists(c_ref):
+            d_ref_time = c_ref_time = None
+        else:
+            d_ref_time = dome(args.ref_spp, d_ref)
+            c_ref_time = cycles([[args.ref_spp, c_ref]])[0]
         d_err = relmse(compare, d_ref, [os.path.join(args.out, f"{material}-dome-{s}.exr") for s in ladder])
         c_err = relmse(compare, c_ref, [os.path.join(args.out, f"{material}-cycles-{s}.exr") for s in ladder])
         da, db, dtp, dt0 = fit(list(zip(ladder, d_times, d_err)))
         ca, cb, ctp, ct0 = fit(list(zip(ladder, c_times, c_err)))
         agreement = relmse(compare, c_ref, [d_ref])[0]
-        tgt = args.target or ca / ladder[-1]
-        d_to = dt0 + dtp * da / tgt
-        c_to = ct0 + ctp * ca / tgt
+        tgt = args.target or c_err[-1]
+        d_to = seconds_to_reach(d_times, d_err, tgt)
+        c_to = seconds_to_reach(c_times, c_err, tgt)
         r = {"agreementRelMSE": agreement,
              "agreementRelMSEWithoutReferenceNoise": max(0.0, agreement - da / args.ref_spp - ca / args.ref_spp),
              "dome": {"times": d_times, "relMSE": d_err, "refSeconds": d_ref_time, "a": da, "b": db, "secondsPerSpp": dtp,

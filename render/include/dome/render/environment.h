@@ -23,6 +23,8 @@ class Environment {
   virtual RGB radiance(const Vec3& direction) const = 0;
   virtual EnvironmentSample sample(const Vec2& u) const = 0;
   virtual float pdf(const Vec3& direction) const = 0;
+  // Radiance and pdf together (one lookup where an implementation can share work).
+  virtual EnvironmentSample evaluate(const Vec3& direction) const { return {direction, radiance(direction), pdf(direction)}; }
 };
 
 Vec2 latLongFromDirection(const Vec3& d);  // (u, v) in [0, 1)^2
@@ -44,8 +46,8 @@ enum class EnvironmentFilter { Nearest, Bilinear };
 // A lat-long image, rotated about +z by `rotationRadians` (a feature at d
 // moves to Rz(rotation) d) and scaled. Importance sampling draws pixels from a
 // piecewise-constant 2D distribution over luminance x sin(theta) (for
-// bilinear lookup, the luminance maximum of the 3x3 neighbourhood, so that
-// every direction with radiance can be drawn).
+// bilinear lookup, the luminance integrated over the pixel's bilinear
+// footprint, a [1 6 1] / 8 kernel, so every direction with radiance can be drawn).
 class ImageEnvironment final : public Environment {
  public:
   ImageEnvironment(Image image, float rotationRadians = 0, float scale = 1,
@@ -56,6 +58,7 @@ class ImageEnvironment final : public Environment {
   RGB radiance(const Vec3& direction) const override;
   EnvironmentSample sample(const Vec2& u) const override;
   float pdf(const Vec3& direction) const override;
+  EnvironmentSample evaluate(const Vec3& direction) const override;
   const Image& image() const { return image_; }
   // Radiance at map coordinates (u, v) (rotation not applied, scale applied).
   RGB lookup(const Vec2& uv) const;

@@ -1,0 +1,69 @@
+// dome-render end to end: a scene file with a textured SVBRDF renders to an
+// EXR with AOV layers and a PNG; bad input exits with 2 naming the culprit.
+#include "dome/datasets/image.h"
+#include "dome/datasets/mesh.h"
+#include "dome/datasets/shapes.h"
+#include "support/temp_dir.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+int runRenderTool(int argc, char** argv);
+
+namespace {
+
+int run(std::vector<std::string> args) {
+  args.insert(args.begin(), "dome-render");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  return runRenderTool(int(argv.size()), argv.data());
+}
+
+TEST(RenderTool, RendersASceneFileWithTexturesAndAovs) {
+  dome::test::TempDir dir;
+  dome::TriangleMesh quad;
+  quad.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  quad.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  quad.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+  quad.triangles = {{0, 1, 2}, {0, 2, 3}};
+  dome::writePly(dir / "quad.ply", quad);
+  dome::Image albedo(2, 2, 0.2f);
+  albedo.at(1, 0)[0] = 0.9f;  // top right red-ish
+  dome::writePngSrgb(dir / "albedo.png", albedo);
+  nlohmann::json scene = {
+      {"meshes", {{{"file", "quad.ply"}, {"material", {{"type", "svbrdf"}, {"albedo", "albedo.png"}, {"roughness", 0.6}}}}}},
+      {"environment", {{"sky", {{"width", 64}}}}},
+      {"lights", {{{"type", "point"}, {"position", {0, 0, 2}}, {"intensity", 4}}}},
+      {"camera", {{"eye", {0, 0, 3}}, {"target", {0, 0, 0}}, {"up", {0, 1, 0}}, {"fovY", 50}, {"width", 24}, {"height", 16}}},
+      {"render", {{"spp", 4}}}};
+  std::ofstream(dir / "scene.json") << scene.dump();
+  ASSERT_EQ(run({(dir / "scene.json").string(), "-o", (dir / "out.exr").string(), "--png", (dir / "out.png").string(),
+                 "--quiet", "--threads", "2"}), 0);
+  dome::Image out = dome::readImage(dir / "out.exr");
+  EXPECT_EQ(out.width, 24);
+  EXPECT_EQ(out.height, 16);
+  // The red texel lands in the image's top right (u right, v up as seen from +z
+  // with y up): red over green there is well above that of the grey bottom left.
+  auto redness = [&](int x, int y) { return out.at(x, y)[0] / out.at(x, y)[1]; };
+  EXPECT_GT(redness(16, 3), 1.5f * redness(8, 12));
+  EXPECT_TRUE(std::filesystem::exists(dir / "out.png"));
+  // Options alone: a mesh with the built-in sky.
+  dome::writePly(dir / "ball.ply", dome::makeIcosphere(1, 2));
+  EXPECT_EQ(run({"--mesh", (dir / "ball.ply").string(), "--material", "conductor", "--width", "16", "--height", "12",
+                 "--spp", "2", "-o", (dir / "ball.exr").string(), "--quiet", "--json"}), 0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "ball.exr"));
+}
+
+TEST(RenderTool, BadInputExitsWithTwo) {
+  dome::test::TempDir dir;
+  EXPECT_EQ(run({(dir / "missing.json").string(), "--quiet"}), 2);
+  std::ofstream(dir / "bad.json") << R"({"meshes": [{"shape": "sphere", "material": {"type": "chrome"}}], "camera": {"eye": [0, 0, 3]}})";
+  EXPECT_EQ(run({(dir / "bad.json").string(), "--quiet"}), 2);
+  EXPECT_EQ(run({"--quiet"}), 2);  // nothing to render
+}
+
+}  // namespace
