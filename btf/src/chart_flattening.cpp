@@ -267,7 +267,19 @@ FlatChart flattenChart(const TriangleMesh& mesh, const std::vector<int>& faces, 
     }
     chart.triangles.push_back(t);
   }
-  chart.uv = flattenLscm(chart.positions, chart.triangles);
+  try {
+    chart.uv = flattenLscm(chart.positions, chart.triangles);
+  } catch (const std::runtime_error&) {
+    // Numerically singular system (degenerate input): project onto the plane
+    // of the mean normal instead; the flip check below decides if it is usable.
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3i& t : chart.triangles)
+      normal += (chart.positions[t[1]] - chart.positions[t[0]]).cross(chart.positions[t[2]] - chart.positions[t[0]]);
+    normal = normal.norm() > 0 ? Eigen::Vector3d(normal.normalized()) : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d x = normal.unitOrthogonal(), y = normal.cross(x);
+    chart.uv.clear();
+    for (const Eigen::Vector3d& p : chart.positions) chart.uv.emplace_back(p.dot(x), p.dot(y));
+  }
   chart.flipped = countFlippedTriangles(chart.triangles, chart.uv);
   chart.overlaps = chart.flipped == 0 && boundaryOverlaps(chart.triangles, chart.uv);
   if (options.arapIterations > 0) {
