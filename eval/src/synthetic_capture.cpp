@@ -10,6 +10,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -184,11 +185,20 @@ std::vector<Image> CaptureRenderer::renderCamera(const Camera& camera, const std
     }
 
   std::vector<Image> images(lights.size());
+  std::atomic<uint64_t> shadowRays{0};
+  // Whether the shading sends a shadow ray: only toward a light in front of the surface.
+  auto facesLight = [](const render::SurfaceInteraction& si, const Vec3& wo, const Light& light) {
+    Vec3 toLight = light.type == Light::Type::Point ? Vec3(light.position.cast<float>() - si.position)
+                                                    : Vec3(light.direction.cast<float>());
+    float side = si.geometricNormal.dot(wo) > 0 ? 1.f : -1.f;
+    return side * si.geometricNormal.dot(toLight) > 0;
+  };
   auto shadeImage = [&](size_t l, bool parallelRows) {
     const Light& light = *lights[l];
     Image image(w, h);
     const float weight = 1.f / float(spp);
-    #pragma omp parallel for schedule(dynamic, 4) if (parallelRows)
+    uint64_t traced = 0;
+    #pragma omp parallel for schedule(dynamic, 4) if (parallelRows) reduction(+ : traced)
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         size_t pixel = size_t(y) * w + x;
@@ -197,16 +207,19 @@ std::vector<Image> CaptureRenderer::renderCamera(const Camera& camera, const std
           const CameraSample& cs = samples[pixel * spp + size_t(s)];
           if (!cs.hit) continue;
           RGB L = render::directLighting(scene_, *cs.hit, cs.wo, light);
-          if (cs.bounce) L += cs.bounceWeight * render::directLighting(scene_, *cs.bounce, cs.bounceWo, light);
+          traced += facesLight(*cs.hit, cs.wo, light);
+          if (cs.bounce) {
+            L += cs.bounceWeight * render::directLighting(scene_, *cs.bounce, cs.bounceWo, light);
+            traced += facesLight(*cs.bounce, cs.bounceWo, light);
+          }
           sum += L;
         }
         float* out = image.at(x, y);
         for (int c = 0; c < 3; ++c) out[c] = sum[c] * weight;
       }
     images[l] = std::move(image);
+    shadowRays += traced;
   };
-  size_t hits = 0, bounces = 0;
-  for (const CameraSample& cs : samples) hits += cs.hit.has_value(), bounces += cs.bounce.has_value();
   // Many lights: one image per thread; few: the rows of each image shared.
   if (lights.size() >= size_t(2 * omp_get_max_threads())) {
     #pragma omp parallel for schedule(dynamic, 1)
@@ -214,8 +227,9 @@ std::vector<Image> CaptureRenderer::renderCamera(const Camera& camera, const std
   } else {
     for (size_t l = 0; l < lights.size(); ++l) shadeImage(l, true);
   }
-  // Shadow rays: at most one per hit and light (none toward a light behind the surface).
-  rays_ += rays + uint64_t(hits + bounces) * lights.size();
+  // Camera and bounce rays, and one shadow ray per hit toward each light in
+  // front of it (the renderer skips the rare black BRDF value too: a slight overcount).
+  rays_ += rays + shadowRays.load();
   return images;
 }
 
