@@ -29,11 +29,11 @@ struct DemoArgs {
   cli::CommonOptions common;
   std::string output = "dome-demo";
   std::string material = "leather";
-  int rings = 7, width = 128, height = 96;
+  int rings = 8, width = 128, height = 96;
   int hullResolution = 128, hullFaces = 20000;
   int atlas = 128, layoutRings = 5;
   int clusters = 16, components = 8;
-  int renderWidth = 256, renderHeight = 192, spp = 64;
+  int renderWidth = 256, renderHeight = 192, spp = 32;
   std::string environment;  // empty: the built-in sky (a blender-data map when present is used as a second one)
 };
 
@@ -98,17 +98,17 @@ void runDemoPipeline(const DemoArgs& a) {
   step("hull", withQuiet({"recon", "hull", capture.string(), "--resolution", std::to_string(a.hullResolution),
                           "--faces", std::to_string(a.hullFaces), "--out", (recon / "hull.ply").string(),
                           "--masks-out", (recon / "masks").string(), "--json"}));
-  step("geometry", {"eval", "geom", (recon / "hull.ply").string(), (capture / "groundtruth" / "surface.ply").string(),
-                    "--rig", capture.string(), "--colored-out", (recon / "hull_error.ply").string(), "--json"});
+  step("geometry", withQuiet({"eval", "geom", (recon / "hull.ply").string(), (capture / "groundtruth" / "surface.ply").string(),
+                    "--rig", capture.string(), "--colored-out", (recon / "hull_error.ply").string(), "--json"}));
   step("btf-fit", withQuiet({"btf", "fit", capture.string(), (recon / "hull.ply").string(), "-o",
                              (btfDir / "measured.btf").string(), "--uv-mesh", (btfDir / "hull_uv.ply").string(),
                              "--atlas", std::to_string(a.atlas), "--rings", std::to_string(a.layoutRings), "--json"}));
-  step("btf-complete", {"btf", "complete", (btfDir / "measured.btf").string(), (btfDir / "completed.btf").string(),
+  step("btf-complete", withQuiet({"btf", "complete", (btfDir / "measured.btf").string(), (btfDir / "completed.btf").string(),
                         "--method", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
-                        "--json"});
-  step("btf-compress", {"btf", "compress", (btfDir / "completed.btf").string(), (btfDir / "lpca.btf").string(),
+                        "--json"}));
+  step("btf-compress", withQuiet({"btf", "compress", (btfDir / "completed.btf").string(), (btfDir / "lpca.btf").string(),
                         "--codec", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
-                        "--json"});
+                        "--json"}));
   step("btf-decode", {"btf", "decompress", (btfDir / "lpca.btf").string(), (btfDir / "lpca_decoded.btf").string()});
 
   // Renders from a camera not in the rig, under the built-in sky (and a

@@ -20,3 +20,12 @@ dome_add_test_suite(dome_synth_tests
     sensor_model_test.cpp
     synthetic_capture_test.cpp
   LIBS dome_eval OpenMP::OpenMP_CXX)
+
+# The demo's pipeline end to end (every stage as a process). Kept out of the
+# sanitizer pass: its stages' code is covered there by their own unit tests,
+# and under ASan the run would take many minutes.
+if(TARGET dome)
+  dome_add_test_suite(dome_demo_tests SOURCES demo_test.cpp LIBS nlohmann_json::nlohmann_json LABELS no-sanitizer)
+  add_dependencies(dome_demo_tests dome)
+  target_compile_definitions(dome_demo_tests PRIVATE DOME_DEMO_EXE="$<TARGET_FILE:dome>")
+endif()

@@ -1,0 +1,61 @@
+// A tiny end-to-end run of `dome demo` (every stage as a process) whose
+// metrics must fall within bounds justified below.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <fstream>
+
+#include "support/temp_dir.h"
+
+namespace {
+const nlohmann::json* step(const nlohmann::json& metrics, const std::string& name) {
+  for (const auto& s : metrics["steps"])
+    if (s["name"] == name) return &s["output"];
+  return nullptr;
+}
+}  // namespace
+
+TEST(Demo, TinyPipelineRunsEveryStageWithinBounds) {
+  dome::test::TempDir dir;
+  std::string command = std::string(DOME_DEMO_EXE) + " demo -q -o " + (dir / "run").string() +
+                        " --rings 6 --width 64 --height 48 --hull-resolution 64 --hull-faces 6000 --atlas 48"
+                        " --layout-rings 3 -k 4 -c 4 --spp 8 --render-width 96 --render-height 72 > " +
+                        (dir / "summary.txt").string();
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  std::ifstream in(dir / "run" / "metrics.json");
+  nlohmann::json metrics = nlohmann::json::parse(in);
+  ASSERT_TRUE(std::filesystem::exists(dir / "run" / "report.html"));
+
+  // Geometry. The echinite is 90 mm wide; a 64^3 grid has ~1.4 mm voxels. A
+  // visual hull contains the object, so the hull-to-truth distance (accuracy)
+  // measures how much the six rings' silhouettes fail to carve away (the dent,
+  // the creases between tubercles, the underside no camera sees): a few
+  // millimetres, far below the object's size.
+  const nlohmann::json* geom = step(metrics, "geometry");
+  ASSERT_TRUE(geom && geom->is_object());
+  EXPECT_LT((*geom)["accuracy"]["mean"].get<double>(), 0.006);
+  // Completeness is over the ground truth the cameras see: the hull hugs it to about a voxel.
+  EXPECT_LT((*geom)["completeness"]["mean"].get<double>(), 0.004);
+  EXPECT_GT((*geom)["volume_iou"]["iou"].get<double>(), 0.7);
+
+  // BTF: some entries are hidden (tilted texels leave the dome's coverage,
+  // occlusion), never all; completion fills them. With common directions up
+  // to 23.5 degrees and cameras up to 45, texels tilted less than about 20
+  // degrees (the echinite's top) are complete: enough to fit k (c + 1) = 20.
+  const nlohmann::json* fit = step(metrics, "btf-fit");
+  ASSERT_TRUE(fit && fit->is_object());
+  double missing = (*fit)["measurement"]["missing_fraction"].get<double>();
+  EXPECT_GT(missing, 0.0);
+  EXPECT_LT(missing, 0.99);
+  EXPECT_GT((*fit)["measurement"]["complete_texels"].get<double>(), 20);
+
+  // Renders of the reconstruction against the ground truth from a novel view:
+  // the hull's shape differs from the object's, so only a loose agreement is
+  // guaranteed, but it must be far better than an unrelated image (SSIM > 0.3
+  // and mean CIEDE2000 < 20 on the object's pixels).
+  const nlohmann::json* image = step(metrics, "image-sky");
+  ASSERT_TRUE(image && image->is_object());
+  EXPECT_GT((*image)["ssim"].get<double>(), 0.3);
+  EXPECT_LT((*image)["delta_e2000_mean"].get<double>(), 20.0);
+}
