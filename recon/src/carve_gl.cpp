@@ -169,14 +169,17 @@ GlCarver::~GlCarver() {
   State& s = *state_;
   if (s.display == EGL_NO_DISPLAY) return;
   if (s.context != EGL_NO_CONTEXT) {
-    eglMakeCurrent(s.display, s.context == EGL_NO_CONTEXT ? EGL_NO_SURFACE : EGL_NO_SURFACE, EGL_NO_SURFACE, s.context);
+    eglMakeCurrent(s.display, EGL_NO_SURFACE, EGL_NO_SURFACE, s.context);
     for (GLuint p : s.programs)
       if (p) glDeleteProgram(p);
     if (s.vao) glDeleteVertexArrays(1, &s.vao);
     eglMakeCurrent(s.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(s.display, s.context);
   }
-  eglTerminate(s.display);
+  // The display is left initialised (EGL displays are per process and a
+  // later GlCarver reuses it): eglTerminate unloads Mesa's driver, whose
+  // few process-lifetime allocations LeakSanitizer then reports as leaks.
+  eglReleaseThread();
 }
 
 std::string GlCarver::description() const {
