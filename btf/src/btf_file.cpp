@@ -219,7 +219,7 @@ json btfFileInfo(const fs::path& path, bool verify) {
       }
     }
     info["missing_entries"] = missing;
-    info["missing_fraction"] = n * e ? double(missing) / double(n * e) : 0.0;
+    info["missing_fraction"] = n * e > 0 ? double(missing) / double(n * e) : 0.0;
     info["incomplete_texels"] = incomplete;
   }
   return info;

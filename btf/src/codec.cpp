@@ -130,7 +130,9 @@ class LpcaCodec : public Codec {
   }
   std::string name() const override { return "lpca"; }
   CompressedBtf encode(const Btf& btf) const override {
-    LpcaResult r = fitLpca(texelMatrix(btf), options_);
+    LpcaOptions options = options_;
+    options.progress = progress;
+    LpcaResult r = fitLpca(texelMatrix(btf), options);
     json p = params_;
     p["clusters"] = options_.clusters;
     p["components"] = options_.components;
@@ -385,6 +387,7 @@ class HalfWrapper : public Codec {
   explicit HalfWrapper(std::unique_ptr<Codec> inner) : inner_(std::move(inner)) {}
   std::string name() const override { return inner_->name(); }
   CompressedBtf encode(const Btf& btf) const override {
+    inner_->progress = progress;
     CompressedBtf c = inner_->encode(btf);
     storeHalf(c);
     c.params["half"] = true;

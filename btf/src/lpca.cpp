@@ -1,6 +1,7 @@
 #include "dome/btf/lpca.h"
 
 #include "dome/btf/linalg.h"
+#include "dome/datasets/error.h"
 #include "dome/datasets/progress.h"
 #include "dome/datasets/random.h"
 
@@ -167,9 +168,9 @@ std::vector<int32_t> nearestSeed(const RowMatrixXf& x, const std::vector<int>& s
 }
 
 void checkOptions(const RowMatrixXf& x, const LpcaOptions& options) {
-  if (options.clusters < 1 || options.components < 0) throw std::invalid_argument("LPCA needs K >= 1 and C >= 0");
-  if (x.rows() < options.clusters) throw std::invalid_argument("LPCA: fewer vectors than clusters");
-  if (options.components >= x.cols()) throw std::invalid_argument("LPCA: C must be smaller than the dimension");
+  if (options.clusters < 1 || options.components < 0) throw InputError("LPCA needs K >= 1 and C >= 0");
+  if (x.rows() < options.clusters) throw InputError("LPCA: fewer vectors (" + std::to_string(x.rows()) + ") than clusters (" + std::to_string(options.clusters) + ")");
+  if (options.components >= x.cols()) throw InputError("LPCA: C must be smaller than the dimension");
 }
 
 }  // namespace

@@ -1,6 +1,5 @@
 // dome-btf: BTF files, compression, completion, UBO2014 import/export and
-// the compression benchmarks. (The measurement from captures, `fit`, joins
-// here when parameterisation and resampling exist.)
+// the compression benchmarks; `fit` (measurement from captures) is in fit_command.cpp.
 #include "dome/btf/btf_file.h"
 #include "dome/btf/codec.h"
 #include "dome/btf/completion.h"
@@ -13,7 +12,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <omp.h>
+
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -42,7 +44,7 @@ Btf loadRaw(const std::string& path) {
 
 struct CodecArgs {
   std::string codec = "lpca";
-  int clusters = 16, components = 8, chroma = -1, maxIterations = 40, maxEntries = 2048;
+  int clusters = 16, components = 8, chroma = -1, maxIterations = 40, maxEntries = 2048, powerIterations = 0, reducedRank = 0;
   double tolerance = 1e-4;
   bool half = false;
 };
@@ -54,6 +56,8 @@ void addCodecOptions(CLI::App* app, CodecArgs& a) {
   app->add_option("-c,--components", a.components, "Components C (lpca, pca, perview; fmf: luminance)")->check(CLI::PositiveNumber);
   app->add_option("--chroma-components", a.chroma, "fmf: components of each chroma channel (-1: as --components)");
   app->add_option("--max-iterations", a.maxIterations, "LPCA iteration limit")->check(CLI::PositiveNumber);
+  app->add_option("--power-iterations", a.powerIterations, "LPCA: power iterations of the randomised SVD pre-reduction");
+  app->add_option("--reduced-rank", a.reducedRank, "LPCA: pre-reduction rank (0: K (C + 1) + 32)");
   app->add_option("--tolerance", a.tolerance, "LPCA: stop when the relative error decrease falls below this");
   app->add_option("--max-entries", a.maxEntries, "analytic: entries per texel used in the fit");
   app->add_flag("--half", a.half, "Store the factors as half floats");
@@ -66,6 +70,8 @@ json codecParams(const CodecArgs& a, uint64_t seed) {
     p["components"] = a.components;
     p["max_iterations"] = a.maxIterations;
     p["tolerance"] = a.tolerance;
+    p["power_iterations"] = a.powerIterations;
+    p["reduced_rank"] = a.reducedRank;
   } else if (a.codec == "fmf") {
     p["components"] = a.components;
     p["chroma_components"] = a.chroma < 0 ? a.components : a.chroma;
@@ -107,7 +113,11 @@ json benchLpca(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions&
   options.maxIterations = a.maxIterations;
   options.tolerance = a.tolerance;
   options.seed = common.seed;
+  options.powerIterations = a.powerIterations;
+  options.reducedRank = a.reducedRank;
+  std::clock_t cpu = std::clock();
   LpcaResult fast = fitLpca(x, options);
+  double fastCpu = double(std::clock() - cpu) / CLOCKS_PER_SEC;
   json out;
   out["texels"] = x.rows();
   out["dimension"] = x.cols();
@@ -117,20 +127,26 @@ json benchLpca(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions&
   out["fast"] = {{"seconds", fast.totalSeconds}, {"seed_seconds", fast.seedSeconds},
                  {"reduction_seconds", fast.reductionSeconds}, {"iteration_seconds", fast.iterationSeconds},
                  {"iterations", fast.iterations}, {"reduced_rank", fast.reducedRank}, {"rmse", fast.rmse},
-                 {"rmse_per_iteration", fast.rmsePerIteration}};
+                 {"rmse_per_iteration", fast.rmsePerIteration}, {"cpu_seconds", fastCpu}};
   LpcaOptions plainOptions = options;
   bool truncated = b.plainIterations > 0 && b.plainIterations < options.maxIterations;
   if (truncated) plainOptions.maxIterations = b.plainIterations;
   if (!common.quiet) std::fprintf(stderr, "fast LPCA: %.2f s, %d iterations; running the plain loop...\n", fast.totalSeconds, fast.iterations);
+  cpu = std::clock();
   LpcaResult plain = fitLpcaPlain(x, plainOptions);
+  double plainCpu = double(std::clock() - cpu) / CLOCKS_PER_SEC;
   double perIteration = plain.iterationSeconds / std::max(1, plain.iterations);
   bool converged = !truncated || plain.iterations < plainOptions.maxIterations;
   // A truncated plain run is extrapolated to the iteration count the fast run needed.
   double plainSeconds = converged ? plain.totalSeconds : plain.seedSeconds + perIteration * std::max(fast.iterations, plain.iterations);
-  out["plain"] = {{"seconds", plainSeconds}, {"measured_seconds", plain.totalSeconds}, {"iterations_run", plain.iterations},
+  // CPU seconds scale the same way (seeding is a small part of either).
+  double plainCpuTotal = converged ? plainCpu : plainCpu * plainSeconds / std::max(1e-9, plain.totalSeconds);
+  out["plain"] = {{"seconds", plainSeconds}, {"cpu_seconds", plainCpuTotal}, {"measured_seconds", plain.totalSeconds}, {"iterations_run", plain.iterations},
                   {"seconds_per_iteration", perIteration}, {"extrapolated", !converged}, {"rmse", plain.rmse},
                   {"rmse_per_iteration", plain.rmsePerIteration}};
   out["speedup"] = plainSeconds / fast.totalSeconds;
+  out["cpu_speedup"] = plainCpuTotal / fastCpu;
+  out["threads"] = omp_get_max_threads();
   out["rmse_ratio"] = fast.rmse / plain.rmse;
   return out;
 }
@@ -219,6 +235,12 @@ void benchRateDistortion(const BenchArgs& b, const CodecArgs& a, const cli::Comm
 }  // namespace
 }  // namespace dome::btf
 
+namespace dome::btf {
+#ifdef DOME_BTF_HAVE_FIT
+void addFitCommand(CLI::App& app);  // fit_command.cpp
+#endif
+}
+
 int runBtfTool(int argc, char** argv) {
   using namespace dome;
   using namespace dome::btf;
@@ -226,6 +248,9 @@ int runBtfTool(int argc, char** argv) {
   cli::configureApp(app);
   app.require_subcommand(1);
   cli::CommonOptions common;
+#ifdef DOME_BTF_HAVE_FIT
+  addFitCommand(app);
+#endif
 
   // info
   std::string infoPath;
@@ -265,8 +290,11 @@ int runBtfTool(int argc, char** argv) {
     Btf btf = loadRaw(inPath);
     if (btf.hasMissing() && !common.quiet) std::fprintf(stderr, "warning: %s has missing entries; run `dome-btf complete` first\n", inPath.c_str());
     auto codec = makeCodec(codecArgs.codec, codecParams(codecArgs, common.seed));
+    ProgressBar bar("lpca iterations", size_t(codecArgs.maxIterations), common.quiet || codecArgs.codec != "lpca");
+    codec->progress = &bar;
     auto t = std::chrono::steady_clock::now();
     CompressedBtf c = codec->encode(btf);
+    bar.finish();
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
     writeCompressedBtf(outPath, c);
     BtfError e = compareBtf(btf, codec->decode(c));
@@ -383,7 +411,8 @@ int runBtfTool(int argc, char** argv) {
          << j["fast"]["reduction_seconds"].get<double>() << " s), RMSE " << j["fast"]["rmse"].get<double>() << "\n"
          << "  plain: " << j["plain"]["seconds"].get<double>() << " s" << (j["plain"]["extrapolated"].get<bool>() ? " (extrapolated)" : "")
          << " (" << j["plain"]["iterations_run"] << " iterations run), RMSE " << j["plain"]["rmse"].get<double>() << "\n"
-         << "  speedup " << j["speedup"].get<double>() << "x, RMSE ratio " << j["rmse_ratio"].get<double>() << "\n";
+         << "  CPU seconds: fast " << j["fast"]["cpu_seconds"].get<double>() << ", plain " << j["plain"]["cpu_seconds"].get<double>() << "\n"
+         << "  speedup " << j["speedup"].get<double>() << "x (CPU time " << j["cpu_speedup"].get<double>() << "x), RMSE ratio " << j["rmse_ratio"].get<double>() << "\n";
     print(common, j, text.str());
   });
   return cli::runApp(app, argc, argv);

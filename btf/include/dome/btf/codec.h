@@ -20,6 +20,10 @@
 #include <string>
 #include <vector>
 
+namespace dome {
+class ProgressBar;
+}
+
 namespace dome::btf {
 
 class Codec {
@@ -29,6 +33,8 @@ class Codec {
   virtual CompressedBtf encode(const Btf& btf) const = 0;
   virtual Btf decode(const CompressedBtf& compressed) const = 0;
   static size_t sizeBytes(const CompressedBtf& compressed) { return compressed.sizeBytes(); }
+  // Advanced per LPCA iteration while encoding (may be null).
+  ProgressBar* progress = nullptr;
 };
 
 const std::vector<std::string>& codecNames();
