@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -184,52 +185,95 @@ std::vector<Image> CaptureRenderer::renderCamera(const Camera& camera, const std
       }
     }
 
-  std::vector<Image> images(lights.size());
-  std::atomic<uint64_t> shadowRays{0};
-  // Whether the shading sends a shadow ray: only toward a light in front of the surface.
-  auto facesLight = [](const render::SurfaceInteraction& si, const Vec3& wo, const Light& light) {
-    Vec3 toLight = light.type == Light::Type::Point ? Vec3(light.position.cast<float>() - si.position)
-                                                    : Vec3(light.direction.cast<float>());
-    float side = si.geometricNormal.dot(wo) > 0 ? 1.f : -1.f;
-    return side * si.geometricNormal.dot(toLight) > 0;
+  // Faced interactions and their shadow-ray origins, once per hit: every
+  // light in front of a surface point leaves from the same lifted origin
+  // (Scene::spawnOrigin depends on the direction only through its side).
+  struct Shading {
+    render::SurfaceInteraction si;  // faced toward wo
+    Vec3 woLocal, origin;
   };
-  auto shadeImage = [&](size_t l, bool parallelRows) {
-    const Light& light = *lights[l];
-    Image image(w, h);
-    const float weight = 1.f / float(spp);
-    uint64_t traced = 0;
-    #pragma omp parallel for schedule(dynamic, 4) if (parallelRows) reduction(+ : traced)
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        size_t pixel = size_t(y) * w + x;
-        RGB sum = RGB::Zero();
-        for (int s = 0; s < spp; ++s) {
-          const CameraSample& cs = samples[pixel * spp + size_t(s)];
-          if (!cs.hit) continue;
-          RGB L = render::directLighting(scene_, *cs.hit, cs.wo, light);
-          traced += facesLight(*cs.hit, cs.wo, light);
-          if (cs.bounce) {
-            L += cs.bounceWeight * render::directLighting(scene_, *cs.bounce, cs.bounceWo, light);
-            traced += facesLight(*cs.bounce, cs.bounceWo, light);
-          }
-          sum += L;
-        }
-        float* out = image.at(x, y);
-        for (int c = 0; c < 3; ++c) out[c] = sum[c] * weight;
-      }
-    images[l] = std::move(image);
-    shadowRays += traced;
+  auto prepare = [&](const render::SurfaceInteraction& raw, const Vec3& wo) {
+    Shading sh{raw, Vec3::Zero(), Vec3::Zero()};
+    render::faceForward(sh.si, wo);
+    sh.woLocal = sh.si.shading.toLocal(wo);
+    sh.origin = scene_.spawnOrigin(sh.si, sh.si.geometricNormal);
+    return sh;
   };
-  // Many lights: one image per thread; few: the rows of each image shared.
-  if (lights.size() >= size_t(2 * omp_get_max_threads())) {
-    #pragma omp parallel for schedule(dynamic, 1)
-    for (size_t l = 0; l < lights.size(); ++l) shadeImage(l, false);
-  } else {
-    for (size_t l = 0; l < lights.size(); ++l) shadeImage(l, true);
+  std::vector<std::optional<Shading>> primary(samples.size()), secondary(samples.size());
+  #pragma omp parallel for schedule(static)
+  for (long i = 0; i < long(samples.size()); ++i) {
+    const CameraSample& cs = samples[size_t(i)];
+    if (cs.hit && cs.hit->material->flags() != render::kBsdfSpecular) primary[size_t(i)] = prepare(*cs.hit, cs.wo);
+    if (cs.bounce && cs.bounce->material->flags() != render::kBsdfSpecular)
+      secondary[size_t(i)] = prepare(*cs.bounce, cs.bounceWo);
   }
-  // Camera and bounce rays, and one shadow ray per hit toward each light in
-  // front of it (the renderer skips the rare black BRDF value too: a slight overcount).
-  rays_ += rays + shadowRays.load();
+  // One delta light at a prepared point: the arithmetic of render::directLighting
+  // (so re-rendering through it is bit-exact), with the cached origin.
+  auto shade = [&](const Shading& sh, const Light& light, uint64_t& traced) -> RGB {
+    const render::SurfaceInteraction& si = sh.si;
+    Vec3 wi;
+    RGB incident;
+    float tMax = std::numeric_limits<float>::infinity();
+    if (light.type == Light::Type::Point) {
+      Vec3 target = light.position.cast<float>();
+      Vec3 toLight = target - si.position;
+      float dist2 = toLight.squaredNorm();
+      if (!(dist2 > 0)) return RGB::Zero();
+      wi = toLight / std::sqrt(dist2);
+      incident = light.intensity.cast<float>().array() / dist2;
+      if (si.geometricNormal.dot(wi) <= 0) return RGB::Zero();
+      RGB f = si.material->evaluate(si.shadingPoint(), sh.woLocal, si.shading.toLocal(wi));
+      if (!(f[0] > 0 || f[1] > 0 || f[2] > 0)) return RGB::Zero();
+      Vec3 d = target - sh.origin;
+      float dist = d.norm();
+      if (!(dist > 0)) return RGB(f * incident);
+      ++traced;
+      return scene_.occluded(sh.origin, d / dist, dist * (1 - 1e-4f)) ? RGB::Zero() : RGB(f * incident);
+    }
+    wi = light.direction.cast<float>().normalized();
+    incident = light.irradiance.cast<float>().array();
+    if (si.geometricNormal.dot(wi) <= 0) return RGB::Zero();
+    RGB f = si.material->evaluate(si.shadingPoint(), sh.woLocal, si.shading.toLocal(wi));
+    if (!(f[0] > 0 || f[1] > 0 || f[2] > 0)) return RGB::Zero();
+    ++traced;
+    return scene_.occluded(sh.origin, wi, tMax) ? RGB::Zero() : RGB(f * incident);
+  };
+
+  // Pixel by pixel, all lights at once: the shadow rays of one point leave
+  // from one origin one after another, as coherent as rays can be.
+  const size_t nl = lights.size();
+  std::vector<Image> images(nl);
+  for (Image& image : images) image = Image(w, h);
+  const float weight = 1.f / float(spp);
+  uint64_t shadowRays = 0;
+  #pragma omp parallel for schedule(dynamic, 2) reduction(+ : shadowRays)
+  for (int y = 0; y < h; ++y) {
+    std::vector<RGB> sum(nl);
+    for (int x = 0; x < w; ++x) {
+      size_t pixel = size_t(y) * w + x;
+      std::fill(sum.begin(), sum.end(), RGB::Zero());
+      bool any = false;
+      for (int s = 0; s < spp; ++s) {
+        size_t i = pixel * spp + size_t(s);
+        if (!samples[i].hit) continue;
+        any = true;
+        const std::optional<Shading>& p = primary[i];
+        const std::optional<Shading>& b = secondary[i];
+        for (size_t l = 0; l < nl; ++l) {
+          RGB L = p ? shade(*p, *lights[l], shadowRays) : RGB::Zero();
+          if (samples[i].bounce) L += samples[i].bounceWeight * (b ? shade(*b, *lights[l], shadowRays) : RGB::Zero());
+          sum[l] += L;
+        }
+      }
+      if (!any) continue;
+      for (size_t l = 0; l < nl; ++l) {
+        float* out = images[l].at(x, y);
+        for (int c = 0; c < 3; ++c) out[c] = sum[l][c] * weight;
+      }
+    }
+  }
+  // Camera and bounce rays, and the shadow rays actually traced.
+  rays_ += rays + shadowRays;
   return images;
 }
 
