@@ -109,22 +109,28 @@ void writePly(const fs::path& path, const TriangleMesh& mesh) {
   std::vector<int> order(n);
   for (size_t i = 0; i < n; ++i) order[i] = int(i);
   auto whitespace = [](unsigned char b) { return b == ' ' || (b >= 0x09 && b <= 0x0d); };
-  for (size_t i = 0; i < n; ++i) {
+  bool safe = n == 0;
+  for (size_t i = 0; i < n && !safe; ++i) {
     unsigned char first;
     std::memcpy(&first, mesh.positions[i].data(), 1);
     if (!whitespace(first)) {
       std::swap(order[0], order[i]);
-      break;
+      safe = true;
     }
   }
+  // Every vertex starts with such a byte (a box of side 0.08 does): lead each
+  // vertex with a one-byte guard property that readers ignore.
+  const bool guard = !safe;
   std::vector<int> newIndex(n);
   for (size_t i = 0; i < n; ++i) newIndex[size_t(order[i])] = int(i);
   std::string body;
   body.reserve(n * 36 + mesh.triangles.size() * 13);
   auto put = [&body](const void* data, size_t size) { body.append(static_cast<const char*>(data), size); };
   static_assert(sizeof(float) == 4 && sizeof(int) == 4, "PLY writer assumes 32-bit float and int");
+  if (guard) header.insert(header.find("property float x"), "property uchar dome_guard\n");
   for (size_t k = 0; k < n; ++k) {  // x86 and ARM are little-endian: bytes go out as they are
     size_t i = size_t(order[k]);
+    if (guard) body.push_back('D');
     put(mesh.positions[i].data(), 12);
     if (hasN) put(mesh.normals[i].data(), 12);
     if (hasUv) put(mesh.uvs[i].data(), 8);
