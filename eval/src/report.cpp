@@ -179,7 +179,9 @@ fs::path writeReport(const fs::path& folder) {
   writeMaskMosaic(folder / "recon" / "masks", assets / "masks.png");
   if (fs::exists(folder / "recon" / "hull_error.ply")) writeColouredMeshView(folder / "recon" / "hull_error.ply", assets / "hull_error.png");
   // Plots by matplotlib, when Debian's python3-matplotlib is there.
-  std::string plot = "python3 '" + (fs::path(DOME_EVAL_SCRIPTS_DIR) / "plot_stages.py").string() + "' '" +
+  // Debian's interpreter, which has python3-matplotlib (another python3 on PATH may not).
+  std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::string plot = python + " '" + (fs::path(DOME_EVAL_SCRIPTS_DIR) / "plot_stages.py").string() + "' '" +
                      metricsPath.string() + "' '" + (assets / "stages.png").string() + "' 2>/dev/null";
   bool plotted = std::system(plot.c_str()) == 0;
 
