@@ -18,6 +18,7 @@ namespace {
 // Orthonormal frame of a texel: z = n, x = t made orthogonal to n.
 struct TexelFrame {
   Eigen::Vector3f x, y, z;
+  Eigen::Vector3f world(const Eigen::Vector3f& local) const { return x * local.x() + y * local.y() + z * local.z(); }
 };
 TexelFrame frameOf(const Eigen::Vector3f& n, const Eigen::Vector3f& t) {
   TexelFrame f;
@@ -76,7 +77,7 @@ Blend blendFor(const HemisphereTriangulation& triangulation, const std::vector<E
 float bilinearChannel(const Image& image, const Eigen::Vector2d& pixel, int c) {
   // Pixel centres are at integers (the capture spec's convention).
   double x = std::clamp(pixel.x(), 0.0, double(image.width - 1)), y = std::clamp(pixel.y(), 0.0, double(image.height - 1));
-  int x0 = std::min(int(x), image.width - 2 < 0 ? 0 : image.width - 2), y0 = std::min(int(y), image.height - 2 < 0 ? 0 : image.height - 2);
+  int x0 = std::min(int(x), std::max(0, image.width - 2)), y0 = std::min(int(y), std::max(0, image.height - 2));
   int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
   float fx = float(x - x0), fy = float(y - y0);
   float a = image.at(x0, y0)[c], b = image.at(x1, y0)[c], d = image.at(x0, y1)[c], e = image.at(x1, y1)[c];
@@ -95,15 +96,6 @@ std::vector<Eigen::Vector3f> rigDirections(const Rig& rig, bool cameras, const E
 }
 
 }  // namespace
-
-Eigen::Vector3f localFromWorld(const Eigen::Vector3f& n, const Eigen::Vector3f& t, const Eigen::Vector3f& w) {
-  TexelFrame f = frameOf(n, t);
-  return {f.x.dot(w), f.y.dot(w), f.z.dot(w)};
-}
-Eigen::Vector3f worldFromLocal(const Eigen::Vector3f& n, const Eigen::Vector3f& t, const Eigen::Vector3f& l) {
-  TexelFrame f = frameOf(n, t);
-  return f.x * l.x() + f.y * l.y() + f.z * l.z();
-}
 
 void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const TexelSurface& surface,
                          const MeasurementOptions& options, const BtfChunkSink& sink, MeasurementReport* report,
@@ -161,9 +153,8 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
       lit[size_t(i) * nLights + l] = d.dot(f.z) > 0 && !caster.occluded(origin, d, 0.f, dist);
     }
     for (size_t k = 0; k < nTargetLights; ++k) {
-      const Eigen::Vector3f& local = options.lights.directions[k];
-      Eigen::Vector3f w = f.x * local.x() + f.y * local.y() + f.z * local.z();
-      lightBlends[size_t(i) * nTargetLights + k] = blendFor(lightTriangulation, fromTexel, w, options);
+      lightBlends[size_t(i) * nTargetLights + k] =
+          blendFor(lightTriangulation, fromTexel, f.world(options.lights.directions[k]), options);
     }
   }
 
@@ -261,8 +252,7 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
       for (size_t c = 0; c < nCameras; ++c) fromTexel[c] = (rig.cameras[c].center().cast<float>() - p).normalized();
       size_t missingHere = 0;
       for (size_t v = 0; v < nTargetViews; ++v) {
-        const Eigen::Vector3f& dir = options.views.directions[v];
-        Blend b = blendFor(cameraTriangulation, fromTexel, f.x * dir.x() + f.y * dir.y() + f.z * dir.z(), options);
+        Blend b = blendFor(cameraTriangulation, fromTexel, f.world(options.views.directions[v]), options);
         for (size_t k = 0; k < nTargetLights; ++k) {
           Eigen::Vector3f value = Eigen::Vector3f::Zero();
           bool ok = b.valid;

@@ -49,7 +49,7 @@ const json* stepOutput(const json& metrics, const std::string& name) {
   return nullptr;
 }
 
-double value(const json* j, std::initializer_list<const char*> path) {
+double value(const json* j, const std::vector<const char*>& path) {
   if (!j) return std::nan("");
   const json* at = j;
   for (const char* key : path) {
@@ -210,17 +210,7 @@ fs::path writeReport(const fs::path& folder) {
            {"tau", {"tau"}, 1e3, "mm"},
            {"normal consistency", {"normal_consistency"}, 1, ""},
            {"volume IoU", {"volume_iou", "iou"}, 1, ""}}) {
-    const json* at = geom;
-    double v = std::nan("");
-    if (at) {
-      const json* cur = at;
-      bool ok = true;
-      for (const char* k : path) {
-        if (!cur->is_object() || !cur->contains(k)) { ok = false; break; }
-        cur = &(*cur)[k];
-      }
-      if (ok && cur->is_number()) v = cur->get<double>();
-    }
+    double v = value(geom, path);
     h << "<tr><td>" << name << "</td><td>" << number(v * scale) << " " << unit << "</td></tr>";
   }
   h << "</table>";

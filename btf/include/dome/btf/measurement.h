@@ -66,8 +66,4 @@ Btf measureBtf(const Capture& capture, const TriangleMesh& hull, const TexelSurf
                const MeasurementOptions& options, MeasurementReport* report = nullptr,
                ProgressBar* progress = nullptr);
 
-// Local direction (z = normal, x = tangent) of a world direction at a texel, and back.
-Eigen::Vector3f localFromWorld(const Eigen::Vector3f& n, const Eigen::Vector3f& t, const Eigen::Vector3f& world);
-Eigen::Vector3f worldFromLocal(const Eigen::Vector3f& n, const Eigen::Vector3f& t, const Eigen::Vector3f& local);
-
 }  // namespace dome::btf
