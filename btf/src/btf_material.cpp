@@ -1,53 +1,132 @@
 #include "dome/btf/btf_material.h"
 
 #include "dome/btf/btf_file.h"
+#include "dome/btf/codec.h"
 #include "dome/datasets/error.h"
 #include "dome/render/scene_file.h"
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace dome::btf {
-
-BtfMaterial::BtfMaterial(std::shared_ptr<const Btf> btf) : btf_(std::move(btf)), evaluator_(*btf_) {}
 
 namespace {
 // The renderer's uv has v up from the image's bottom row; the atlas's texel
 // rows count v up from 0 as well (btf.h), so uv maps through unchanged.
 Eigen::Vector2f atlasUv(const render::ShadingPoint& sp) { return {sp.uv.x(), sp.uv.y()}; }
+
+void checkOptions(const BtfMaterialOptions& o) {
+  if (o.grid < 1 || o.grid > 256) throw InputError("BTF material: sampling grid must be in [1, 256]");
+  if (o.subsamples < 1) throw InputError("BTF material: subsamples must be positive");
+  if (!(o.cosineFraction >= 0 && o.cosineFraction <= 1))
+    throw InputError("BTF material: cosine fraction must be in [0, 1]");
+}
 }  // namespace
+
+BtfMaterial::BtfMaterial(std::shared_ptr<const Btf> btf, BtfMaterialOptions options)
+    : options_(options), btf_(std::move(btf)), raw_(std::make_unique<BtfEvaluator>(*btf_, false)),
+      views_(btf_->views.directions) {
+  checkOptions(options_);
+  if (options_.sampling != BtfSampling::Data) return;
+  // One prototype: the mean ABRDF over all texels (compress with LPCA for
+  // per-cluster tables).
+  size_t d = btf_->dimension(), n = btf_->texelCount();
+  std::vector<double> sum(d, 0.0);
+  for (size_t t = 0; t < n; ++t)
+    for (size_t i = 0; i < d; ++i) sum[i] += halfToFloat(btf_->values[t * d + i]);
+  Eigen::MatrixXf mean(1, Eigen::Index(d));
+  for (size_t i = 0; i < d; ++i) mean(0, Eigen::Index(i)) = float(sum[i] / double(std::max<size_t>(1, n)));
+  buildTables(mean, btf_->lights, btf_->views);
+}
+
+BtfMaterial::BtfMaterial(std::shared_ptr<const CompressedBtf> lpca, BtfMaterialOptions options)
+    : options_(options), compressed_(std::move(lpca)), lpca_(std::make_unique<LpcaEvaluator>(*compressed_)),
+      views_(compressed_->views.directions) {
+  checkOptions(options_);
+  if (options_.sampling == BtfSampling::Data) buildTables(lpca_->means(), compressed_->lights, compressed_->views);
+}
+
+void BtfMaterial::buildTables(const Eigen::MatrixXf& prototypes, const DirectionLayout& lights,
+                              const DirectionLayout& views) {
+  tables_ = std::make_unique<LightSamplingTables>(prototypes, lights, views, options_.grid, options_.subsamples);
+}
+
+Eigen::Vector3f BtfMaterial::lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
+                                    const Eigen::Vector3f& view) const {
+  return lpca_ ? lpca_->evaluate(uv, light, view) : raw_->evaluate(uv, light, view);
+}
+
+int BtfMaterial::prototypeAt(const Eigen::Vector2f& uv) const { return lpca_ ? lpca_->cluster(lpca_->texelAt(uv)) : 0; }
 
 render::RGB BtfMaterial::evaluate(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const {
   if (wo.z() <= 0 || wi.z() <= 0) return render::RGB::Zero();
-  Eigen::Vector3f v = evaluator_.evaluate(atlasUv(sp), wi, wo);
-  return v.cwiseMax(0.f).array();
+  return lookup(atlasUv(sp), wi, wo).cwiseMax(0.f).array();
 }
 
 std::optional<render::BsdfSample> BtfMaterial::sample(const render::ShadingPoint& sp, const render::Vec3& wo,
-                                                      const render::Vec2& u2, float) const {
+                                                      const render::Vec2& u2, float uc) const {
   if (wo.z() <= 0) return std::nullopt;
-  // Cosine-weighted hemisphere by Malley's method: a uniform disk point lifted up.
-  float r = std::sqrt(u2.x()), phi = 2.f * float(M_PI) * u2.y();
-  render::Vec3 wi(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.f, 1.f - u2.x())));
-  float pdf = wi.z() / float(M_PI);
-  if (!(pdf > 0)) return std::nullopt;
+  render::Vec3 wi;
+  const float a = options_.cosineFraction;
+  if (!tables_ || uc < a) {
+    wi = render::sampleCosineHemisphere(u2);
+  } else {
+    // The remainder of uc picks one of the view tables around wo by its weight.
+    float t = std::min((uc - a) / (1 - a), std::nextafter(1.f, 0.f));
+    DirectionWeights vw = views_.weights(wo);
+    int pick = 0;
+    float cumulative = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (vw.weight[size_t(i)] == 0) continue;
+      pick = i;
+      cumulative += vw.weight[size_t(i)];
+      if (t < cumulative) break;
+    }
+    wi = tables_->sample(prototypeAt(atlasUv(sp)), vw.index[size_t(pick)], u2, nullptr);
+  }
+  if (!(wi.z() > 0)) return std::nullopt;
+  float p = pdf(sp, wo, wi);
+  if (!(p > 0)) return std::nullopt;
   render::BsdfSample s;
   s.wi = wi;
-  s.pdf = pdf;
-  s.value = evaluate(sp, wo, wi) / pdf;
-  s.flags = render::kBsdfDiffuse;
+  s.pdf = p;
+  s.value = evaluate(sp, wo, wi) / p;
+  s.flags = tables_ ? render::kBsdfGlossy : render::kBsdfDiffuse;
   return s;
 }
 
-float BtfMaterial::pdf(const render::ShadingPoint&, const render::Vec3& wo, const render::Vec3& wi) const {
-  return wo.z() > 0 && wi.z() > 0 ? wi.z() / float(M_PI) : 0.f;
+float BtfMaterial::pdf(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const {
+  if (!(wo.z() > 0 && wi.z() > 0)) return 0.f;
+  float cosine = wi.z() / render::kPi;
+  if (!tables_) return cosine;
+  const float a = options_.cosineFraction;
+  DirectionWeights vw = views_.weights(wo);
+  int k = prototypeAt(atlasUv(sp));
+  float data = 0;
+  for (int i = 0; i < 3; ++i)
+    if (vw.weight[size_t(i)] > 0) data += vw.weight[size_t(i)] * tables_->pdf(k, vw.index[size_t(i)], wi);
+  return a * cosine + (1 - a) * data;
 }
 
 render::RGB BtfMaterial::albedo(const render::ShadingPoint& sp) const {
   Eigen::Vector3f up = Eigen::Vector3f::UnitZ();
-  return (float(M_PI) * evaluator_.evaluate(atlasUv(sp), up, up)).cwiseMax(0.f).array();
+  return (render::kPi * lookup(atlasUv(sp), up, up)).cwiseMax(0.f).array();
 }
+
+namespace {
+template <typename T>
+T optionalKey(const nlohmann::json& j, const char* key, T fallback, const std::string& where) {
+  auto it = j.find(key);
+  if (it == j.end()) return fallback;
+  try {
+    return it->get<T>();
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(where + ": key '" + key + "' has the wrong type");
+  }
+}
+}  // namespace
 
 void registerBtfMaterialType() {
   render::registerMaterialType(
@@ -56,10 +135,29 @@ void registerBtfMaterialType() {
         if (it == j.end() || !it->is_string()) throw InputError(where + ": key 'file': missing or not a string");
         std::filesystem::path path = it->get<std::string>();
         if (path.is_relative()) path = baseDir / path;
+        BtfMaterialOptions options;
+        std::string sampling = optionalKey<std::string>(j, "sampling", "data", where);
+        if (sampling == "cosine")
+          options.sampling = BtfSampling::Cosine;
+        else if (sampling != "data")
+          throw InputError(where + ": key 'sampling': '" + sampling + "' is neither 'data' nor 'cosine'");
+        options.grid = optionalKey<int>(j, "sampling_grid", options.grid, where);
+        options.cosineFraction = optionalKey<float>(j, "cosine_fraction", options.cosineFraction, where);
+        try {
+          checkOptions(options);
+        } catch (const InputError& e) {
+          throw InputError(where + ": " + e.what());
+        }
+        if (btfFileKind(path) == "compressed") {
+          auto compressed = std::make_shared<const CompressedBtf>(readCompressedBtf(path));
+          if (compressed->codec == "lpca") return std::shared_ptr<const render::Material>(std::make_shared<const BtfMaterial>(compressed, options));
+          return std::shared_ptr<const render::Material>(
+              std::make_shared<const BtfMaterial>(std::make_shared<const Btf>(decodeCompressed(*compressed)), options));
+        }
         auto btf = std::make_shared<const Btf>(readBtf(path));
         if (btf->hasMissing())
           throw InputError(path.string() + ": the BTF has missing entries; run `dome-btf complete` first");
-        return std::make_shared<const BtfMaterial>(btf);
+        return std::shared_ptr<const render::Material>(std::make_shared<const BtfMaterial>(btf, options));
       });
 }
 

@@ -154,24 +154,10 @@ class LpcaCodec : public Codec {
   }
   Btf decode(const CompressedBtf& c) const override {
     Btf btf = emptyBtf(c);
-    Eigen::Index d = Eigen::Index(btf.dimension()), n = Eigen::Index(btf.texelCount());
-    const NpyArray& means = arrayOf(c, "lpca_means");
-    if (means.shape.size() != 2 || means.shape[1] != d) throw InputError("lpca_means has the wrong shape");
-    int k = int(means.shape[0]);
-    const NpyArray& basesArray = arrayOf(c, "lpca_bases");
-    if (basesArray.shape.size() != 3 || basesArray.shape[0] != k || basesArray.shape[2] != d)
-      throw InputError("lpca_bases has the wrong shape");
-    int cc = int(basesArray.shape[1]);
-    LpcaModel model;
-    model.means = floatMatrix(means, k, d, "lpca_means");
-    std::vector<float> b = basesArray.toFloats();
-    for (int i = 0; i < k; ++i)
-      model.bases.push_back(Eigen::Map<RowMatrixXf>(b.data() + size_t(i) * size_t(cc) * size_t(d), cc, d).transpose());
-    std::vector<int32_t> assignment = arrayOf(c, "lpca_cluster").toInts();
-    if (Eigen::Index(assignment.size()) != n) throw InputError("lpca_cluster has the wrong size");
-    for (int32_t a : assignment)
-      if (a < 0 || a >= k) throw InputError("lpca_cluster holds a cluster id out of range");
-    Eigen::MatrixXf coeffs = floatMatrix(arrayOf(c, "lpca_coeffs"), n, cc, "lpca_coeffs");
+    LpcaCompressed l = lpcaFromCompressed(c);
+    const LpcaModel& model = l.model;
+    const std::vector<int32_t>& assignment = l.assignment;
+    const Eigen::MatrixXf& coeffs = l.coefficients;
     decodeTexels(btf, [&](size_t first, size_t count) {
       std::vector<int32_t> a(assignment.begin() + long(first), assignment.begin() + long(first + count));
       return decodeLpca(model, a, coeffs.middleRows(Eigen::Index(first), Eigen::Index(count)));
@@ -420,5 +406,29 @@ std::unique_ptr<Codec> makeCodec(const std::string& name, const json& params) {
 }
 
 Btf decodeCompressed(const CompressedBtf& compressed) { return makeCodec(compressed.codec, compressed.params)->decode(compressed); }
+
+
+LpcaCompressed lpcaFromCompressed(const CompressedBtf& c) {
+  if (c.codec != "lpca") throw InputError("compressed BTF is '" + c.codec + "', not 'lpca'");
+  Eigen::Index d = Eigen::Index(3 * c.lights.size() * c.views.size()), n = Eigen::Index(c.width) * c.height;
+  const NpyArray& means = arrayOf(c, "lpca_means");
+  if (means.shape.size() != 2 || means.shape[1] != d) throw InputError("lpca_means has the wrong shape");
+  int k = int(means.shape[0]);
+  const NpyArray& basesArray = arrayOf(c, "lpca_bases");
+  if (basesArray.shape.size() != 3 || basesArray.shape[0] != k || basesArray.shape[2] != d)
+    throw InputError("lpca_bases has the wrong shape");
+  int cc = int(basesArray.shape[1]);
+  LpcaModel model;
+  model.means = floatMatrix(means, k, d, "lpca_means");
+  std::vector<float> b = basesArray.toFloats();
+  for (int i = 0; i < k; ++i)
+    model.bases.push_back(Eigen::Map<RowMatrixXf>(b.data() + size_t(i) * size_t(cc) * size_t(d), cc, d).transpose());
+  std::vector<int32_t> assignment = arrayOf(c, "lpca_cluster").toInts();
+  if (Eigen::Index(assignment.size()) != n) throw InputError("lpca_cluster has the wrong size");
+  for (int32_t a : assignment)
+    if (a < 0 || a >= k) throw InputError("lpca_cluster holds a cluster id out of range");
+  Eigen::MatrixXf coeffs = floatMatrix(arrayOf(c, "lpca_coeffs"), n, cc, "lpca_coeffs");
+  return {std::move(model), std::move(assignment), std::move(coeffs)};
+}
 
 }  // namespace dome::btf

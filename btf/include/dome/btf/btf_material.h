@@ -1,14 +1,30 @@
 // The BTF as a material of the renderer: evaluate() looks the BTF up at the
 // shading point's uv with wi as light and wo as view direction (the stored
-// quantity f_r cos(theta_l) is exactly what the material interface returns);
-// sample() draws wi from the cosine-weighted hemisphere (pdf cos / pi), so
-// the renderer's MIS with light sampling does the rest.
+// quantity f_r cos(theta_l) is exactly what the material interface returns),
+// from a raw BTF (BtfEvaluator) or straight from its LPCA-compressed form
+// (LpcaEvaluator, decoded per lookup).
 //
-// Scene file: {"type": "btf", "file": "object.btf"} (a raw, complete BTF;
-// complete a measured one first: missing entries are used as stored).
+// Sampling (BtfSampling):
+//   cosine  wi from the cosine-weighted hemisphere, pdf cos / pi.
+//   data    a mixture: with probability cosineFraction the cosine density,
+//           otherwise the tabulated density of light_sampling.h of the
+//           texel's prototype (LPCA: its cluster mean; raw: the BTF's mean
+//           ABRDF) for the view directions around wo, mixed with the view
+//           interpolation weights: pdf = a cos / pi + (1 - a) sum_i w_i(wo)
+//           p_{k, v_i}(wi). The texel is the one under uv (no blending), so
+//           sample() and pdf() agree exactly; the cosine part keeps every
+//           direction reachable whatever the tables missed.
+//
+// Scene file: {"type": "btf", "file": "object.btf", "sampling": "data" |
+// "cosine", "sampling_grid": 16, "cosine_fraction": 0.2}. The file is a raw,
+// complete BTF, or a compressed one: "lpca" is evaluated compressed, the
+// other codecs are decoded at load.
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/btf_eval.h"
+#include "dome/btf/btf_file.h"
+#include "dome/btf/light_sampling.h"
+#include "dome/btf/lpca_evaluator.h"
 #include "dome/render/material.h"
 
 #include <filesystem>
@@ -16,9 +32,21 @@
 
 namespace dome::btf {
 
+enum class BtfSampling { Cosine, Data };
+
+struct BtfMaterialOptions {
+  BtfSampling sampling = BtfSampling::Data;
+  int grid = 16;                // cells per side of the equal-area square (grid^2 cells)
+  int subsamples = 2;           // per cell side, for the cell's tabulated value
+  float cosineFraction = 0.2f;  // share of the cosine density in the data mixture
+};
+
 class BtfMaterial final : public render::Material {
  public:
-  explicit BtfMaterial(std::shared_ptr<const Btf> btf);
+  explicit BtfMaterial(std::shared_ptr<const Btf> btf, BtfMaterialOptions options = {});
+  // An "lpca" compressed BTF, evaluated without decoding (InputError for another codec).
+  explicit BtfMaterial(std::shared_ptr<const CompressedBtf> lpca, BtfMaterialOptions options = {});
+
   render::RGB evaluate(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const override;
   std::optional<render::BsdfSample> sample(const render::ShadingPoint& sp, const render::Vec3& wo,
                                            const render::Vec2& u2, float uc) const override;
@@ -27,9 +55,21 @@ class BtfMaterial final : public render::Material {
   render::RGB albedo(const render::ShadingPoint& sp) const override;
   uint8_t flags() const override { return render::kBsdfDiffuse | render::kBsdfGlossy; }
 
+  const BtfMaterialOptions& options() const { return options_; }
+  const LightSamplingTables* samplingTables() const { return tables_.get(); }
+
  private:
+  Eigen::Vector3f lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
+  int prototypeAt(const Eigen::Vector2f& uv) const;
+  void buildTables(const Eigen::MatrixXf& prototypes, const DirectionLayout& lights, const DirectionLayout& views);
+
+  BtfMaterialOptions options_;
   std::shared_ptr<const Btf> btf_;
-  BtfEvaluator evaluator_;
+  std::shared_ptr<const CompressedBtf> compressed_;
+  std::unique_ptr<BtfEvaluator> raw_;
+  std::unique_ptr<LpcaEvaluator> lpca_;
+  HemisphereTriangulation views_;
+  std::unique_ptr<LightSamplingTables> tables_;
 };
 
 // Make "btf" a material type of the renderer's scene files.

@@ -13,6 +13,7 @@
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/btf_file.h"
+#include "dome/btf/lpca.h"
 
 #include <nlohmann/json.hpp>
 
@@ -41,6 +42,14 @@ const std::vector<std::string>& codecNames();
 // InputError for an unknown codec name or parameter.
 std::unique_ptr<Codec> makeCodec(const std::string& name, const nlohmann::json& params = nlohmann::json::object());
 Btf decodeCompressed(const CompressedBtf& compressed);
+// The model, assignment and coefficients of an "lpca" CompressedBtf, checked
+// against its sizes (InputError naming the array otherwise).
+struct LpcaCompressed {
+  LpcaModel model;
+  std::vector<int32_t> assignment;
+  Eigen::MatrixXf coefficients;
+};
+LpcaCompressed lpcaFromCompressed(const CompressedBtf& compressed);
 
 // Colour decorrelation of the UBO2014 files: models 0 (RGB), 1 (YUV),
 // 11 (log Y, U/Y, V/Y) and 12 (log RGB); eps is their dynamic range offset.

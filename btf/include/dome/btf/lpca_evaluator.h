@@ -1,0 +1,67 @@
+// Evaluating an LPCA-compressed BTF directly, without decoding it first: the
+// renderer's BTF decode. A value is mean + basis . coefficients of the
+// texel's cluster, blended over the 3 x 3 (view, light) samples of the
+// triangulated layouts and bilinearly over 4 texels, exactly as BtfEvaluator
+// blends a raw BTF (level 0, no mip pyramid).
+//
+// Layout for speed: per cluster and (view, light) entry one contiguous block
+// of 3 x (C + 1) floats (per channel: mean, then the C basis values), and per
+// texel the vector (1, c_1 .. c_C). Because decoding is linear in the
+// coefficients, the 4 bilinear texels of one cluster are combined first
+// (q = sum of weight x (1, c)), the 9 direction blocks next (A = sum of
+// weight x block), and the value is A q: about 12 (C + 1) multiply-adds per
+// distinct cluster, no allocation.
+#pragma once
+#include "dome/btf/btf.h"
+#include "dome/btf/btf_file.h"
+#include "dome/btf/hemisphere.h"
+#include "dome/btf/lpca.h"
+
+#include <vector>
+
+namespace dome::btf {
+
+class LpcaEvaluator {
+ public:
+  // The renderer decodes at most this many components.
+  static constexpr int kMaxComponents = 127;
+
+  LpcaEvaluator(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients,
+                int width, int height, const DirectionLayout& lights, const DirectionLayout& views);
+  // From an "lpca" CompressedBtf (InputError for another codec or bad arrays).
+  explicit LpcaEvaluator(const CompressedBtf& lpca);
+
+  // uv in [0, 1]^2 (clamped), directions in the local frame.
+  Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
+  Eigen::Vector3f evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
+  // The stored value of one sample entry (no interpolation).
+  Eigen::Vector3f entry(size_t texel, size_t view, size_t light) const;
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int clusters() const { return clusters_; }
+  int components() const { return components_; }
+  int32_t cluster(size_t texel) const { return cluster_[texel]; }
+  // The texel whose area holds uv (for per-texel sampling decisions).
+  size_t texelAt(const Eigen::Vector2f& uv) const;
+  const HemisphereTriangulation& lightTriangulation() const { return lights_; }
+  const HemisphereTriangulation& viewTriangulation() const { return views_; }
+  // Cluster means as K x D rows (what the sampling tables are built from).
+  const Eigen::MatrixXf& means() const { return means_; }
+  size_t memoryBytes() const;
+
+ private:
+  void build(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients);
+  // Adds weight-blended A q of one cluster over the 3 x 3 directions to out.
+  void accumulate(int cluster, const float* q, const DirectionWeights& l, const DirectionWeights& v, float* out) const;
+
+  int width_ = 0, height_ = 0, clusters_ = 0, components_ = 0;
+  size_t lightCount_ = 0, viewCount_ = 0, block_ = 0;  // block_ = 3 (C + 1)
+  HemisphereTriangulation lights_, views_;
+  std::vector<float> packed_;    // [cluster][view][light][channel][1 + C]
+  std::vector<float> coeffs_;    // [texel][1 + C], leading 1
+  std::vector<int32_t> cluster_;
+  Eigen::MatrixXf means_;
+};
+
+}  // namespace dome::btf

@@ -1,0 +1,172 @@
+#include "dome/btf/btf_material.h"
+
+#include "dome/btf/codec.h"
+#include "dome/btf/synthetic.h"
+#include "dome/datasets/error.h"
+#include "dome/datasets/random.h"
+#include "dome/render/sampling.h"
+#include "render/chi_square.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace dome::btf;
+using dome::render::BsdfSample;
+using dome::render::ShadingPoint;
+using dome::render::Vec2;
+using dome::render::Vec3;
+using dome::render::test::ChiSquareTest;
+
+namespace {
+
+// A glossy BTF: two patches of Lambert + GGX (alpha 0.15 and 0.3) over the
+// Bonn layout, compressed by LPCA with one cluster per patch.
+struct Glossy {
+  std::shared_ptr<const Btf> raw;
+  std::shared_ptr<const CompressedBtf> lpca;
+};
+const Glossy& glossy() {
+  static const Glossy g = [] {
+    DirectionLayout layout = bonnLayout();
+    Btf btf = analyticBtf(4, 2, layout, layout, [](size_t t) {
+      AnalyticMaterial m;
+      bool left = t % 4 < 2;
+      m.kd = left ? Eigen::Vector3f(0.1f, 0.05f, 0.02f) : Eigen::Vector3f(0.05f, 0.1f, 0.1f);
+      m.ks = Eigen::Vector3f::Constant(left ? 0.8f : 0.5f) * (1 + 0.05f * float(t % 3));
+      m.alphaX = m.alphaY = left ? 0.15f : 0.3f;
+      return m;
+    });
+    Glossy g;
+    g.lpca = std::make_shared<const CompressedBtf>(
+        makeCodec("lpca", {{"clusters", 2}, {"components", 2}, {"max_iterations", 5}})->encode(btf));
+    g.raw = std::make_shared<const Btf>(std::move(btf));
+    return g;
+  }();
+  return g;
+}
+
+Vec3 fromAngles(double thetaDeg, double phiDeg) {
+  double t = thetaDeg * M_PI / 180, p = phiDeg * M_PI / 180;
+  return Vec3(float(std::sin(t) * std::cos(p)), float(std::sin(t) * std::sin(p)), float(std::cos(t)));
+}
+
+ShadingPoint at(float u, float v) {
+  ShadingPoint sp;
+  sp.uv = Vec2(u, v);
+  return sp;
+}
+
+::testing::AssertionResult chiSquare(const BtfMaterial& m, const ShadingPoint& sp, const Vec3& wo, uint64_t seed) {
+  ChiSquareTest t;
+  t.sample = [&](const Vec2& u, float uc) -> std::optional<Vec3> {
+    auto s = m.sample(sp, wo, u, uc);
+    if (!s) return std::nullopt;
+    return s->wi;
+  };
+  t.pdf = [&](const Vec3& w) { return double(m.pdf(sp, wo, w)); };
+  auto r = t.run(seed);
+  if (r.passed) return ::testing::AssertionSuccess() << r.message;
+  return ::testing::AssertionFailure() << r.message;
+}
+
+// Directional albedo: integral of f cos over the lights, by dense midpoint
+// quadrature over an equal-area grid (every cell 2 pi / n^2).
+double albedoQuadrature(const BtfMaterial& m, const ShadingPoint& sp, const Vec3& wo, int n = 256) {
+  double sum = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      Vec3 wi = hemisphereFromSquare({(x + 0.5f) / n, (y + 0.5f) / n});
+      sum += m.evaluate(sp, wo, wi).mean();
+    }
+  return sum * 2 * M_PI / (double(n) * n);
+}
+
+}  // namespace
+
+TEST(BtfMaterial, CosineSamplingMatchesItsPdf) {
+  BtfMaterialOptions o;
+  o.sampling = BtfSampling::Cosine;
+  BtfMaterial m(glossy().raw, o);
+  EXPECT_EQ(m.samplingTables(), nullptr);
+  EXPECT_TRUE(chiSquare(m, at(0.3f, 0.4f), fromAngles(40, 30), 1));
+  EXPECT_NEAR(m.pdf(at(0.3f, 0.4f), fromAngles(40, 30), fromAngles(60, 0)), std::cos(M_PI / 3) / M_PI, 1e-6);
+}
+
+TEST(BtfMaterial, DataSamplingOfLpcaMatchesItsPdf) {
+  BtfMaterial m(glossy().lpca);
+  ASSERT_NE(m.samplingTables(), nullptr);
+  EXPECT_EQ(m.samplingTables()->prototypeCount(), 2);
+  // Each patch (cluster), views at the normal, between samples and grazing.
+  EXPECT_TRUE(chiSquare(m, at(0.1f, 0.3f), fromAngles(0, 0), 2));
+  EXPECT_TRUE(chiSquare(m, at(0.2f, 0.7f), fromAngles(37, 100), 3));
+  EXPECT_TRUE(chiSquare(m, at(0.8f, 0.6f), fromAngles(72, 250), 4));
+}
+
+TEST(BtfMaterial, DataSamplingOfRawMatchesItsPdf) {
+  BtfMaterialOptions o;
+  o.cosineFraction = 0.05f;
+  BtfMaterial m(glossy().raw, o);
+  EXPECT_EQ(m.samplingTables()->prototypeCount(), 1);
+  EXPECT_TRUE(chiSquare(m, at(0.6f, 0.2f), fromAngles(55, 200), 5));
+}
+
+// The sample's weight is evaluate / pdf with the pdf that pdf() reports.
+TEST(BtfMaterial, SampleWeightIsValueOverPdf) {
+  BtfMaterial m(glossy().lpca);
+  dome::Rng rng(7);
+  ShadingPoint sp = at(0.3f, 0.6f);
+  Vec3 wo = fromAngles(50, 80);
+  int got = 0;
+  for (int i = 0; i < 2000; ++i) {
+    auto s = m.sample(sp, wo, Vec2(rng.uniformFloat(), rng.uniformFloat()), rng.uniformFloat());
+    if (!s) continue;
+    ++got;
+    ASSERT_GT(s->wi.z(), 0.f);
+    ASSERT_NEAR(s->wi.norm(), 1.f, 1e-5f);
+    float p = m.pdf(sp, wo, s->wi);
+    ASSERT_NEAR(s->pdf, p, 1e-6f * p);
+    dome::render::RGB want = m.evaluate(sp, wo, s->wi) / p;
+    for (int c = 0; c < 3; ++c) ASSERT_NEAR(s->value[c], want[c], 1e-5f * (1 + want[c]));
+  }
+  EXPECT_GT(got, 1990);
+  EXPECT_EQ(m.pdf(sp, wo, Vec3(0.3f, 0, -0.9f).normalized()), 0.f);
+  EXPECT_EQ(m.pdf(sp, Vec3(0, 0.2f, -1).normalized(), fromAngles(10, 0)), 0.f);
+}
+
+// Both samplers estimate the directional albedo without bias; on a glossy
+// BTF the data-driven one with much less variance per sample.
+TEST(BtfMaterial, DataSamplingIsUnbiasedWithLessVariance) {
+  BtfMaterialOptions cosineOptions;
+  cosineOptions.sampling = BtfSampling::Cosine;
+  BtfMaterial cosine(glossy().lpca, cosineOptions), data(glossy().lpca);
+  ShadingPoint sp = at(0.2f, 0.3f);  // the alpha 0.15 patch
+  for (Vec3 wo : {fromAngles(10, 20), fromAngles(45, 160)}) {
+    double truth = albedoQuadrature(data, sp, wo);
+    double variance[2];
+    int which = 0;
+    for (const BtfMaterial* m : {&cosine, &data}) {
+      dome::Rng rng(21);
+      const int n = 40000;
+      double sum = 0, sum2 = 0;
+      for (int i = 0; i < n; ++i) {
+        auto s = m->sample(sp, wo, Vec2(rng.uniformFloat(), rng.uniformFloat()), rng.uniformFloat());
+        double x = s ? double(s->value.mean()) : 0.0;
+        sum += x, sum2 += x * x;
+      }
+      double mean = sum / n, var = sum2 / n - mean * mean;
+      EXPECT_NEAR(mean, truth, 4 * std::sqrt(var / n) + 1e-3 * truth) << (which ? "data" : "cosine");
+      variance[which++] = var;
+    }
+    EXPECT_LT(variance[1], 0.5 * variance[0]) << "cosine " << variance[0] << " data " << variance[1];
+  }
+}
+
+TEST(BtfMaterial, RefusesBadOptions) {
+  BtfMaterialOptions o;
+  o.cosineFraction = 1.5f;
+  EXPECT_THROW(BtfMaterial(glossy().raw, o), dome::InputError);
+  o = {};
+  o.grid = 0;
+  EXPECT_THROW(BtfMaterial(glossy().lpca, o), dome::InputError);
+}
