@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libembree-dev libopenimageio-dev openimageio-tools libopenexr-dev
   libceres-dev libbenchmark-dev libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev
-  libgphoto2-dev libassimp-dev
+  libgphoto2-dev libassimp-dev libturbojpeg0-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   glmark2-data blender-data
   python3 python3-numpy python3-matplotlib

@@ -10,7 +10,12 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 namespace OIIO = OIIO_NAMESPACE;
@@ -216,19 +221,23 @@ void resampleRows(const Source& source, int w, int h, const Camera& camera, bool
   }
 }
 
-// The common case, 8-bit RGB with lens distortion, eight pixels at a time
-// with AVX2 gathers (the scalar resampleRows is the reference; the tests
-// compare the two). `bytes` must be readable 4 bytes past the last pixel.
+// The common case, 8-bit RGBX (what the JPEG decoder writes) with lens
+// distortion, eight pixels at a time with AVX2 gathers: one 32-bit gather per
+// bilinear corner fetches a whole pixel, three more look up its channels'
+// linear values, so linearisation, dark frame, interpolation and colour are
+// one pass with no intermediate image. The scalar samplePixel is the
+// reference; the tests compare the two.
 struct VectorRowJob {
-  const unsigned char* bytes;
+  const unsigned char* rgbx;
   const float (*table)[256];
-  const float* dark;  // or null
+  const float* dark;  // linear RGB, or null
   int w, h;
   const Camera* camera;
   const float* colour;  // row-major 3x3
 };
 
-__attribute__((target("avx2,fma"))) void resampleRowAvx2(const VectorRowJob& job, int y, float* row) {
+// Output planes r, g, b of row y for x in [0, w / 8 * 8).
+__attribute__((target("avx2,fma"))) void resampleRowAvx2(const VectorRowJob& job, int y, float* r, float* g, float* b) {
   const Camera& camera = *job.camera;
   const int w = job.w, h = job.h;
   const Eigen::Matrix3f Kinv = camera.K.inverse().cast<float>();
@@ -248,8 +257,10 @@ __attribute__((target("avx2,fma"))) void resampleRowAvx2(const VectorRowJob& job
   const __m256i x0Max = _mm256_set1_epi32(w - 2), y0Max = _mm256_set1_epi32(h - 2);
   const __m256i width = _mm256_set1_epi32(w), three = _mm256_set1_epi32(3), byteMask = _mm256_set1_epi32(0xff);
   const __m256i steps = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  int x = 0;
-  for (; x + 8 <= w; x += 8) {
+  __m256 m[9];
+  for (int i = 0; i < 9; ++i) m[i] = _mm256_set1_ps(job.colour[i]);
+  const int* pixels = reinterpret_cast<const int*>(job.rgbx);
+  for (int x = 0; x + 8 <= w; x += 8) {
     __m256 px = _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(x), steps));
     __m256 nx = _mm256_fmadd_ps(kx, px, rowX);
     __m256 r2 = _mm256_fmadd_ps(nx, nx, _mm256_mul_ps(ny, ny));
@@ -273,12 +284,14 @@ __attribute__((target("avx2,fma"))) void resampleRowAvx2(const VectorRowJob& job
                          _mm256_add_epi32(i00, _mm256_add_epi32(width, _mm256_set1_epi32(1)))};
     __m256 value[4][3];
     for (int k = 0; k < 4; ++k) {
-      __m256i packed = _mm256_i32gather_epi32(reinterpret_cast<const int*>(job.bytes), _mm256_mullo_epi32(corner[k], three), 1);
+      __m256i packed = _mm256_i32gather_epi32(pixels, corner[k], 4);
       for (int c = 0; c < 3; ++c) {
-        __m256i index = _mm256_and_si256(_mm256_srli_epi32(packed, 8 * c), byteMask);
+        __m256i index = c == 0 ? _mm256_and_si256(packed, byteMask) : _mm256_and_si256(_mm256_srli_epi32(packed, 8 * c), byteMask);
         value[k][c] = _mm256_i32gather_ps(job.table[c], index, 4);
-        if (job.dark)
-          value[k][c] = _mm256_sub_ps(value[k][c], _mm256_i32gather_ps(job.dark + c, _mm256_mullo_epi32(corner[k], three), 4));
+      }
+      if (job.dark) {
+        __m256i at = _mm256_mullo_epi32(corner[k], three);
+        for (int c = 0; c < 3; ++c) value[k][c] = _mm256_sub_ps(value[k][c], _mm256_i32gather_ps(job.dark + c, at, 4));
       }
     }
     __m256 rgb[3];
@@ -287,17 +300,14 @@ __attribute__((target("avx2,fma"))) void resampleRowAvx2(const VectorRowJob& job
       __m256 bottom = _mm256_fmadd_ps(ax, _mm256_sub_ps(value[3][c], value[2][c]), value[2][c]);
       rgb[c] = _mm256_fmadd_ps(ay, _mm256_sub_ps(bottom, top), top);
     }
-    alignas(32) float out[3][8];
+    float* planes[3] = {r, g, b};
     for (int c = 0; c < 3; ++c) {
-      __m256 v = _mm256_mul_ps(_mm256_set1_ps(job.colour[3 * c]), rgb[0]);
-      v = _mm256_fmadd_ps(_mm256_set1_ps(job.colour[3 * c + 1]), rgb[1], v);
-      v = _mm256_fmadd_ps(_mm256_set1_ps(job.colour[3 * c + 2]), rgb[2], v);
-      _mm256_store_ps(out[c], _mm256_and_ps(v, inside));
+      __m256 v = _mm256_mul_ps(m[3 * c], rgb[0]);
+      v = _mm256_fmadd_ps(m[3 * c + 1], rgb[1], v);
+      v = _mm256_fmadd_ps(m[3 * c + 2], rgb[2], v);
+      _mm256_storeu_ps(planes[c] + x, _mm256_and_ps(v, inside));
     }
-    for (int i = 0; i < 8; ++i)
-      for (int c = 0; c < 3; ++c) row[3 * (x + i) + c] = out[c][i];
   }
-  // The last few pixels of the row: the scalar path handles them (see correctFile).
 }
 
 bool haveAvx2() {
@@ -389,72 +399,168 @@ Image correctImage(const Image& encoded, const CameraCorrection& k, double expos
   return out;
 }
 
+namespace {
+
+// The whole file into a reused buffer (the JPEG decoder reads from memory).
+void readWholeFile(const fs::path& path, std::vector<unsigned char>& out) {
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path.string() + ": cannot read image: " + std::strerror(errno));
+  struct stat info {};
+  size_t used = 0;
+  if (::fstat(fd, &info) == 0 && info.st_size > 0) out.resize(size_t(info.st_size));
+  for (;;) {
+    if (used == out.size()) out.resize(std::max<size_t>(4096, out.size() * 2));
+    ssize_t n = ::read(fd, out.data() + used, out.size() - used);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      int saved = errno;
+      ::close(fd);
+      throw InputError(path.string() + ": cannot read image: " + std::strerror(saved));
+    }
+    if (n == 0) break;
+    used += size_t(n);
+  }
+  ::close(fd);
+  out.resize(used);
+}
+
+// Encoded byte -> linear value, per channel: exact, 256 entries.
+void linearTables(const CameraCorrection& k, float (*table)[256]) {
+  for (int c = 0; c < 3; ++c)
+    for (int v = 0; v < 256; ++v) {
+      float e = float(v) / 255.f;
+      table[c][v] = k.linearisation == Linearisation::None   ? e
+                    : k.linearisation == Linearisation::Srgb ? linearFromSrgb(e)
+                                                             : k.curve.linear(c, e);
+    }
+}
+
+}  // namespace
+
 void correctFile(const fs::path& input, const fs::path& output, const CameraCorrection& k, double exposure,
                  const std::string& compression, CorrectionScratch& scratch) {
-  auto in = OIIO::ImageInput::open(input.string());
-  if (!in) throw InputError(input.string() + ": cannot read image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  const int w = spec.width, h = spec.height, channels = spec.nchannels;
-  if (w <= 0 || h <= 0 || channels <= 0) throw InputError(input.string() + ": empty image");
-  checkSize(w, h, k);
-  Eigen::Matrix3f colour = colourFor(k, exposure);
-  size_t n = size_t(w) * h;
-  // Rows go straight to half floats: the EXR gets no float copy of the image.
-  scratch.half.resize(n * 3);
-  auto toHalf = [&](int y, const float* row) { halfFromFloat(row, scratch.half.data() + size_t(y) * w * 3, size_t(w) * 3); };
-  if (spec.format == OIIO::TypeDesc::UINT8) {
-    // JPEGs: decode to bytes and linearise through exact 256-entry tables
-    // while resampling: no float copy of the input is ever made.
-    scratch.bytes.resize(n * channels + 4);  // the vector path reads 4 bytes at a time
-    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, scratch.bytes.data()))
-      throw InputError(input.string() + ": cannot decode image: " + in->geterror());
-    float table[3][256];
-    for (int c = 0; c < 3; ++c)
-      for (int v = 0; v < 256; ++v) {
-        float e = float(v) / 255.f;
-        table[c][v] = k.linearisation == Linearisation::None   ? e
-                      : k.linearisation == Linearisation::Srgb ? linearFromSrgb(e)
-                                                               : k.curve.linear(c, e);
+  const std::string name = input.string();
+  const Eigen::Matrix3f colour = colourFor(k, exposure);
+  int w = 0, h = 0;
+  // 8-bit sources: `pixelBytes` bytes a pixel, R G B first (or one grey byte).
+  bool eightBit = false, rgb = true;
+  int pixelBytes = 4;
+  readWholeFile(input, scratch.file);
+  if (looksLikeJpeg(scratch.file.data(), scratch.file.size())) {
+    // JPEGs (what cameras deliver): TurboJPEG decodes straight to RGBX.
+    if (!scratch.jpeg) scratch.jpeg = std::make_unique<JpegDecoder>();
+    JpegDecoder::Header head = scratch.jpeg->header(scratch.file.data(), scratch.file.size(), name);
+    if (head.rgbOrGrey) {
+      checkSize(head.width, head.height, k);
+      scratch.jpeg->decodeRgbx(scratch.file.data(), scratch.file.size(), scratch.jpegMode, scratch.bytes, name);
+      w = head.width, h = head.height, eightBit = true;
+    }
+  }
+  if (w == 0) {
+    // Everything else (and CMYK JPEGs) through OpenImageIO.
+    auto in = OIIO::ImageInput::open(name);
+    if (!in) throw InputError(name + ": cannot read image: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    const int channels = spec.nchannels;
+    w = spec.width, h = spec.height;
+    if (w <= 0 || h <= 0 || channels <= 0) throw InputError(name + ": empty image");
+    checkSize(w, h, k);
+    const size_t n = size_t(w) * h;
+    bool ok;
+    if (spec.format == OIIO::TypeDesc::UINT8) {
+      eightBit = true;
+      rgb = channels >= 3;
+      pixelBytes = rgb ? 4 : channels;  // RGB lands in the RGBX layout of the vector path
+      scratch.bytes.resize(n * size_t(pixelBytes));
+      ok = in->read_image(0, 0, 0, rgb ? 3 : channels, OIIO::TypeDesc::UINT8, scratch.bytes.data(), pixelBytes,
+                          OIIO::stride_t(pixelBytes) * w);
+    } else {
+      std::vector<float> raw(n * channels);
+      ok = in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data());
+      scratch.floats.resize(n * 3);
+      for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) scratch.floats[i * 3 + c] = raw[i * channels + (channels >= 3 ? c : 0)];
+    }
+    if (!ok || in->has_error()) throw InputError(name + ": cannot decode image: " + in->geterror());
+  }
+
+  // Rows go straight to half floats: into the uncompressed EXR's bytes, or
+  // interleaved for OpenImageIO's (compressing) writer.
+  const bool direct = compression == "none";
+  if (direct)
+    scratch.exr.reset(w, h);
+  else
+    scratch.half.resize(size_t(w) * h * 3);
+  scratch.row.resize(size_t(w) * 3);
+  scratch.planes.resize(size_t(w) * 3);
+  float* const r = scratch.planes.data();
+  float* const g = r + w;
+  float* const b = g + w;
+  auto putPlanes = [&](int y) {
+    if (direct) {
+      halfFromFloat(r, scratch.exr.row(y, 0), size_t(w));
+      halfFromFloat(g, scratch.exr.row(y, 1), size_t(w));
+      halfFromFloat(b, scratch.exr.row(y, 2), size_t(w));
+    } else {
+      for (int x = 0; x < w; ++x) {
+        scratch.row[3 * size_t(x)] = r[x];
+        scratch.row[3 * size_t(x) + 1] = g[x];
+        scratch.row[3 * size_t(x) + 2] = b[x];
       }
+      halfFromFloat(scratch.row.data(), scratch.half.data() + size_t(y) * w * 3, size_t(w) * 3);
+    }
+  };
+  auto putRow = [&](int y, const float* rgbRow) {
+    if (!direct) return halfFromFloat(rgbRow, scratch.half.data() + size_t(y) * w * 3, size_t(w) * 3);
+    for (int x = 0; x < w; ++x) {
+      r[x] = rgbRow[3 * size_t(x)];
+      g[x] = rgbRow[3 * size_t(x) + 1];
+      b[x] = rgbRow[3 * size_t(x) + 2];
+    }
+    putPlanes(y);
+  };
+  std::vector<float> rowBuffer;  // the scalar paths' interleaved rows
+
+  if (eightBit) {
+    float table[3][256];
+    linearTables(k, table);
     const float* dark = k.dark ? k.dark->pixels.data() : nullptr;
-    auto run = [&](auto source) { resampleRows(source, w, h, k.camera, k.undistort, colour, scratch.row, toHalf); };
-    if (channels == 3 && w >= 16 && h >= 2 && k.undistort && k.camera.hasDistortion() && haveAvx2()) {
+    const unsigned char* bytes = scratch.bytes.data();
+    auto run = [&](auto source) { resampleRows(source, w, h, k.camera, k.undistort, colour, rowBuffer, putRow); };
+    // Gather offsets are 32-bit: 4 * pixels must fit.
+    const bool vector = rgb && pixelBytes == 4 && w >= 16 && h >= 2 && size_t(w) * h < (size_t(1) << 29) && k.undistort &&
+                        k.camera.hasDistortion() && haveAvx2();
+    if (vector) {
       // Vector rows, with the scalar path finishing each row's last pixels.
       float m[9];
       for (int i = 0; i < 9; ++i) m[i] = colour(i / 3, i % 3);
-      VectorRowJob job{scratch.bytes.data(), table, dark, w, h, &k.camera, m};
+      const VectorRowJob job{bytes, table, dark, w, h, &k.camera, m};
       const int vectorWidth = w / 8 * 8;
       const Lens lens(k.camera, true, colour, w, h);
-      scratch.row.resize(size_t(w) * 3);
       for (int y = 0; y < h; ++y) {
-        resampleRowAvx2(job, y, scratch.row.data());
+        resampleRowAvx2(job, y, r, g, b);
         for (int x = vectorWidth; x < w; ++x) {
-          float* out = &scratch.row[size_t(x) * 3];
+          float out[3];
           if (dark)
-            samplePixel(ByteSource<true, true>{scratch.bytes.data(), 3, table, dark}, lens, x, y, out);
+            samplePixel(ByteSource<true, true>{bytes, 4, table, dark}, lens, x, y, out);
           else
-            samplePixel(ByteSource<true, false>{scratch.bytes.data(), 3, table, dark}, lens, x, y, out);
+            samplePixel(ByteSource<true, false>{bytes, 4, table, dark}, lens, x, y, out);
+          r[x] = out[0], g[x] = out[1], b[x] = out[2];
         }
-        toHalf(y, scratch.row.data());
+        putPlanes(y);
       }
-    } else if (channels >= 3)
-      dark ? run(ByteSource<true, true>{scratch.bytes.data(), channels, table, dark})
-           : run(ByteSource<true, false>{scratch.bytes.data(), channels, table, dark});
+    } else if (rgb)
+      dark ? run(ByteSource<true, true>{bytes, pixelBytes, table, dark}) : run(ByteSource<true, false>{bytes, pixelBytes, table, dark});
     else
-      dark ? run(ByteSource<false, true>{scratch.bytes.data(), channels, table, dark})
-           : run(ByteSource<false, false>{scratch.bytes.data(), channels, table, dark});
+      dark ? run(ByteSource<false, true>{bytes, pixelBytes, table, dark}) : run(ByteSource<false, false>{bytes, pixelBytes, table, dark});
   } else {
-    std::vector<float> raw(n * channels);
-    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, raw.data()))
-      throw InputError(input.string() + ": cannot decode image: " + in->geterror());
-    scratch.floats.resize(n * 3);
-    for (size_t i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c) scratch.floats[i * 3 + c] = raw[i * channels + (channels >= 3 ? c : 0)];
     lineariseInPlace(scratch.floats, k);
-    resampleRows(FloatSource{scratch.floats.data()}, w, h, k.camera, k.undistort, colour, scratch.row, toHalf);
+    resampleRows(FloatSource{scratch.floats.data()}, w, h, k.camera, k.undistort, colour, rowBuffer, putRow);
   }
-  in.reset();
-  writeHalfExr(output, scratch.half.data(), w, h, compression);
+  if (direct)
+    scratch.exr.write(output);
+  else
+    writeHalfExr(output, scratch.half.data(), w, h, compression);
 }
 
 void useSingleThreadedImageIo() {

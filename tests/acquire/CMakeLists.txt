@@ -4,11 +4,13 @@ dome_add_test_suite(dome_acquire_tests
     correction_test.cpp
     dome_description_test.cpp
     gphoto2_camera_test.cpp
+    half_exr_test.cpp
     ingest_test.cpp
+    jpeg_decode_test.cpp
     manifest_test.cpp
     tool_test.cpp
     virtual_dome_test.cpp
-  LIBS dome_acquire)
+  LIBS dome_acquire PkgConfig::TURBOJPEG PkgConfig::OIIO OpenEXR::OpenEXR)
 # The Directory Browse driver of the installed libgphoto2 (Debian's libgphoto2-6).
 execute_process(COMMAND pkg-config --variable=driverdir libgphoto2 OUTPUT_VARIABLE GPHOTO2_CAMLIBS OUTPUT_STRIP_TRAILING_WHITESPACE)
 execute_process(COMMAND pkg-config --variable=driverdir libgphoto2_port OUTPUT_VARIABLE GPHOTO2_IOLIBS OUTPUT_STRIP_TRAILING_WHITESPACE)

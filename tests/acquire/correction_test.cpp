@@ -216,40 +216,72 @@ TEST(Correction, WholePipelineInvertsAKnownCamera) {
 
 TEST(Correction, PoolWritesTheSameImagesAsASingleCorrection) {
   test::TempDir dir;
-  Camera c = distortedCamera();
+  Camera c = distortedCamera();  // 200 pixels wide: the vector path leaves an 8-pixel tail to the scalar one
   Image scene = renderDistorted(c);
   CameraCorrection k;
   k.camera = c;
+  k.colour.matrix = knownMatrix();
   k.colour.gains = {1.2, 1.0, 0.8};
   auto dark = std::make_shared<Image>(c.width, c.height);
   for (size_t i = 0; i < dark->pixels.size(); ++i) dark->pixels[i] = 0.001f * float(i % 7);
   k.dark = dark;
+  CameraCorrection noDark = k;
+  noDark.dark = nullptr;
+  noDark.camera.id = 5;
   std::vector<CorrectionJob> jobs;
   for (int i = 0; i < 6; ++i) {
     Image encoded = scene;
     for (float& v : encoded.pixels) v = std::min(1.f, v * (0.5f + 0.1f * float(i)));
-    // 16-bit TIFFs take the float path, 8-bit PNGs the table path.
-    fs::path input = dir / ("in" + std::to_string(i) + (i % 2 ? ".png" : ".tif"));
-    writeImage(input, encoded, ImageTransfer::Srgb, i % 2 ? 8 : 16);
-    jobs.push_back({c.id, i, input, dir / ("out/c004/l00" + std::to_string(i) + ".exr"), 0.5});
+    // 16-bit TIFFs take the float path, 8-bit PNGs OpenImageIO's decode and
+    // JPEGs TurboJPEG's, both into the vector path; odd jobs have no dark frame.
+    const char* type = i % 3 == 0 ? ".tif" : i % 3 == 1 ? ".png" : ".jpg";
+    fs::path input = dir / ("in" + std::to_string(i) + type);
+    writeImage(input, encoded, ImageTransfer::Srgb, i % 3 == 0 ? 16 : 8);
+    int camera = i % 2 ? noDark.camera.id : c.id;
+    jobs.push_back({camera, i, input, dir / ("out/c00" + std::to_string(camera) + "/l00" + std::to_string(i) + ".exr"), 0.5});
   }
-  {
-    CorrectionPool pool({{c.id, k}}, 2, 2);
-    for (const CorrectionJob& job : jobs) pool.submit(job);
-    pool.finish();
-    EXPECT_EQ(pool.done(), jobs.size());
-  }
-  for (const CorrectionJob& job : jobs) {
-    Image expected = correctImage(readEncodedImage(job.input), k, job.exposure);
-    Image written = readImage(job.output);
-    ASSERT_EQ(written.width, c.width);
-    double worst = 0;
-    for (size_t i = 0; i < expected.pixels.size(); ++i)
-      worst = std::max(worst, double(std::abs(written.pixels[i] - expected.pixels[i]) / std::max(1e-3f, std::abs(expected.pixels[i]))));
-    EXPECT_LT(worst, 1e-3);  // half-float EXR
+  // Uncompressed EXR is written by the correction itself, compressed EXR by OpenImageIO.
+  for (const char* compression : {"none", "piz"}) {
+    std::vector<CorrectionJob> run = jobs;
+    for (CorrectionJob& job : run) job.output = dir / compression / job.output.filename();
+    {
+      CorrectionPool pool({{c.id, k}, {noDark.camera.id, noDark}}, 2, 2, compression);
+      for (const CorrectionJob& job : run) pool.submit(job);
+      pool.finish();
+      EXPECT_EQ(pool.done(), run.size());
+    }
+    for (const CorrectionJob& job : run) {
+      Image expected = correctImage(readEncodedImage(job.input), job.camera == c.id ? k : noDark, job.exposure);
+      Image written = readImage(job.output);
+      ASSERT_EQ(written.width, c.width);
+      ASSERT_EQ(written.height, c.height);
+      double worst = 0;
+      for (size_t i = 0; i < expected.pixels.size(); ++i)
+        worst = std::max(worst, double(std::abs(written.pixels[i] - expected.pixels[i]) / std::max(1e-3f, std::abs(expected.pixels[i]))));
+      EXPECT_LT(worst, 1e-3) << job.input << " " << compression;  // half-float EXR
+    }
   }
   CorrectionPool failing({{c.id, k}}, 1);
   failing.submit({c.id, 0, dir / "nosuch.jpg", dir / "x.exr", 1.0});
   EXPECT_THROW(failing.finish(), InputError);
   EXPECT_THROW(failing.submit({99, 0, jobs[0].input, dir / "y.exr", 1.0}), InputError);
+}
+
+TEST(Correction, DamagedOrMissizedJpegIsAnInputError) {
+  test::TempDir dir;
+  Camera c = distortedCamera();
+  CameraCorrection k;
+  k.camera = c;
+  writeImage(dir / "good.jpg", renderDistorted(c), ImageTransfer::Srgb, 8);
+  std::string bytes = readFile(dir / "good.jpg");
+  writeFileAtomically(dir / "cut.jpg", bytes.substr(0, bytes.size() / 2));
+  CorrectionScratch scratch;
+  EXPECT_THROW(correctFile(dir / "cut.jpg", dir / "cut.exr", k, 1.0, "none", scratch), InputError);
+  EXPECT_FALSE(fs::exists(dir / "cut.exr"));
+  Image small(20, 10, 0.5f);
+  writeImage(dir / "small.jpg", small, ImageTransfer::Srgb, 8);
+  EXPECT_THROW(correctFile(dir / "small.jpg", dir / "small.exr", k, 1.0, "none", scratch), InputError);
+  // The scratch (and its decoder) still works after the errors.
+  correctFile(dir / "good.jpg", dir / "good.exr", k, 1.0, "none", scratch);
+  EXPECT_EQ(readImage(dir / "good.exr").width, c.width);
 }

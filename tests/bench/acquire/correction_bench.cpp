@@ -9,6 +9,8 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <sys/resource.h>
 #include <filesystem>
 #include <unistd.h>
@@ -104,14 +106,31 @@ BENCHMARK_CAPTURE(BM_CorrectionPool, rle, "rle")->Arg(2)->Unit(benchmark::kMilli
 BENCHMARK_CAPTURE(BM_CorrectionPool, b44, "b44")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_CorrectionPool, none, "none")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The stages of one image, on one thread.
-void BM_Decode(benchmark::State& state) {
+// The stages of one image, on one thread. Decoding: OpenImageIO to float
+// RGB (readEncodedImage, the reference), and TurboJPEG to RGBX bytes (the
+// correction's path), accurate and fast.
+void BM_DecodeOiioFloat(benchmark::State& state) {
   Inputs& in = inputs();
   for (auto _ : state) benchmark::DoNotOptimize(readEncodedImage(in.jpegs[0]));
   state.SetItemsProcessed(state.iterations());
   state.counters["jpeg_MB"] = double(fs::file_size(in.jpegs[0])) / 1e6;
 }
-BENCHMARK(BM_Decode)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DecodeOiioFloat)->Unit(benchmark::kMillisecond);
+
+void BM_DecodeTurbo(benchmark::State& state, JpegDecodeMode mode) {
+  CorrectionScratch scratch;
+  std::ifstream file(inputs().jpegs[0], std::ios::binary);
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  JpegDecoder decoder;
+  std::vector<unsigned char> rgbx;
+  for (auto _ : state) {
+    decoder.decodeRgbx(bytes.data(), bytes.size(), mode, rgbx, "bench");
+    benchmark::DoNotOptimize(rgbx.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK_CAPTURE(BM_DecodeTurbo, accurate, JpegDecodeMode::Accurate)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DecodeTurbo, fast, JpegDecodeMode::Fast)->Unit(benchmark::kMillisecond);
 
 // Decode, correct and write one image on one thread (the pool's per-image work).
 void BM_CorrectFile(benchmark::State& state, const char* compression) {

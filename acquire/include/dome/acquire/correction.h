@@ -7,6 +7,8 @@
 #pragma once
 #include "dome/datasets/camera.h"
 #include "dome/datasets/image.h"
+#include "dome/acquire/half_exr.h"
+#include "dome/acquire/jpeg_decode.h"
 
 #include <Eigen/Core>
 #include <array>
@@ -73,13 +75,21 @@ Image readEncodedImage(const std::filesystem::path& path);
 
 // Buffers one worker reuses from image to image.
 struct CorrectionScratch {
-  std::vector<unsigned char> bytes;
-  std::vector<float> floats, row;
-  std::vector<uint16_t> half;  // the output, as half floats
+  std::vector<unsigned char> file;   // the input file
+  std::vector<unsigned char> bytes;  // 8-bit pixels (RGBX, or grey)
+  std::vector<float> floats, row, planes;
+  std::vector<uint16_t> half;  // interleaved half output for a compressed EXR
+  HalfExrImage exr;            // uncompressed output, written row by row in place
+  std::unique_ptr<JpegDecoder> jpeg;
+  JpegDecodeMode jpegMode = JpegDecodeMode::Accurate;
 };
-// Decode, correct and write one file as linear EXR (the pool's path): 8-bit
-// files are linearised through exact 256-entry tables while resampling.
-// Gives the same result as correctImage(readEncodedImage(input), ...).
+// Decode, correct and write one file as linear half EXR (the pool's path).
+// JPEGs are decoded by TurboJPEG straight to RGBX (the same bytes as
+// OpenImageIO's decode in the accurate mode), other files through
+// OpenImageIO; 8-bit values are linearised through exact 256-entry tables
+// while resampling, and with compression "none" rows are written straight
+// into the EXR file's bytes. Gives the same result as
+// correctImage(readEncodedImage(input), ...) up to the half rounding.
 void correctFile(const std::filesystem::path& input, const std::filesystem::path& output,
                  const CameraCorrection& correction, double exposure, const std::string& exrCompression,
                  CorrectionScratch& scratch);
