@@ -93,7 +93,7 @@ RGB deltaLight(const Scene& scene, const SurfaceInteraction& si, const Vec3& woL
     wi = light.direction.cast<float>().normalized();
     incident = light.irradiance.cast<float>().array();
   }
-  if (si.geometricNormal.dot(wi) <= 0) return RGB::Zero();  // behind the geometry: no light through it
+  if (!scene.arrivesFrom(si, wi)) return RGB::Zero();  // behind the surface: no light through it
   RGB f = si.material->evaluate(si.shadingPoint(), woLocal, si.shading.toLocal(wi));
   if (isBlack(f)) return RGB::Zero();
   if (rays) ++*rays;
@@ -117,6 +117,7 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
   Vec3 o = origin, d = direction;
   bool specularBounce = false;
   float prevPdf = 0;
+  Vec3 prevNormal = Vec3::UnitZ();  // the last vertex's shading normal: its environment-sampling density
   const Environment* env = scene.environment();
   uint64_t localRays = 0;
   for (int depth = 0;; ++depth) {
@@ -128,7 +129,7 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
         if (depth == 0 || specularBounce) {
           L += beta * env->radiance(d);
         } else {
-          EnvironmentSample e = env->evaluate(d);
+          EnvironmentSample e = env->evaluateForSurface(d, prevNormal);
           L += beta * e.radiance * powerHeuristic(prevPdf, e.pdf);
         }
       }
@@ -151,8 +152,8 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
     if (flags != kBsdfSpecular) {
       for (const Light& light : scene.lights()) L += beta * deltaLight(scene, si, woL, light, &localRays, log);
       if (env) {
-        EnvironmentSample es = env->sample(sampler.get2D());
-        if (es.pdf > 0 && !isBlack(es.radiance) && si.geometricNormal.dot(es.direction) > 0) {
+        EnvironmentSample es = env->sampleForSurface(sampler.get2D(), si.shading.z);
+        if (es.pdf > 0 && !isBlack(es.radiance) && scene.arrivesFrom(si, es.direction)) {
           Vec3 wiL = si.shading.toLocal(es.direction);
           RGB f = material.evaluate(sp, woL, wiL);
           if (!isBlack(f)) {
@@ -175,10 +176,11 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
     auto bs = material.sample(sp, woL, u2, uc);
     if (!bs) break;
     Vec3 wi = si.shading.fromLocal(bs->wi).normalized();
-    if (si.geometricNormal.dot(wi) <= 0) break;  // a shading-normal reflection into the surface: lost
+    if (!scene.arrivesFrom(si, wi)) break;  // a shading-normal reflection into the surface: lost
     beta *= bs->value;
     specularBounce = (bs->flags & kBsdfSpecular) != 0;
     prevPdf = bs->pdf;
+    prevNormal = si.shading.z;
     o = scene.spawnOrigin(si, wi);
     d = wi;
     if (depth + 1 >= settings.russianRouletteDepth) {

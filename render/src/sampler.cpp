@@ -5,11 +5,10 @@
 namespace dome::render {
 
 uint32_t reverseBits32(uint32_t v) {
+  v = __builtin_bswap32(v);  // bytes, then bits within them
   v = ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
   v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
-  v = ((v >> 4) & 0x0F0F0F0Fu) | ((v & 0x0F0F0F0Fu) << 4);
-  v = ((v >> 8) & 0x00FF00FFu) | ((v & 0x00FF00FFu) << 8);
-  return (v >> 16) | (v << 16);
+  return ((v >> 4) & 0x0F0F0F0Fu) | ((v & 0x0F0F0F0Fu) << 4);
 }
 
 namespace {
@@ -33,11 +32,21 @@ uint32_t nestedUniformScramble(uint32_t v, uint32_t seed) { return reverseBits32
 
 uint32_t sobolDimension0(uint32_t index) { return reverseBits32(index); }
 
+namespace {
+// Direction numbers of the second Sobol dimension: v_0 = 2^31, v_k = v_{k-1} ^ (v_{k-1} >> 1).
+struct SobolDirections1 {
+  uint32_t v[32];
+  SobolDirections1() {
+    v[0] = 1u << 31;
+    for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+  }
+};
+const SobolDirections1 kSobol1;
+}  // namespace
+
 uint32_t sobolDimension1(uint32_t index) {
-  // Direction numbers of the second Sobol dimension: v_k = v_{k-1} ^ (v_{k-1} >> 1).
   uint32_t r = 0;
-  for (uint32_t v = 1u << 31; index; index >>= 1, v ^= v >> 1)
-    if (index & 1) r ^= v;
+  for (; index; index &= index - 1) r ^= kSobol1.v[__builtin_ctz(index)];  // one step per set bit
   return r;
 }
 

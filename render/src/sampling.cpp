@@ -48,14 +48,25 @@ Distribution1D::Distribution1D(std::vector<float> values) : func_(std::move(valu
   integral_ = float(sum / double(n));
   for (size_t i = 1; i <= n; ++i) cdf_[i] = sum > 0 ? float(acc[i] / sum) : float(i) / float(n);
   cdf_[n] = 1.f;
+  // guide_[j] = the last i with cdf[i] <= j / n, i.e. where upper_bound lands for u = j / n.
+  guide_.resize(n);
+  size_t i = 0;
+  for (size_t j = 0; j < n; ++j) {
+    float u = float(j) / float(n);
+    while (i + 1 < n && cdf_[i + 1] <= u) ++i;
+    guide_[j] = int(i);
+  }
 }
 
 float Distribution1D::sampleContinuous(float u, float* pdf, int* cell) const {
   int n = count();
-  // Last index i with cdf[i] <= u.
-  int i = int(std::upper_bound(cdf_.begin(), cdf_.end(), u) - cdf_.begin()) - 1;
-  i = std::clamp(i, 0, n - 1);
-  // Skip zero-width cells that upper_bound may land at the start of.
+  // The last index i < n with cdf[i] <= u (or 0), then past zero-width cells:
+  // from the guide entry below u, whose cell starts at or below u, forward.
+  int i;
+  int j = std::clamp(int(u * float(n)), 0, n - 1);
+  while (j > 0 && float(j) / float(n) > u) --j;  // u * n may round up across an entry
+  i = guide_[size_t(j)];
+  if (!(u >= 0)) i = 0;
   while (i < n - 1 && cdf_[size_t(i) + 1] <= u) ++i;
   float width = cdf_[size_t(i) + 1] - cdf_[size_t(i)];
   float du = width > 0 ? (u - cdf_[size_t(i)]) / width : 0.5f;

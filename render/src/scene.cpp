@@ -156,7 +156,7 @@ void faceForward(SurfaceInteraction& si, const Vec3& wo) {
 
 Vec3 Scene::spawnOrigin(const SurfaceInteraction& si, const Vec3& dir) const {
   const Entry& e = meshes_[si.meshId];
-  bool front = si.geometricNormal.dot(dir) > 0;
+  bool front = si.geometricNormal.dot(dir) > 0 || (e.horizon == Horizon::Shading && si.shading.z.dot(dir) > 0);
   Vec3 p = si.position;
   if (front && !e.mesh.normals.empty()) {
     // Lift p onto the tangent planes of the vertex normals (Hanika 2021), with
@@ -177,6 +177,11 @@ Vec3 Scene::spawnOrigin(const SurfaceInteraction& si, const Vec3& dir) const {
   }
   float eps = embree_->epsilonScale + 1e-6f * p.cwiseAbs().maxCoeff();
   return p + (front ? eps : -eps) * si.geometricNormal;
+}
+
+bool Scene::arrivesFrom(const SurfaceInteraction& si, const Vec3& direction) const {
+  if (si.geometricNormal.dot(direction) > 0) return true;
+  return meshes_[si.meshId].horizon == Horizon::Shading && si.shading.z.dot(direction) > 0;
 }
 
 bool Scene::visible(const SurfaceInteraction& si, const Vec3& target) const {

@@ -274,7 +274,13 @@ SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::strin
       else if (n == "smooth") mode = NormalMode::Smooth;
       else if (n != "mesh") fail(where + ".normals", "must be mesh, flat or smooth");
     }
-    out.scene->addMesh(mesh, material, mode);
+    Horizon horizon = Horizon::Geometric;
+    if (m.contains("horizon")) {
+      std::string h = m.at("horizon").is_string() ? m.at("horizon").get<std::string>() : "";
+      if (h == "shading") horizon = Horizon::Shading;
+      else if (h != "geometric") fail(where + ".horizon", "must be geometric or shading");
+    }
+    out.scene->setHorizon(out.scene->addMesh(mesh, material, mode), horizon);
   }
   if (j.contains("environment")) out.scene->setEnvironment(environmentFromJson(j.at("environment"), baseDir, fileName + ": environment"));
   if (j.contains("lights")) {

@@ -15,7 +15,7 @@ namespace dome::render::test {
 
 // Every chi-square test of the suite shares alpha = 0.01 through Sidak's
 // correction over this many tests.
-constexpr int kChiSquareTestCount = 18;
+constexpr int kChiSquareTestCount = 22;
 
 struct ChiSquareResult {
   double statistic = 0, pValue = 1;

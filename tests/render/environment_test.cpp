@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 
 namespace dome::render {
 namespace {
@@ -46,16 +47,19 @@ TEST(ImageEnvironment, LooksUpAndRotatesAboutZ) {
   EXPECT_FLOAT_EQ(rotated.radiance(s.direction)[0], 10.f);
 }
 
-// pdf() over the sphere integrates to one (midpoint rule in (cos theta, phi)).
-double sphereIntegral(const Environment& env, int n) {
+// A density over the sphere integrated (midpoint rule in (cos theta, phi)).
+double sphereIntegral(const std::function<double(const Vec3&)>& pdf, int n) {
   double sum = 0;
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < 2 * n; ++j) {
       float z = -1 + 2 * (i + 0.5f) / n, phi = 2 * kPi * (j + 0.5f) / (2 * n);
       float r = std::sqrt(std::max(0.f, 1 - z * z));
-      sum += env.pdf(Vec3(r * std::cos(phi), r * std::sin(phi), z));
+      sum += pdf(Vec3(r * std::cos(phi), r * std::sin(phi), z));
     }
   return sum * 4 * M_PI / (2.0 * n * n);
+}
+double sphereIntegral(const Environment& env, int n) {
+  return sphereIntegral([&](const Vec3& d) { return double(env.pdf(d)); }, n);
 }
 
 test::ChiSquareResult envChiSquare(const Environment& env, int thetaBins, uint64_t seed) {
@@ -117,6 +121,70 @@ TEST(ImageEnvironment, RealHdrChiSquare) {
       expected[size_t(y * ch / im.height) * cw + size_t(x * cw / im.width)] += p * n / (double(im.width) * im.height);
     }
   auto r = test::chiSquareFromCounts(observed, expected, n, 0.01, test::kChiSquareTestCount);
+  EXPECT_TRUE(r.passed) << r.message;
+}
+
+// sampleForSurface against pdfForSurface: cells of map pixels (the density
+// x sin(theta) is constant on a pixel, so expected counts are exact sums).
+test::ChiSquareResult surfaceChiSquare(const ImageEnvironment& env, const Vec3& n, int cw, int ch, int count,
+                                       uint64_t seed) {
+  const Image& im = env.image();
+  std::vector<double> observed(size_t(cw) * ch, 0), expected(observed.size(), 0);
+  Rng rng(seed);
+  for (int i = 0; i < count; ++i) {
+    auto s = env.sampleForSurface(Vec2(rng.uniformFloat(), rng.uniformFloat()), n);
+    if (!(s.pdf > 0)) continue;  // lost samples count as missing mass
+    EXPECT_NEAR(s.pdf, env.pdfForSurface(s.direction, n), 1e-3f * s.pdf);
+    Vec2 uv = latLongFromDirection(s.direction);
+    observed[size_t(std::min(ch - 1, int(uv.y() * ch))) * cw + std::min(cw - 1, int(uv.x() * cw))] += 1;
+  }
+  for (int y = 0; y < im.height; ++y)
+    for (int x = 0; x < im.width; ++x) {
+      Vec2 uv((x + 0.5f) / im.width, (y + 0.5f) / im.height);
+      double p = env.pdfForSurface(directionFromLatLong(uv), n) * 2 * M_PI * M_PI * std::sin(M_PI * uv.y());
+      expected[size_t(y * ch / im.height) * cw + size_t(x * cw / im.width)] += p * count / (double(im.width) * im.height);
+    }
+  return test::chiSquareFromCounts(observed, expected, count, 0.01, test::kChiSquareTestCount);
+}
+
+TEST(ImageEnvironment, SurfaceSamplingChiSquareAndCoverage) {
+  auto env = ImageEnvironment::load(std::string(DOME_TEST_HDR_DIR) + "/sunset.exr", 0, 1, EnvironmentFilter::Bilinear);
+  const Vec3 normals[3] = {Vec3(0, 0, 1), Vec3(0.6f, -0.8f, 0).normalized(), Vec3(0.3f, 0.2f, -0.9f).normalized()};
+  for (int i = 0; i < 3; ++i) {
+    const Vec3& n = normals[i];
+    EXPECT_NEAR(sphereIntegral([&](const Vec3& d) { return env->pdfForSurface(d, n); }, 1024), 1.0, 1e-2);
+    auto r = surfaceChiSquare(*env, n, 64, 32, 200000, 91 + uint64_t(i));
+    EXPECT_TRUE(r.passed) << "normal " << i << ": " << r.message;
+  }
+  // Coverage: wherever the cosine is positive and the plain density is, so
+  // is the surface density (any normal, not only bin centres), and most of
+  // the samples land above the horizon.
+  Rng rng(5);
+  for (int t = 0; t < 200; ++t) {
+    Vec3 n = sampleUniformSphere(Vec2(rng.uniformFloat(), rng.uniformFloat()));
+    int above = 0, abovePlain = 0;
+    for (int j = 0; j < 400; ++j) {
+      Vec3 d = sampleUniformSphere(Vec2(rng.uniformFloat(), rng.uniformFloat()));
+      if (n.dot(d) > 1e-3f && env->pdf(d) > 0) {
+        ASSERT_GT(env->pdfForSurface(d, n), 0.f) << "normal " << t;
+      }
+      Vec2 u(rng.uniformFloat(), rng.uniformFloat());
+      auto s = env->sampleForSurface(u, n);
+      above += s.pdf > 0 && s.direction.dot(n) > 0;
+      abovePlain += env->sample(u).direction.dot(n) > 0;
+    }
+    EXPECT_GT(above, 240) << "normal " << t;  // 60%
+    EXPECT_GE(above, abovePlain - 20) << "normal " << t;
+  }
+}
+
+TEST(ImageEnvironment, SurfaceSamplingOfOneBrightPixel) {
+  // Rotated (by whole pixels, so the histogram's cells stay pixels): the
+  // bins live in the map's frame, normals come in world space.
+  ImageEnvironment env(onePixelMap(64, 32, 9, 5, 1000, 1), 2 * kPi * 5 / 64, 1, EnvironmentFilter::Bilinear);
+  Vec3 n = Vec3(1, 0.3f, 0.2f).normalized();
+  EXPECT_NEAR(sphereIntegral([&](const Vec3& d) { return env.pdfForSurface(d, n); }, 512), 1.0, 1e-2);
+  auto r = surfaceChiSquare(env, n, 64, 32, 200000, 17);
   EXPECT_TRUE(r.passed) << r.message;
 }
 

@@ -18,6 +18,10 @@ inline float uniformSpherePdf() { return 1 / (4 * kPi); }
 inline float powerHeuristic(float f, float g) { return f * f == 0 && g * g == 0 ? 0.f : f * f / (f * f + g * g); }
 
 // Piecewise-constant density over [0, 1) from n non-negative values.
+// Sampling inverts the CDF exactly (the same cell a binary search finds, so
+// stratified numbers stay stratified); a guide table of n entries (Chen and
+// Asau's cutpoint method) starts the search next to the answer, so a draw
+// costs O(1) expected instead of log2(n) cache-missing steps.
 class Distribution1D {
  public:
   Distribution1D() = default;
@@ -31,6 +35,7 @@ class Distribution1D {
 
  private:
   std::vector<float> func_, cdf_;
+  std::vector<int> guide_;  // guide_[j]: the cell holding u = j / n
   float integral_ = 0;
 };
 
@@ -42,6 +47,8 @@ class Distribution2D {
   Vec2 sampleContinuous(const Vec2& u, float* pdf) const;  // returns (u, v)
   float pdf(const Vec2& p) const;
   float integral() const { return marginal_.integral(); }
+  int width() const { return conditional_.empty() ? 0 : conditional_[0].count(); }
+  int height() const { return marginal_.count(); }
 
  private:
   std::vector<Distribution1D> conditional_;  // one per row v

@@ -22,6 +22,15 @@ enum class NormalMode {
   Smooth,    // area-weighted vertex normals computed from the faces
 };
 
+// Which hemisphere light and reflections may arrive from at a mesh's surface.
+// Geometric (the default) trusts the triangles: nothing passes below a
+// facet's plane. Shading trusts the interpolated normals: for low-poly
+// meshes standing in for a smooth surface (visual hulls), a direction above
+// the shading normal's horizon counts even when a facet tilts away from it,
+// and its shadow ray leaves from the lifted point (see spawnOrigin); without
+// it, facets near the terminator turn black one by one.
+enum class Horizon { Geometric, Shading };
+
 // A ray hit with everything shading needs. Normals are as the mesh is wound
 // (not flipped toward the ray); use faceForward() before shading.
 struct SurfaceInteraction {
@@ -52,6 +61,11 @@ class Scene {
   // Meshes are copied. Returns the mesh id (its order of addition).
   unsigned addMesh(const TriangleMesh& mesh, std::shared_ptr<const Material> material,
                    NormalMode normals = NormalMode::FromMesh);
+  void setHorizon(unsigned meshId, Horizon horizon) { meshes_[meshId].horizon = horizon; }
+  Horizon horizon(unsigned meshId) const { return meshes_[meshId].horizon; }
+  // Whether light from (or a reflection toward) unit `direction` reaches a
+  // faced interaction, by its mesh's Horizon.
+  bool arrivesFrom(const SurfaceInteraction& si, const Vec3& direction) const;
   void setEnvironment(std::shared_ptr<const Environment> environment) { environment_ = std::move(environment); }
   void addLight(const Light& light) { lights_.push_back(light); }
   void commit();  // build the BVH; no more meshes afterwards
@@ -83,6 +97,7 @@ class Scene {
     TriangleMesh mesh;  // normals already resolved by NormalMode (empty = flat)
     std::vector<Vec3> tangents;  // per triangle dp/du, zero when no uvs
     std::shared_ptr<const Material> material;
+    Horizon horizon = Horizon::Geometric;
   };
   struct Embree;
   std::vector<Entry> meshes_;
