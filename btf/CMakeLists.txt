@@ -13,6 +13,8 @@ add_library(dome_btf
   src/hemisphere.cpp
   src/linalg.cpp
   src/lpca.cpp
+  src/lpca_evaluator.cpp
+  src/lpca_stream.cpp
   src/synthetic.cpp
   src/ubo2014.cpp
 )
@@ -49,5 +51,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/btf_material.cpp AND TARGET dome_render)
   # The BTF as a material of the renderer.
   target_sources(dome_btf PRIVATE src/btf_material.cpp)
+  # Light-direction sampling tables from the data (uses render's distributions).
+  target_sources(dome_btf PRIVATE src/light_sampling.cpp)
   target_link_libraries(dome_btf PUBLIC dome_render)
 endif()

@@ -165,6 +165,32 @@ void writeCompressedBtf(const fs::path& path, const CompressedBtf& compressed) {
   writer.commit(header);
 }
 
+CompressedStreamWriter::CompressedStreamWriter(fs::path path, const CompressedBtf& fixed) : writer_(std::move(path)) {
+  header_ = btfHeaderBase(fixed.width, fixed.height, fixed.lights, fixed.views);
+  header_["kind"] = "compressed";
+  header_["codec"] = fixed.codec;
+  writer_.addArray("lights", directionArray(fixed.lights));
+  writer_.addArray("views", directionArray(fixed.views));
+  bytes_ = fixed.sizeBytes();
+  for (const auto& [name, array] : fixed.arrays) {
+    if (name == "lights" || name == "views") throw std::invalid_argument("codec array name " + name + " is reserved");
+    writer_.addArray(name, array);
+  }
+}
+
+void CompressedStreamWriter::beginArray(const std::string& name, const std::string& dtype, const std::vector<int64_t>& shape) {
+  size_t count = 1;
+  for (int64_t n : shape) count *= size_t(n);
+  bytes_ += count * dtypeSize(dtype);
+  writer_.beginArray(name, dtype, shape);
+}
+
+void CompressedStreamWriter::commit(const json& codecParams) {
+  header_["codec_params"] = codecParams;
+  header_["size_bytes"] = bytes_;
+  writer_.commit(header_);
+}
+
 CompressedBtf readCompressedBtf(const fs::path& path) {
   ArchiveReader archive(path);
   if (archive.header().value("kind", "") != "compressed")

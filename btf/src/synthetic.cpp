@@ -20,6 +20,9 @@ std::vector<AnalyticMaterial> syntheticMaterials(const SyntheticBtfSpec& spec) {
     mat.ks = spec_ * tint;
     mat.alphaX = 0.15f + 0.45f * rng.uniformFloat();
     mat.alphaY = mat.alphaX * (0.5f + 1.0f * rng.uniformFloat());  // some anisotropic
+    mat.alphaX *= spec.roughnessScale;
+    mat.alphaY *= spec.roughnessScale;
+    mat.ks *= spec.specularScale;
     out.push_back(mat);
   }
   return out;

@@ -4,6 +4,7 @@
 #include "dome/btf/codec.h"
 #include "dome/btf/completion.h"
 #include "dome/btf/lpca.h"
+#include "dome/btf/lpca_stream.h"
 #include "dome/btf/synthetic.h"
 #include "dome/btf/ubo2014.h"
 #include "dome/cli/tool.h"
@@ -90,6 +91,7 @@ struct BenchArgs {
   int size = 128, rings = 7, materials = 4, plainIterations = 0;
   std::string codecs = "lpca,pca,perview,fmf,analytic";
   std::string input;
+  std::string save;  // rd: folder for the reference and every compressed BTF
 };
 
 Btf benchBtf(const BenchArgs& b, uint64_t seed) {
@@ -199,7 +201,12 @@ void benchCompletion(const BenchArgs& b, const CodecArgs& a, const cli::CommonOp
 void benchRateDistortion(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions& common) {
   Btf truth = benchBtf(b, common.seed);
   double rawBytes = double(truth.texelCount() * truth.dimension() * 2);  // half floats
-  std::cout << "codec,params,bytes,ratio,rmse,psnr,encode_seconds,decode_seconds\n";
+  if (!b.save.empty()) {
+    fs::create_directories(b.save);
+    writeBtf(fs::path(b.save) / "reference.btf", truth);
+  }
+  std::cout << "codec,params,bytes,ratio,rmse,psnr,encode_seconds,decode_seconds,file\n";
+  int index = 0;
   for (const std::string& codec : splitList(b.codecs)) {
     std::vector<json> sweep;
     if (codec == "lpca") {
@@ -225,8 +232,13 @@ void benchRateDistortion(const BenchArgs& b, const CodecArgs& a, const cli::Comm
       BtfError e = compareBtf(truth, decoded);
       std::string params = p.dump();
       for (char& ch : params) if (ch == ',') ch = ';';
-      std::printf("%s,\"%s\",%zu,%.4f,%.6g,%.3f,%.3f,%.3f\n", codec.c_str(), params.c_str(), c.sizeBytes(),
-                  rawBytes / double(c.sizeBytes()), e.rmse, e.psnr, enc, dec);
+      std::string file;
+      if (!b.save.empty()) {
+        file = codec + "-" + std::to_string(index++) + ".btf";
+        writeCompressedBtf(fs::path(b.save) / file, c);
+      }
+      std::printf("%s,\"%s\",%zu,%.4f,%.6g,%.3f,%.3f,%.3f,%s\n", codec.c_str(), params.c_str(), c.sizeBytes(),
+                  rawBytes / double(c.sizeBytes()), e.rmse, e.psnr, enc, dec, file.c_str());
       std::fflush(stdout);
     }
   }
@@ -284,9 +296,43 @@ int runBtfTool(int argc, char** argv) {
   compress->add_option("input", inPath, "Raw BTF file")->required();
   compress->add_option("output", outPath, "Compressed BTF file to write")->required();
   addCodecOptions(compress, codecArgs);
+  bool stream = false;
+  size_t sampleTexels = 16384, chunkTexels = 1024;
+  compress->add_flag("--stream", stream, "lpca: fit on a sample of texels, encode the file chunk by chunk (BTFs larger than memory)");
+  compress->add_option("--sample-texels", sampleTexels, "--stream: texels the model is fitted on")->check(CLI::PositiveNumber)->capture_default_str();
+  compress->add_option("--chunk-texels", chunkTexels, "--stream: texels read and encoded at a time")->check(CLI::PositiveNumber)->capture_default_str();
   for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*compress, common);
   compress->callback([&] {
     cli::applyThreads(common);
+    if (stream) {
+      if (codecArgs.codec != "lpca") throw InputError("--stream is for --codec lpca");
+      if (btfFileKind(inPath) != "raw") throw InputError(inPath + ": --stream reads a raw BTF");
+      StreamingLpcaOptions o;
+      o.lpca.clusters = codecArgs.clusters;
+      o.lpca.components = codecArgs.components;
+      o.lpca.maxIterations = codecArgs.maxIterations;
+      o.lpca.tolerance = codecArgs.tolerance;
+      o.lpca.powerIterations = codecArgs.powerIterations;
+      o.lpca.reducedRank = codecArgs.reducedRank;
+      o.lpca.seed = common.seed;
+      o.sampleTexels = sampleTexels;
+      o.chunkTexels = chunkTexels;
+      o.half = codecArgs.half;
+      ProgressBar bar("lpca iterations", size_t(codecArgs.maxIterations), common.quiet);
+      o.lpca.progress = &bar;
+      StreamingLpcaReport r = compressLpcaStreaming(inPath, outPath, o);
+      bar.finish();
+      BtfReader reader(inPath);
+      double raw = double(r.texels) * 6.0 * double(reader.lights().size() * reader.views().size());
+      json j = {{"codec", "lpca"}, {"streamed", true}, {"bytes", r.sizeBytes}, {"ratio", raw / double(r.sizeBytes)},
+                {"rmse", r.rmse}, {"fit_rmse", r.fitRmse}, {"sampled_texels", r.sampled}, {"chunks", r.chunks},
+                {"iterations", r.iterations}, {"fit_seconds", r.fitSeconds}, {"encode_seconds", r.encodeSeconds}};
+      std::ostringstream text;
+      text << "lpca (streamed, fitted on " << r.sampled << " of " << r.texels << " texels, " << r.chunks << " chunks): "
+           << r.sizeBytes << " bytes (ratio " << raw / double(r.sizeBytes) << " to half floats), RMSE " << r.rmse << ", "
+           << r.fitSeconds + r.encodeSeconds << " s\n";
+      return print(common, j, text.str());
+    }
     Btf btf = loadRaw(inPath);
     if (btf.hasMissing() && !common.quiet) std::fprintf(stderr, "warning: %s has missing entries; run `dome-btf complete` first\n", inPath.c_str());
     auto codec = makeCodec(codecArgs.codec, codecParams(codecArgs, common.seed));
@@ -379,6 +425,8 @@ int runBtfTool(int argc, char** argv) {
   synth->add_option("--size", synthSize, "Atlas width = height in texels")->check(CLI::PositiveNumber);
   synth->add_option("--rings", synthRings, "Bonn dome rings for lights and views (10: 151 directions)")->check(CLI::Range(2, 10));
   synth->add_option("--materials", spec.materials, "Base materials")->check(CLI::PositiveNumber);
+  synth->add_option("--roughness-scale", spec.roughnessScale, "Multiply every GGX alpha (< 1: glossier)")->check(CLI::PositiveNumber)->capture_default_str();
+  synth->add_option("--specular-scale", spec.specularScale, "Multiply every GGX lobe scale")->check(CLI::NonNegativeNumber)->capture_default_str();
   cli::addSeedOption(*synth, common);
   synth->callback([&] {
     spec.width = spec.height = synthSize;
@@ -398,6 +446,7 @@ int runBtfTool(int argc, char** argv) {
   benchCmd->add_option("--plain-iterations", bench.plainIterations,
                        "lpca: run the plain loop at most this many iterations and extrapolate its time (0: to convergence)");
   benchCmd->add_option("--codecs", bench.codecs, "rd: comma-separated codecs");
+  benchCmd->add_option("--save", bench.save, "rd: write the reference and every compressed BTF into this folder (for renders)");
   addCodecOptions(benchCmd, codecArgs);
   for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*benchCmd, common);
   benchCmd->callback([&] {

@@ -8,6 +8,7 @@ dome_add_test_suite(dome_btf_tests
     codec_test.cpp
     completion_test.cpp
     hemisphere_test.cpp
+    lpca_stream_test.cpp
     lpca_test.cpp
     ubo2014_test.cpp
   LIBS dome_btf OpenMP::OpenMP_CXX)
@@ -31,4 +32,16 @@ if(TARGET dome_eval)
   dome_add_test_suite(dome_btf_measurement_tests
     SOURCES measurement_test.cpp
     LIBS dome_btf dome_eval)
+endif()
+
+# The BTF as a render material: LPCA decode, sampling tables, chi-square of
+# sample() against pdf() with the renderer's test helper (tests/render).
+if(TARGET dome_render AND EXISTS ${CMAKE_SOURCE_DIR}/btf/src/btf_material.cpp)
+  dome_add_test_suite(dome_btf_material_tests
+    SOURCES
+      btf_material_test.cpp
+      light_sampling_test.cpp
+      lpca_evaluator_test.cpp
+      ${CMAKE_SOURCE_DIR}/tests/render/chi_square.cpp
+    LIBS dome_btf dome_render OpenMP::OpenMP_CXX)
 endif()

@@ -8,6 +8,12 @@
 #include "dome/btf/synthetic.h"
 #include "dome/datasets/random.h"
 
+#ifdef DOME_BTF_BENCH_WITH_RENDER
+#include "dome/btf/btf_material.h"
+#include "dome/btf/codec.h"
+#include "dome/render/materials.h"
+#endif
+
 #include <benchmark/benchmark.h>
 
 using namespace dome::btf;
@@ -96,6 +102,99 @@ void BM_LpcaDecodeEntries(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LpcaDecodeEntries);
+
+#ifdef DOME_BTF_BENCH_WITH_RENDER
+// The renderer's budget: a BtfMaterial evaluation decoded from the LPCA form
+// (K = 16, C = 8, Bonn 151 x 151 directions, 3 x 3 direction interpolation,
+// bilinear over texels) against the renderer's GGX conductor evaluation.
+// Queries at random uv and directions (the BTF's tables do not stay in cache).
+struct Queries {
+  std::vector<dome::render::ShadingPoint> sp;
+  std::vector<Eigen::Vector3f> wo, wi;
+};
+const Queries& queries() {
+  static const Queries q = [] {
+    Queries q;
+    q.wi = directions(4096, 1);
+    q.wo = directions(4096, 2);
+    dome::Rng rng(5);
+    for (int i = 0; i < 4096; ++i) {
+      dome::render::ShadingPoint sp;
+      sp.uv = {rng.uniformFloat(), rng.uniformFloat()};
+      q.sp.push_back(sp);
+    }
+    return q;
+  }();
+  return q;
+}
+
+void BM_RenderGgxEvaluate(benchmark::State& state) {
+  dome::render::ConductorMaterial m(dome::render::GgxDistribution(0.2f, 0.3f),
+                                    dome::render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
+  const Queries& q = queries();
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
+    ++i;
+  }
+}
+BENCHMARK(BM_RenderGgxEvaluate);
+
+const std::shared_ptr<const CompressedBtf>& benchLpca151() {
+  static const std::shared_ptr<const CompressedBtf> c = [] {
+    SyntheticBtfSpec spec;
+    spec.width = spec.height = 32;
+    return std::make_shared<const CompressedBtf>(
+        makeCodec("lpca", {{"clusters", 16}, {"components", 8}, {"max_iterations", 5}})->encode(syntheticBtf(spec)));
+  }();
+  return c;
+}
+
+void BM_BtfMaterialEvaluateLpca(benchmark::State& state) {
+  BtfMaterialOptions o;
+  o.sampling = BtfSampling::Cosine;  // tables are not used by evaluate
+  BtfMaterial m(benchLpca151(), o);
+  const Queries& q = queries();
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
+    ++i;
+  }
+}
+BENCHMARK(BM_BtfMaterialEvaluateLpca);
+
+void BM_BtfMaterialEvaluateRaw(benchmark::State& state) {
+  BtfMaterialOptions o;
+  o.sampling = BtfSampling::Cosine;
+  BtfMaterial m(std::make_shared<const Btf>(benchBtf()), o);
+  const Queries& q = queries();
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
+    ++i;
+  }
+}
+BENCHMARK(BM_BtfMaterialEvaluateRaw);
+
+// Sampling cost (data-driven tables vs cosine), per sample() call.
+void BM_BtfMaterialSample(benchmark::State& state) {
+  BtfMaterialOptions o;
+  o.sampling = state.range(0) ? BtfSampling::Data : BtfSampling::Cosine;
+  BtfMaterial m(benchLpca151(), o);
+  const Queries& q = queries();
+  dome::Rng rng(6);
+  std::vector<Eigen::Vector3f> u;
+  for (int i = 0; i < 4096; ++i) u.push_back({rng.uniformFloat(), rng.uniformFloat(), rng.uniformFloat()});
+  size_t i = 0;
+  for (auto _ : state) {
+    const Eigen::Vector3f& r = u[i & 4095];
+    benchmark::DoNotOptimize(m.sample(q.sp[i & 4095], q.wo[i & 4095], {r.x(), r.y()}, r.z()));
+    ++i;
+  }
+  state.SetLabel(state.range(0) ? "data" : "cosine");
+}
+BENCHMARK(BM_BtfMaterialSample)->Arg(0)->Arg(1);
+#endif
 
 }  // namespace
 

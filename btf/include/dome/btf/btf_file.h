@@ -69,6 +69,23 @@ class BtfReader {
   DirectionLayout lights_, views_;
 };
 
+// A compressed BTF written in pieces, for texel arrays larger than memory:
+// `fixed`'s arrays (the model) go in at once, per-texel arrays are streamed
+// (as ArchiveWriter: exactly the promised bytes before endArray).
+class CompressedStreamWriter {
+ public:
+  CompressedStreamWriter(std::filesystem::path path, const CompressedBtf& fixed);
+  void beginArray(const std::string& name, const std::string& dtype, const std::vector<int64_t>& shape);
+  void append(const std::string& name, const void* data, size_t bytes) { writer_.append(name, data, bytes); }
+  void endArray(const std::string& name) { writer_.endArray(name); }
+  void commit(const nlohmann::json& codecParams);  // all streamed arrays ended
+
+ private:
+  ArchiveWriter writer_;
+  nlohmann::json header_;
+  size_t bytes_ = 0;
+};
+
 // What `dome-btf info` prints.
 nlohmann::json btfFileInfo(const std::filesystem::path& path, bool verify);
 

@@ -19,6 +19,8 @@ struct SyntheticBtfSpec {
   float variation = 0.2f;     // relative per-texel variation of albedo and roughness
   float maxTiltDeg = 10.0f;   // mesostructure normal tilt
   float shadowing = 0.5f;     // strength of grazing-angle self-shadowing and masking
+  float roughnessScale = 1.0f;  // multiplies every GGX alpha (< 1: glossier)
+  float specularScale = 1.0f;   // multiplies every GGX lobe scale ks
   uint64_t seed = 1;
 };
 
