@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace dome::render {
 
@@ -228,10 +229,13 @@ Film render(const Scene& scene, const Camera& camera, const RenderSettings& sett
         for (int x = tx * tile; x < std::min(w, (tx + 1) * tile); ++x) {
           size_t p = size_t(y) * w + x;
           for (int s = s0; s < s1; ++s) {
-            SobolSampler sobol(settings.seed, p, uint32_t(s));
-            IndependentSampler independent(settings.seed, p, uint64_t(s));
-            Sampler& sampler = settings.sampler == SamplerType::Sobol ? static_cast<Sampler&>(sobol) : independent;
-            Vec2 offset = filter.sample(sampler.get2D());
+            // Only the sampler in use is seeded (each costs a hash).
+            std::optional<SobolSampler> sobol;
+            std::optional<IndependentSampler> independent;
+            Sampler* sampler;
+            if (settings.sampler == SamplerType::Sobol) sampler = &sobol.emplace(settings.seed, p, uint32_t(s));
+            else sampler = &independent.emplace(settings.seed, p, uint64_t(s));
+            Vec2 offset = filter.sample(sampler->get2D());
             Vec3 dir;
             if (distorted) {
               Ray r = worldRayFromPixel(camera, Eigen::Vector2d(x + offset.x(), y + offset.y()));
@@ -241,7 +245,7 @@ Film render(const Scene& scene, const Camera& camera, const RenderSettings& sett
             }
             PathAovs a;
             uint64_t r = 0;
-            RGB L = pathRadiance(scene, eye, dir, sampler, settings, settings.aovs ? &a : nullptr, &r);
+            RGB L = pathRadiance(scene, eye, dir, *sampler, settings, settings.aovs ? &a : nullptr, &r);
             rays += r;
             for (int c = 0; c < 3; ++c) {
               double v = std::isfinite(L[c]) ? double(L[c]) : 0.0;

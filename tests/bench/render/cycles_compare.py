@@ -122,6 +122,8 @@ def main():
     ap.add_argument("--target", type=float, default=0.0, help="relMSE to reach (default: the largest ladder count's, Cycles)")
     ap.add_argument("--blender", default="blender")
     ap.add_argument("--reuse-references", action="store_true", help="keep reference renders already in --out")
+    ap.add_argument("--reuse-cycles-reference", action="store_true",
+                    help="keep Cycles' reference already in --out (same Blender, same scene), render dome-render's anew")
     args = ap.parse_args()
 
     os.makedirs(args.out, exist_ok=True)
@@ -180,6 +182,9 @@ def main():
             c_times += cycles([[spp, os.path.join(args.out, f"{material}-cycles-{spp}.exr")]])
         if args.reuse_references and os.path.exists(d_ref) and os.path.exists(c_ref):
             d_ref_time = c_ref_time = None
+        elif args.reuse_cycles_reference and os.path.exists(c_ref):
+            d_ref_time = dome(args.ref_spp, d_ref)
+            c_ref_time = None
         else:
             d_ref_time = dome(args.ref_spp, d_ref)
             c_ref_time = cycles([[args.ref_spp, c_ref]])[0]

@@ -1,7 +1,11 @@
 // Rays per second of the integrator (shading, sampling, NEE, MIS included)
 // against a raw Embree rtcIntersect1 / rtcOccluded1 loop over exactly the
 // rays the integrator traced, single-threaded, on the glmark2 bunny under a
-// blender-data HDR. The gap is the shading overhead.
+// blender-data HDR. The gap is the shading overhead. Camera rays are made
+// before timing (neither loop pays for them). Two framings: the scene of
+// cycles_compare.py (most camera rays miss the bunny, and a miss costs Embree
+// almost nothing but still costs the integrator an environment lookup), and
+// a close-up that the bunny fills.
 #include "dome/datasets/mesh.h"
 #include "dome/render/integrator.h"
 #include "dome/render/materials.h"
@@ -20,12 +24,13 @@ struct Fixture {
   std::unique_ptr<Scene> scene;
   Camera camera;
   RenderSettings settings;
-  std::vector<TracedRay> rays;  // what one pass of the integrator traced
+  std::vector<Vec3> cameraRays;  // per pixel, through its centre
+  std::vector<TracedRay> rays;   // what one pass of the integrator traced
 };
 
-Fixture& fixture(bool conductor) {
-  static std::unique_ptr<Fixture> f[2];
-  auto& slot = f[conductor ? 1 : 0];
+Fixture& fixture(bool conductor, bool closeUp) {
+  static std::unique_ptr<Fixture> f[4];
+  auto& slot = f[(conductor ? 1 : 0) + (closeUp ? 2 : 0)];
   if (slot) return *slot;
   slot = std::make_unique<Fixture>();
   slot->scene = std::make_unique<Scene>();
@@ -37,45 +42,43 @@ Fixture& fixture(bool conductor) {
   slot->scene->addMesh(bunny, m, NormalMode::Smooth);
   slot->scene->setEnvironment(ImageEnvironment::load(std::string(DOME_TEST_HDR_DIR) + "/forest.exr"));
   slot->scene->commit();
-  slot->camera = makeLookAtCamera({0, -3.4, 1.2}, {0, 0, 0}, {0, 0, 1}, 40, 128, 96);
+  slot->camera = closeUp ? makeLookAtCamera({0, -1.5, 0.55}, {0, 0, 0.1}, {0, 0, 1}, 30, 128, 96)
+                        : makeLookAtCamera({0, -3.4, 1.2}, {0, 0, 0}, {0, 0, 1}, 40, 128, 96);
   slot->settings.maxDepth = 8;
+  for (int y = 0; y < slot->camera.height; ++y)
+    for (int x = 0; x < slot->camera.width; ++x)
+      slot->cameraRays.push_back(worldRayFromPixel(slot->camera, Eigen::Vector2d(x, y)).direction.cast<float>());
   return *slot;
 }
 
-// The integrator over every pixel of a 128x96 image, one sample each.
-template <bool Conductor>
-void BM_Integrator(benchmark::State& state) {
-  Fixture& f = fixture(Conductor);
+// One pass of the integrator over every pixel; records the rays when asked.
+uint64_t integratorPass(Fixture& f, uint32_t sampleIndex, std::vector<TracedRay>* log) {
   const Vec3 eye = f.camera.center().cast<float>();
   uint64_t rays = 0;
-  uint64_t pass = 0;
-  for (auto _ : state) {
-    bool record = f.rays.empty();
-    for (int y = 0; y < f.camera.height; ++y)
-      for (int x = 0; x < f.camera.width; ++x) {
-        SobolSampler sampler(7, uint64_t(y) * f.camera.width + x, uint32_t(record ? 0 : pass));
-        Vec3 d = worldRayFromPixel(f.camera, Eigen::Vector2d(x, y)).direction.cast<float>();
-        RGB L = pathRadiance(*f.scene, eye, d, sampler, f.settings, nullptr, &rays, record ? &f.rays : nullptr);
-        benchmark::DoNotOptimize(L);
-      }
-    ++pass;
+  for (size_t p = 0; p < f.cameraRays.size(); ++p) {
+    SobolSampler sampler(7, p, sampleIndex);
+    RGB L = pathRadiance(*f.scene, eye, f.cameraRays[p], sampler, f.settings, nullptr, &rays, log);
+    benchmark::DoNotOptimize(L);
   }
+  return rays;
+}
+
+// The integrator over every pixel of a 128x96 image, one sample each.
+template <bool Conductor, bool CloseUp>
+void BM_Integrator(benchmark::State& state) {
+  Fixture& f = fixture(Conductor, CloseUp);
+  if (f.rays.empty()) integratorPass(f, 0, &f.rays);
+  uint64_t rays = 0;
+  uint32_t pass = 0;
+  for (auto _ : state) rays += integratorPass(f, pass++, nullptr);
   state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
 }
 
 // The same rays (as recorded by the integrator's first pass) through raw Embree.
-template <bool Conductor>
+template <bool Conductor, bool CloseUp>
 void BM_RawEmbree(benchmark::State& state) {
-  Fixture& f = fixture(Conductor);
-  if (f.rays.empty()) {  // record them if the integrator benchmark did not run first
-    const Vec3 eye = f.camera.center().cast<float>();
-    for (int y = 0; y < f.camera.height; ++y)
-      for (int x = 0; x < f.camera.width; ++x) {
-        SobolSampler sampler(7, uint64_t(y) * f.camera.width + x, 0);
-        Vec3 d = worldRayFromPixel(f.camera, Eigen::Vector2d(x, y)).direction.cast<float>();
-        pathRadiance(*f.scene, eye, d, sampler, f.settings, nullptr, nullptr, &f.rays);
-      }
-  }
+  Fixture& f = fixture(Conductor, CloseUp);
+  if (f.rays.empty()) integratorPass(f, 0, &f.rays);
   auto scene = static_cast<RTCScene>(f.scene->embreeScene());
   uint64_t rays = 0;
   for (auto _ : state) {
@@ -104,10 +107,14 @@ void BM_RawEmbree(benchmark::State& state) {
   state.counters["rays/s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
 }
 
-BENCHMARK_TEMPLATE(BM_Integrator, false)->Name("Integrator/lambert")->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_RawEmbree, false)->Name("RawEmbree/lambert")->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_Integrator, true)->Name("Integrator/conductor")->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_RawEmbree, true)->Name("RawEmbree/conductor")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Integrator, false, false)->Name("Integrator/lambert")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_RawEmbree, false, false)->Name("RawEmbree/lambert")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Integrator, true, false)->Name("Integrator/conductor")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_RawEmbree, true, false)->Name("RawEmbree/conductor")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Integrator, false, true)->Name("Integrator/lambert/closeup")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_RawEmbree, false, true)->Name("RawEmbree/lambert/closeup")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Integrator, true, true)->Name("Integrator/conductor/closeup")->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_RawEmbree, true, true)->Name("RawEmbree/conductor/closeup")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
