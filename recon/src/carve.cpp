@@ -43,18 +43,86 @@ void checkGrid(const SilhouetteViews& views, const VoxelGrid& grid) {
   if (views.size() > 65535) throw InputError("more than 65535 views");
 }
 
-constexpr int kTopSize = 32;  // top-level octree nodes, the unit of parallel work
-constexpr int kLeafSize = 4;  // nodes this small test their voxels directly
+// The hull's point test (SilhouetteViews::inside) for up to 64 points and an
+// undistorted view: the very same expressions, in the same order, evaluated
+// over arrays so that the compiler vectorises them (IEEE +, *, / give the
+// same bits in a vector lane as in a scalar register). Bit n: point n inside.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+uint64_t insideBatch(const SilhouetteViews& views, size_t v, const double* X, const double* Y, const double* Z, int count) {
+  const double* P = views.projection(v).P;
+  double u[64], w[64];
+  int ix[64], iy[64];
+  for (int n = 0; n < 64; ++n) {  // all 64 lanes: a fixed trip count vectorises fully
+    const double z = P[8] * X[n] + P[9] * Y[n] + P[10] * Z[n] + P[11];
+    const double a = P[0] * X[n] + P[1] * Y[n] + P[2] * Z[n] + P[3];
+    const double b = P[4] * X[n] + P[5] * Y[n] + P[6] * Z[n] + P[7];
+    const double zs = z > 0 ? z : -1.0;  // behind: a negative quotient marks it (and stays finite)
+    u[n] = a / zs;
+    w[n] = z > 0 ? b / zs : -2e6;
+  }
+  for (int n = 0; n < 64; ++n) {
+    // ViewProjection::indexOfPixel, spelt so that it vectorises (with -fno-trapping-math).
+    double cu = u[n] < -1e6 ? -1e6 : u[n], cw = w[n] < -1e6 ? -1e6 : w[n];
+    cu = cu > 1e6 ? 1e6 : cu, cw = cw > 1e6 ? 1e6 : cw;
+    const double yu = cu + 0.5, yw = cw + 0.5;
+    const int tu = int(yu), tw = int(yw);
+    const double fu = double(tu), fw = double(tw);
+    ix[n] = tu - int(fu > yu);
+    iy[n] = tw - int(fw > yw);
+  }
+  // Word and bit of each pixel in the view's bit mask (0 where outside the
+  // mask's bounds, and so outside: behind the camera, iy = -1e6).
+  const SilhouetteViews::MaskBits m = views.maskBits(v);
+  const unsigned bw = unsigned(m.x1 - m.x0), bh = unsigned(m.y1 - m.y0);
+  uint32_t word[64], shift[64], ok[64];
+  for (int n = 0; n < 64; ++n) {
+    const unsigned x = unsigned(ix[n] - m.x0), y = unsigned(iy[n] - m.y0);
+    ok[n] = unsigned(x <= bw) & unsigned(y <= bh);
+    word[n] = ((y >> 3) * unsigned(m.tilesX) + (x >> 3)) & (0u - ok[n]);
+    shift[n] = ((y & 7) << 3) | (x & 7);
+  }
+  uint64_t mask = 0;
+  if (m.x1 < m.x0) return 0;  // an empty mask
+  for (int n = 0; n < count; ++n) mask |= ((m.bits[word[n]] >> shift[n]) & ok[n]) << n;
+  return mask;
+}
+
+constexpr int kTopSize = 32;  // top-level octree nodes
+constexpr int kLeafSize = 4;  // nodes this small (at most 64 voxels) test their voxels directly
+constexpr int kLevels = 4;    // 32, 16, 8, 4
+constexpr size_t kChunk = 512;  // nodes per unit of parallel work
+
+// The octree is carved level by level over the whole grid and, within a
+// chunk of a level's nodes, view by view: the chunk's nodes are classified
+// against view 0, then view 1, ... so that one view's mask pyramid stays in
+// cache while it is used (depth first, each node touches every view's data,
+// and the look-ups missed the caches). Each node carries the set of views
+// still mixed for it (a bitset) and the number that reject it; only mixed
+// views reach its children, and leaves test their voxels only against those.
+struct Node {
+  int lo[3], hi[3];
+  int rejected;
+  bool alive;
+  double c[3], s[3];  // centre and half extents of the box of voxel centres
+};
 
 struct Carver {
   const SilhouetteViews& views;
   const VoxelGrid& grid;
   const CarveOptions& options;
   Occupancy& out;
-  size_t nodeTests = 0, voxelTests = 0;
-  std::vector<std::vector<uint16_t>> levels;  // view lists, one buffer per depth
+  const int words;  // of a view bitset
 
-  void fill(const int lo[3], const int hi[3], uint8_t value) {
+  Node makeNode(const int lo[3], const int hi[3], int rejected) const {
+    Node n{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}, rejected, true, {}, {}};
+    boxCenterAndHalfExtent(Eigen::AlignedBox3d(grid.center(lo[0], lo[1], lo[2]),
+                                               grid.center(hi[0] - 1, hi[1] - 1, hi[2] - 1)), n.c, n.s);
+    return n;
+  }
+
+  void fill(const int lo[3], const int hi[3], uint8_t value) const {
     for (int k = lo[2]; k < hi[2]; ++k)
       for (int j = lo[1]; j < hi[1]; ++j) {
         uint8_t* row = &out.inside[grid.index(0, j, k)];
@@ -62,72 +130,109 @@ struct Carver {
       }
   }
 
-  void node(const int lo[3], const int hi[3], const uint16_t* list, size_t count, int rejected, int depth) {
+  size_t classify(Node* nodes, uint64_t* bits, size_t count) const {
     const double h = grid.voxelSize;
-    Eigen::AlignedBox3d centers(grid.center(lo[0], lo[1], lo[2]), grid.center(hi[0] - 1, hi[1] - 1, hi[2] - 1));
-    Eigen::AlignedBox3d cubes(grid.origin + Eigen::Vector3d(lo[0], lo[1], lo[2]) * h,
-                              grid.origin + Eigen::Vector3d(hi[0], hi[1], hi[2]) * h);
-    std::vector<uint16_t>& mixed = levels.at(depth);
-    mixed.clear();
+    size_t tests = 0;
+    for (size_t v = 0; v < views.size(); ++v) {
+      const size_t w = v >> 6;
+      const uint64_t bit = uint64_t(1) << (v & 63);
+      for (size_t n = 0; n < count; ++n) {
+        Node& node = nodes[n];
+        uint64_t& word = bits[n * words + w];
+        if (!(word & bit) || !node.alive) continue;
+        Coverage c;
+        if (options.conservative) {
+          const int *lo = node.lo, *hi = node.hi;
+          Eigen::AlignedBox3d centers(grid.center(lo[0], lo[1], lo[2]), grid.center(hi[0] - 1, hi[1] - 1, hi[2] - 1));
+          Eigen::AlignedBox3d cubes(grid.origin + Eigen::Vector3d(lo[0], lo[1], lo[2]) * h,
+                                    grid.origin + Eigen::Vector3d(hi[0], hi[1], hi[2]) * h);
+          c = views.classifyFootprints(v, centers, cubes);
+        } else {
+          c = views.classifyCenters(v, node.c, node.s);
+        }
+        ++tests;
+        if (c == Coverage::Mixed) continue;
+        word &= ~bit;
+        if (c == Coverage::Outside && ++node.rejected > options.tolerance) node.alive = false;
+      }
+    }
+    return tests;
+  }
+
+  struct LeafScratch {
+    std::vector<uint64_t> alive;     // per leaf: voxels still inside (bit = local index)
+    std::vector<uint8_t> rejected;   // per leaf voxel, with tolerance
+    std::vector<double> centers;     // per leaf: 64 x, then 64 y, then 64 z
+  };
+
+  // Leaves: every voxel against the views still mixed for its leaf, again
+  // view by view; a 64-bit mask per leaf holds the voxels still inside.
+  size_t carveLeaves(const Node* leaves, const uint64_t* bits, size_t count, LeafScratch& sc) const {
+    size_t tests = 0;
+    sc.alive.assign(count, 0);
     for (size_t n = 0; n < count; ++n) {
-      size_t v = list[n];
-      Coverage c = options.conservative ? views.classifyFootprints(v, centers, cubes) : views.classifyCenters(v, centers);
-      ++nodeTests;
-      if (c == Coverage::Outside) {
-        if (++rejected > options.tolerance) return fill(lo, hi, 0);
-      } else if (c == Coverage::Mixed) {
-        mixed.push_back(uint16_t(v));
-      }
+      const Node& node = leaves[n];
+      int voxels = (node.hi[0] - node.lo[0]) * (node.hi[1] - node.lo[1]) * (node.hi[2] - node.lo[2]);
+      sc.alive[n] = voxels == 64 ? ~uint64_t(0) : (uint64_t(1) << voxels) - 1;
     }
-    if (mixed.empty()) return fill(lo, hi, 1);
-    int extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
-    if (extent <= kLeafSize) {
-      // Neighbouring voxels tend to be rejected by the same view: move the
-      // last rejecting view to the front (the verdict does not depend on order).
-      for (int k = lo[2]; k < hi[2]; ++k)
-        for (int j = lo[1]; j < hi[1]; ++j)
-          for (int i = lo[0]; i < hi[0]; ++i) {
-            int count = rejected;
-            bool inside = true;
-            if (options.conservative) {
-              Eigen::AlignedBox3d cube = voxelCube(grid, i, j, k);
-              for (size_t n = 0; n < mixed.size(); ++n) {
-                ++voxelTests;
-                if (!views.footprintInside(mixed[n], cube) && ++count > options.tolerance) {
-                  std::swap(mixed[0], mixed[n]);
-                  inside = false;
-                  break;
-                }
-              }
-            } else {
-              const Eigen::Vector3d c = grid.center(i, j, k);
-              for (size_t n = 0; n < mixed.size(); ++n) {
-                ++voxelTests;
-                if (!views.inside(mixed[n], c) && ++count > options.tolerance) {
-                  std::swap(mixed[0], mixed[n]);
-                  inside = false;
-                  break;
-                }
-              }
+    const bool counting = options.tolerance > 0;
+    if (counting) sc.rejected.assign(count * 64, 0);
+    const bool batch = !options.conservative && !counting;
+    if (batch) {
+      sc.centers.assign(count * 192, 0.0);  // unused lanes stay finite
+      for (size_t n = 0; n < count; ++n) {
+        const Node& node = leaves[n];
+        double* c = &sc.centers[n * 192];
+        int l = 0;
+        for (int k = node.lo[2]; k < node.hi[2]; ++k)
+          for (int j = node.lo[1]; j < node.hi[1]; ++j)
+            for (int i = node.lo[0]; i < node.hi[0]; ++i, ++l) {
+              const Eigen::Vector3d x = grid.center(i, j, k);
+              c[l] = x.x(), c[64 + l] = x.y(), c[128 + l] = x.z();
             }
-            out.inside[grid.index(i, j, k)] = inside;
-          }
-      return;
-    }
-    int mid[3];
-    for (int a = 0; a < 3; ++a) mid[a] = hi[a] - lo[a] > 1 ? lo[a] + (hi[a] - lo[a] + 1) / 2 : hi[a];
-    // Children write the next depth's buffer, so `mixed` stays valid for all eight.
-    for (int c = 0; c < 8; ++c) {
-      int clo[3], chi[3];
-      bool empty = false;
-      for (int a = 0; a < 3; ++a) {
-        bool upper = (c >> a) & 1;
-        clo[a] = upper ? mid[a] : lo[a];
-        chi[a] = upper ? hi[a] : mid[a];
-        empty |= clo[a] >= chi[a];
       }
-      if (!empty) node(clo, chi, mixed.data(), mixed.size(), rejected, depth + 1);
     }
+    for (size_t v = 0; v < views.size(); ++v) {
+      const size_t w = v >> 6;
+      const uint64_t bit = uint64_t(1) << (v & 63);
+      const bool batchView = batch && !views.projection(v).distorted;
+      for (size_t n = 0; n < count; ++n) {
+        if (!(bits[n * words + w] & bit) || !sc.alive[n]) continue;
+        const Node& node = leaves[n];
+        const int nx = node.hi[0] - node.lo[0], ny = node.hi[1] - node.lo[1];
+        uint64_t alive = sc.alive[n];
+        if (batchView) {
+          const double* c = &sc.centers[n * 192];
+          tests += __builtin_popcountll(alive);
+          sc.alive[n] = alive & insideBatch(views, v, c, c + 64, c + 128, nx * ny * (node.hi[2] - node.lo[2]));
+          continue;
+        }
+        for (uint64_t todo = alive; todo; todo &= todo - 1) {
+          const int l = __builtin_ctzll(todo);
+          const int i = node.lo[0] + l % nx, j = node.lo[1] + (l / nx) % ny, k = node.lo[2] + l / (nx * ny);
+          ++tests;
+          bool kept;
+          if (options.conservative) {
+            Eigen::Vector3d lo = grid.origin + Eigen::Vector3d(i, j, k) * grid.voxelSize;
+            kept = views.footprintInside(v, Eigen::AlignedBox3d(lo, lo + Eigen::Vector3d::Constant(grid.voxelSize)));
+          } else {
+            kept = views.inside(v, grid.center(i, j, k));
+          }
+          if (kept) continue;
+          if (counting && node.rejected + ++sc.rejected[n * 64 + l] <= options.tolerance) continue;
+          alive &= ~(uint64_t(1) << l);
+        }
+        sc.alive[n] = alive;
+      }
+    }
+    for (size_t n = 0; n < count; ++n) {
+      const Node& node = leaves[n];
+      int l = 0;
+      for (int k = node.lo[2]; k < node.hi[2]; ++k)
+        for (int j = node.lo[1]; j < node.hi[1]; ++j)
+          for (int i = node.lo[0]; i < node.hi[0]; ++i, ++l) out.inside[grid.index(i, j, k)] = (sc.alive[n] >> l) & 1;
+    }
+    return tests;
   }
 };
 
@@ -153,27 +258,86 @@ Occupancy carveHierarchical(const SilhouetteViews& views, const VoxelGrid& grid,
   auto start = std::chrono::steady_clock::now();
   checkGrid(views, grid);
   Occupancy out{grid, std::vector<uint8_t>(grid.count(), 0)};
-  const int bx = (grid.dims.x() + kTopSize - 1) / kTopSize, by = (grid.dims.y() + kTopSize - 1) / kTopSize,
-            bz = (grid.dims.z() + kTopSize - 1) / kTopSize;
-  const int blocks = bx * by * bz;
-  std::vector<uint16_t> all(views.size());
-  for (size_t v = 0; v < views.size(); ++v) all[v] = uint16_t(v);
+  const int words = int((views.size() + 63) / 64);
+  const Carver carver{views, grid, options, out, words};
+  // Level 0: the top blocks, every view mixed.
+  std::vector<Node> nodes;
+  std::vector<uint64_t> bits;
+  std::vector<uint64_t> all(words, 0);
+  for (size_t v = 0; v < views.size(); ++v) all[v >> 6] |= uint64_t(1) << (v & 63);
+  for (int k = 0; k < grid.dims.z(); k += kTopSize)
+    for (int j = 0; j < grid.dims.y(); j += kTopSize)
+      for (int i = 0; i < grid.dims.x(); i += kTopSize) {
+        int lo[3] = {i, j, k}, hi[3];
+        for (int a = 0; a < 3; ++a) hi[a] = std::min(lo[a] + kTopSize, grid.dims[a]);
+        nodes.push_back(carver.makeNode(lo, hi, 0));
+        bits.insert(bits.end(), all.begin(), all.end());
+      }
   size_t nodeTests = 0, voxelTests = 0;
+  int level = 0;
+  while (!nodes.empty()) {
+    const size_t chunks = (nodes.size() + kChunk - 1) / kChunk;
+    std::vector<std::vector<Node>> nextNodes(chunks);
+    std::vector<std::vector<uint64_t>> nextBits(chunks);
 #pragma omp parallel reduction(+ : nodeTests, voxelTests)
-  {
-    Carver carver{views, grid, options, out, 0, 0, {}};
-    carver.levels.resize(32);  // octree depth never exceeds log2(kTopSize) + 1
+    {
+      Carver::LeafScratch scratch;
+      std::vector<Node> leaves;
+      std::vector<uint64_t> leafBits;
 #pragma omp for schedule(dynamic, 1)
-    for (int b = 0; b < blocks; ++b) {
-      int idx[3] = {b % bx, (b / bx) % by, b / (bx * by)};
-      int lo[3], hi[3];
-      for (int a = 0; a < 3; ++a) lo[a] = idx[a] * kTopSize, hi[a] = std::min(lo[a] + kTopSize, grid.dims[a]);
-      carver.node(lo, hi, all.data(), all.size(), 0, 0);
-      advance(progress);
+      for (size_t ch = 0; ch < chunks; ++ch) {
+        const size_t begin = ch * kChunk, count = std::min(kChunk, nodes.size() - begin);
+        Node* chunk = &nodes[begin];
+        uint64_t* chunkBits = &bits[begin * words];
+        nodeTests += carver.classify(chunk, chunkBits, count);
+        // Settle decided nodes; split the others, collect the leaves.
+        leaves.clear();
+        leafBits.clear();
+        for (size_t n = 0; n < count; ++n) {
+          const Node& node = chunk[n];
+          const uint64_t* b = &chunkBits[n * words];
+          bool mixed = false;
+          for (int w = 0; w < words; ++w) mixed |= b[w] != 0;
+          if (!node.alive || !mixed) {
+            carver.fill(node.lo, node.hi, node.alive ? 1 : 0);
+            continue;
+          }
+          int extent = std::max({node.hi[0] - node.lo[0], node.hi[1] - node.lo[1], node.hi[2] - node.lo[2]});
+          if (extent <= kLeafSize) {
+            leaves.push_back(node);
+            leafBits.insert(leafBits.end(), b, b + words);
+            continue;
+          }
+          int mid[3];
+          for (int a = 0; a < 3; ++a)
+            mid[a] = node.hi[a] - node.lo[a] > 1 ? node.lo[a] + (node.hi[a] - node.lo[a] + 1) / 2 : node.hi[a];
+          for (int c = 0; c < 8; ++c) {
+            int clo[3], chi[3];
+            bool empty = false;
+            for (int a = 0; a < 3; ++a) {
+              bool upper = (c >> a) & 1;
+              clo[a] = upper ? mid[a] : node.lo[a];
+              chi[a] = upper ? node.hi[a] : mid[a];
+              empty |= clo[a] >= chi[a];
+            }
+            if (empty) continue;
+            nextNodes[ch].push_back(carver.makeNode(clo, chi, node.rejected));
+            nextBits[ch].insert(nextBits[ch].end(), b, b + words);
+          }
+        }
+        if (!leaves.empty()) voxelTests += carver.carveLeaves(leaves.data(), leafBits.data(), leaves.size(), scratch);
+      }
     }
-    nodeTests += carver.nodeTests;
-    voxelTests += carver.voxelTests;
+    // The next level, in chunk order (deterministic).
+    nodes.clear();
+    bits.clear();
+    for (size_t ch = 0; ch < chunks; ++ch) {
+      nodes.insert(nodes.end(), nextNodes[ch].begin(), nextNodes[ch].end());
+      bits.insert(bits.end(), nextBits[ch].begin(), nextBits[ch].end());
+    }
+    if (level++ < kLevels) advance(progress);
   }
+  for (; level < kLevels; ++level) advance(progress);
   if (stats) {
     stats->nodeViewTests = nodeTests;
     stats->voxelViewTests = voxelTests;
@@ -181,6 +345,8 @@ Occupancy carveHierarchical(const SilhouetteViews& views, const VoxelGrid& grid,
   }
   return out;
 }
+
+size_t hierarchicalCarveSteps() { return kLevels; }
 
 Eigen::AlignedBox3d hullBounds(const SilhouetteViews& views, const CarveOptions& options, int coarseResolution) {
   if (views.size() == 0) throw InputError("no views to bound the hull");

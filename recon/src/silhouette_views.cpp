@@ -10,6 +10,10 @@
 #include <cstring>
 #include <new>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace dome::recon {
 
 namespace {
@@ -49,6 +53,8 @@ void* allocateHugePages(size_t bytes) {
 
 constexpr double kDepthEpsilon = 1e-9;  // metres: boxes this close to a camera plane are not classified
 
+int pixelIndexOf(double p) { return ViewProjection::indexOfPixel(p); }
+
 }  // namespace
 
 ViewProjection::ViewProjection(const Camera& camera) {
@@ -69,33 +75,13 @@ ViewProjection::ViewProjection(const Camera& camera) {
     for (int c = 0; c < 4; ++c) P[r * 4 + c] = M(r, c);
 }
 
-bool ViewProjection::pixel(const Eigen::Vector3d& X, double& u, double& v) const {
-  double z = P[8] * X.x() + P[9] * X.y() + P[10] * X.z() + P[11];
-  if (!(z > 0)) return false;
-  double a = P[0] * X.x() + P[1] * X.y() + P[2] * X.z() + P[3];
-  double b = P[4] * X.x() + P[5] * X.y() + P[6] * X.z() + P[7];
-  if (!distorted) {
-    u = a / z;
-    v = b / z;
-    return true;
-  }
-  double x = a / z, y = b / z;
+void ViewProjection::distort(double x, double y, double& u, double& v) const {
   double r2 = x * x + y * y;
   double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
   double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
   double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
   u = fx * xd + skew * yd + cx;
   v = fy * yd + cy;
-  return true;
-}
-
-bool ViewProjection::pixelIndex(const Eigen::Vector3d& X, int& ix, int& iy) const {
-  double u, v;
-  if (!pixel(X, u, v)) return false;
-  // Clamp before converting so far-away projections cannot overflow int.
-  ix = int(std::floor(std::clamp(u, -1e6, 1e6) + 0.5));
-  iy = int(std::floor(std::clamp(v, -1e6, 1e6) + 0.5));
-  return true;
 }
 
 bool ViewProjection::boxRect(const Eigen::AlignedBox3d& box, double marginPx, PixelRect& rect, bool& behind) const {
@@ -119,101 +105,228 @@ bool ViewProjection::boxRect(const Eigen::AlignedBox3d& box, double marginPx, Pi
     aMin = std::min(aMin, a), aMax = std::max(aMax, a);
     bMin = std::min(bMin, b), bMax = std::max(bMax, b);
   }
-  double uMin = aMin, uMax = aMax, vMin = bMin, vMax = bMax;
-  if (distorted) {
-    Interval x{aMin, aMax}, y{bMin, bMax};
-    Interval r2 = square(x) + square(y);
-    Interval radial = 1.0 + r2 * (k1 + r2 * (k2 + k3 * r2));
-    Interval xy = x * y;
-    Interval xd = x * radial + (2 * p1) * xy + p2 * (r2 + 2.0 * square(x));
-    Interval yd = y * radial + p1 * (r2 + 2.0 * square(y)) + (2 * p2) * xy;
-    Interval u = fx * xd + skew * yd + Interval{cx, cx};
-    Interval v = fy * yd + Interval{cy, cy};
-    uMin = u.lo, uMax = u.hi, vMin = v.lo, vMax = v.hi;
-  }
-  auto index = [](double p) { return int(std::floor(std::clamp(p, -1e6, 1e6) + 0.5)); };
-  rect = {index(uMin - marginPx), index(vMin - marginPx), index(uMax + marginPx), index(vMax + marginPx)};
+  if (distorted) return distortedRect(aMin, aMax, bMin, bMax, marginPx, rect);
+  rect = {pixelIndexOf(aMin - marginPx), pixelIndexOf(bMin - marginPx), pixelIndexOf(aMax + marginPx),
+          pixelIndexOf(bMax + marginPx)};
   return true;
 }
 
+bool ViewProjection::distortedRect(double xLo, double xHi, double yLo, double yHi, double marginPx,
+                                   PixelRect& rect) const {
+  Interval x{xLo, xHi}, y{yLo, yHi};
+  Interval r2 = square(x) + square(y);
+  Interval radial = 1.0 + r2 * (k1 + r2 * (k2 + k3 * r2));
+  Interval xy = x * y;
+  Interval xd = x * radial + (2 * p1) * xy + p2 * (r2 + 2.0 * square(x));
+  Interval yd = y * radial + p1 * (r2 + 2.0 * square(y)) + (2 * p2) * xy;
+  Interval u = fx * xd + skew * yd + Interval{cx, cx};
+  Interval v = fy * yd + Interval{cy, cy};
+  rect = {pixelIndexOf(u.lo - marginPx), pixelIndexOf(v.lo - marginPx), pixelIndexOf(u.hi + marginPx),
+          pixelIndexOf(v.hi + marginPx)};
+  return true;
+}
+
+bool ViewProjection::boundRect(const Eigen::AlignedBox3d& box, double marginPx, PixelRect& rect, bool& behind) const {
+  double c[3], s[3];
+  boxCenterAndHalfExtent(box, c, s);
+  return boundRect(c, s, marginPx, rect, behind);
+}
+
+bool ViewProjection::boundRect(const double c[3], const double s[3], double marginPx, PixelRect& rect,
+                               bool& behind) const {
+  const double zc = P[8] * c[0] + P[9] * c[1] + P[10] * c[2] + P[11];
+  const double zr = std::abs(P[8]) * s[0] + std::abs(P[9]) * s[1] + std::abs(P[10]) * s[2];
+  const double zMin = zc - zr;
+  behind = zc + zr < -kDepthEpsilon;
+  if (!(zMin > kDepthEpsilon)) return false;
+  // Reciprocals instead of four divisions: their rounding is covered below.
+  const double rc = 1.0 / zc, rMin = 1.0 / zMin;
+  const double uc = (P[0] * c[0] + P[1] * c[1] + P[2] * c[2] + P[3]) * rc;
+  const double vc = (P[4] * c[0] + P[5] * c[1] + P[6] * c[2] + P[7]) * rc;
+  // u(c + d) - u_c = (A - u_c Z) . d / z(c + d), with z >= zMin on the box.
+  const double du =
+      (std::abs(P[0] - uc * P[8]) * s[0] + std::abs(P[1] - uc * P[9]) * s[1] + std::abs(P[2] - uc * P[10]) * s[2]) *
+      rMin;
+  const double dv =
+      (std::abs(P[4] - vc * P[8]) * s[0] + std::abs(P[5] - vc * P[9]) * s[1] + std::abs(P[6] - vc * P[10]) * s[2]) *
+      rMin;
+  // Relative slack for the rounding of these few operations (~1e-15 of the
+  // values, far below the pixel margin at any sane scale).
+  const double eu = 1e-12 * (std::abs(uc) + du), ev = 1e-12 * (std::abs(vc) + dv);
+  if (distorted) return distortedRect(uc - du - eu, uc + du + eu, vc - dv - ev, vc + dv + ev, marginPx, rect);
+  rect = {pixelIndexOf(uc - du - eu - marginPx), pixelIndexOf(vc - dv - ev - marginPx),
+          pixelIndexOf(uc + du + eu + marginPx), pixelIndexOf(vc + dv + ev + marginPx)};
+  return true;
+}
+
+namespace {
+
+// Bits of one mask row: bit x of word x / 64 is pixel x (inside = nonzero byte).
+void packRow(const uint8_t* row, int width, uint64_t* out) {
+  int x = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  for (; x + 64 <= width; x += 64) {
+    uint64_t word = 0;
+    for (int q = 0; q < 4; ++q) {
+      __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x + 16 * q));
+      uint64_t outsideBits = uint32_t(_mm_movemask_epi8(_mm_cmpeq_epi8(bytes, zero)));
+      word |= (~outsideBits & 0xffffu) << (16 * q);
+    }
+    out[x >> 6] = word;
+  }
+#endif
+  for (; x < width; x += 64) {
+    uint64_t word = 0;
+    for (int b = 0; b < 64 && x + b < width; ++b) word |= uint64_t(row[x + b] != 0) << b;
+    out[x >> 6] = word;
+  }
+}
+
+// Even bits of x, compacted into the low 32 bits.
+inline uint64_t compactEven(uint64_t x) {
+  x &= 0x5555555555555555ull;
+  x = (x | (x >> 1)) & 0x3333333333333333ull;
+  x = (x | (x >> 2)) & 0x0f0f0f0f0f0f0f0full;
+  x = (x | (x >> 4)) & 0x00ff00ff00ff00ffull;
+  x = (x | (x >> 8)) & 0x0000ffff0000ffffull;
+  x = (x | (x >> 16)) & 0x00000000ffffffffull;
+  return x;
+}
+
+}  // namespace
+
 SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask> masksIn)
     : cameras_(std::move(camerasIn)), masks_(std::move(masksIn)) {
-  const std::vector<Camera>& cameras = cameras_;
-  const std::vector<Mask>& masks = masks_;
-  if (cameras.size() != masks.size()) throw std::invalid_argument("SilhouetteViews: one mask per camera");
-  for (size_t v = 0; v < cameras.size(); ++v) {
-    projections_.emplace_back(cameras[v]);
-    if (masks[v].width != cameras[v].width || masks[v].height != cameras[v].height)
-      throw InputError("camera " + std::to_string(cameras[v].id) + ": mask size differs from the camera's image size");
+  if (cameras_.size() != masks_.size()) throw std::invalid_argument("SilhouetteViews: one mask per camera");
+  for (size_t v = 0; v < cameras_.size(); ++v) {
+    projections_.emplace_back(cameras_[v]);
+    if (masks_[v].width != cameras_[v].width || masks_[v].height != cameras_[v].height)
+      throw InputError("camera " + std::to_string(cameras_[v].id) + ": mask size differs from the camera's image size");
   }
-  sats_.resize(cameras.size());
-  // Bounds of the inside pixels, row by row, 8 bytes at a time.
+  const int n = int(cameras_.size());
+  pyramids_.resize(n);
+  // Pass 1: pack every mask into full-frame bit rows (the one pass over the
+  // mask bytes) and find the inside bounds from the bits.
+  std::vector<std::vector<uint64_t>> frames(n);
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int v = 0; v < int(cameras.size()); ++v) {
+  for (int v = 0; v < n; ++v) {
     const Mask& m = masks_[v];
+    const int words = (m.width + 63) / 64;
+    std::vector<uint64_t>& bits = frames[v];
+    bits.resize(size_t(words) * m.height);
     PixelRect b{m.width, m.height, -1, -1};
     for (int y = 0; y < m.height; ++y) {
-      const uint8_t* row = &m.pixels[size_t(y) * m.width];
-      int first = -1, last = -1, x = 0;
-      for (; x + 8 <= m.width; x += 8) {
-        uint64_t word;
-        std::memcpy(&word, row + x, 8);
-        if (word) break;
-      }
-      for (; x < m.width; ++x)
-        if (row[x]) {
-          first = x;
+      uint64_t* row = &bits[size_t(y) * words];
+      packRow(&m.pixels[size_t(y) * m.width], m.width, row);
+      int first = -1, last = -1;
+      for (int w = 0; w < words; ++w)
+        if (row[w]) {
+          first = 64 * w + __builtin_ctzll(row[w]);
           break;
         }
       if (first < 0) continue;
-      for (int xr = m.width - 1; xr >= first; --xr)
-        if (row[xr]) {
-          last = xr;
+      for (int w = words - 1; w >= 0; --w)
+        if (row[w]) {
+          last = 64 * w + 63 - __builtin_clzll(row[w]);
           break;
         }
       b.x0 = std::min(b.x0, first), b.x1 = std::max(b.x1, last);
       b.y0 = std::min(b.y0, y), b.y1 = std::max(b.y1, y);
     }
-    sats_[v].bounds = b;
-  }
-  size_t total = 0;
-  for (Sat& sat : sats_) {
-    sat.offset = total;
-    if (!sat.bounds.empty())
-      total += size_t(sat.bounds.x1 - sat.bounds.x0 + 2) * (sat.bounds.y1 - sat.bounds.y0 + 2);
-  }
-  size_t totalWords = 0;
-  for (Sat& sat : sats_) {
-    sat.bitOffset = totalWords;
-    if (sat.bounds.empty()) continue;
-    sat.bitStride = size_t(sat.bounds.x1 - sat.bounds.x0 + 1);
-    totalWords += (sat.bitStride * (sat.bounds.y1 - sat.bounds.y0 + 1) + 63) / 64;
-  }
-  satStorage_.reset(static_cast<uint32_t*>(allocateHugePages(total * sizeof(uint32_t))));
-  bits_.reset(static_cast<uint64_t*>(allocateHugePages((totalWords + 1) * sizeof(uint64_t))));
-  std::memset(bits_.get(), 0, (totalWords + 1) * sizeof(uint64_t));
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int v = 0; v < int(cameras.size()); ++v) {
-    const Mask& m = masks_[v];
-    const Sat& sat = sats_[v];
-    const PixelRect& b = sat.bounds;
+    Pyramid& p = pyramids_[v];
+    p.bounds = b;
     if (b.empty()) continue;
     int w = b.x1 - b.x0 + 1, h = b.y1 - b.y0 + 1;
-    uint32_t* table = satStorage_.get() + sat.offset;
-    std::fill(table, table + (w + 1), 0u);
-    for (int y = 0; y < h; ++y) {
-      const uint8_t* row = &m.pixels[size_t(y + b.y0) * m.width + b.x0];
-      const uint32_t* above = table + size_t(y) * (w + 1);
-      uint32_t* out = table + size_t(y + 1) * (w + 1);
-      uint32_t run = 0;
-      out[0] = 0;
-      uint64_t* bits = bits_.get() + sat.bitOffset;
-      const size_t rowBit = size_t(y) * sat.bitStride;
-      for (int x = 0; x < w; ++x) {
-        const uint32_t in = row[x] != 0;
-        run += in;
-        out[x + 1] = above[x + 1] + run;
-        if (in) bits[(rowBit + x) >> 6] |= uint64_t(1) << ((rowBit + x) & 63);
+    p.levels = 0;
+    while (p.levels < kMaxLevels) {
+      Pyramid::Level& L = p.level[p.levels++];
+      L.w = w, L.h = h, L.tilesX = (w + 7) / 8, L.tilesY = (h + 7) / 8;
+      if (w <= 1 && h <= 1) break;
+      w = (w + 1) / 2, h = (h + 1) / 2;
+    }
+  }
+  size_t total = 0;
+  for (Pyramid& p : pyramids_)
+    for (int l = 0; l < p.levels; ++l) {
+      Pyramid::Level& L = p.level[l];
+      L.offset = total;
+      total += size_t(L.tilesX) * L.tilesY * (l == 0 ? 1 : 2);
+    }
+  storage_.reset(static_cast<uint64_t*>(allocateHugePages((total + 1) * sizeof(uint64_t))));
+  uint64_t* store = storage_.get();
+  // Pass 2: crop the bits to the bounds (level 0) and reduce 2 x 2 cells per
+  // level, in row-major bit planes; then cut each level into tiles.
+#pragma omp parallel
+  {
+    std::vector<uint64_t> any[2], all[2];  // row-major planes of this level and the last
+#pragma omp for schedule(dynamic, 1)
+    for (int v = 0; v < n; ++v) {
+      const Pyramid& p = pyramids_[v];
+      if (p.bounds.empty()) continue;
+      const int frameWords = (masks_[v].width + 63) / 64;
+      const Pyramid::Level& L0 = p.level[0];
+      const int words0 = (L0.w + 63) / 64;
+      const int shift = p.bounds.x0 & 63, first = p.bounds.x0 >> 6;
+      const uint64_t lastMask = (L0.w & 63) ? (uint64_t(1) << (L0.w & 63)) - 1 : ~uint64_t(0);
+      any[0].assign(size_t(words0) * L0.h + 1, 0);
+      for (int y = 0; y < L0.h; ++y) {
+        const uint64_t* src = &frames[v][size_t(y + p.bounds.y0) * frameWords];
+        uint64_t* dst = &any[0][size_t(y) * words0];
+        for (int w = 0; w < words0; ++w) {
+          int s = first + w;
+          uint64_t word = src[s] >> shift;
+          if (shift && s + 1 < frameWords) word |= src[s + 1] << (64 - shift);
+          dst[w] = word;
+        }
+        dst[words0 - 1] &= lastMask;
+      }
+      std::vector<uint64_t>().swap(frames[v]);
+      all[0] = any[0];
+      for (int l = 0; l < p.levels; ++l) {
+        const int cur = l & 1;
+        const Pyramid::Level& L = p.level[l];
+        const int words = (L.w + 63) / 64;
+        if (l > 0) {
+          const Pyramid::Level& A = p.level[l - 1];
+          const int wordsA = (A.w + 63) / 64;
+          const std::vector<uint64_t>&anyA = any[cur ^ 1], &allA = all[cur ^ 1];
+          any[cur].assign(size_t(words) * L.h + 1, 0);
+          all[cur].assign(size_t(words) * L.h + 1, 0);
+          for (int y = 0; y < L.h; ++y) {
+            const bool pair = 2 * y + 1 < A.h;  // a missing row holds outside pixels
+            const uint64_t* any0 = &anyA[size_t(2 * y) * wordsA];
+            const uint64_t* all0 = &allA[size_t(2 * y) * wordsA];
+            for (int w = 0; w < words; ++w) {
+              uint64_t anyWord = 0, allWord = 0;
+              for (int half = 0; half < 2; ++half) {
+                int sw = 2 * w + half;
+                if (sw >= wordsA) break;
+                uint64_t a = any0[sw] | (pair ? any0[sw + wordsA] : 0);
+                uint64_t b = pair ? all0[sw] & all0[sw + wordsA] : 0;
+                anyWord |= compactEven(a | (a >> 1)) << (32 * half);
+                allWord |= compactEven(b & (b >> 1)) << (32 * half);
+              }
+              any[cur][size_t(y) * words + w] = anyWord;
+              all[cur][size_t(y) * words + w] = allWord;
+            }
+          }
+        }
+        // Tiles: byte r of a tile is row 8 ty + r, bits 8 tx .. 8 tx + 7.
+        const int perTile = l == 0 ? 1 : 2;
+        for (int ty = 0; ty < L.tilesY; ++ty)
+          for (int tx = 0; tx < L.tilesX; ++tx) {
+            uint64_t tileAny = 0, tileAll = 0;
+            for (int r = 0; r < 8 && 8 * ty + r < L.h; ++r) {
+              const size_t at = size_t(8 * ty + r) * words + (tx >> 3);
+              const int sh = (tx & 7) * 8;
+              tileAny |= ((any[cur][at] >> sh) & 0xff) << (8 * r);
+              tileAll |= ((all[cur][at] >> sh) & 0xff) << (8 * r);
+            }
+            uint64_t* t = store + L.offset + (size_t(ty) * L.tilesX + tx) * perTile;
+            t[0] = tileAny;
+            if (l > 0) t[1] = tileAll;
+          }
       }
     }
   }
@@ -221,48 +334,94 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
 
 void SilhouetteViews::FreeDeleter::operator()(void* p) const { std::free(p); }
 
-size_t SilhouetteViews::insideInRect(size_t v, PixelRect r, size_t* clippedArea) const {
-  const ViewProjection& p = projections_[v];
-  r.x0 = std::max(r.x0, 0), r.y0 = std::max(r.y0, 0);
-  r.x1 = std::min(r.x1, p.width - 1), r.y1 = std::min(r.y1, p.height - 1);
-  if (clippedArea) *clippedArea = r.empty() ? 0 : size_t(r.x1 - r.x0 + 1) * (r.y1 - r.y0 + 1);
-  const Sat& sat = sats_[v];
-  r.x0 = std::max(r.x0, sat.bounds.x0), r.y0 = std::max(r.y0, sat.bounds.y0);
-  r.x1 = std::min(r.x1, sat.bounds.x1), r.y1 = std::min(r.y1, sat.bounds.y1);
-  if (r.empty()) return 0;
-  const size_t stride = size_t(sat.bounds.x1 - sat.bounds.x0 + 2);
-  size_t x0 = r.x0 - sat.bounds.x0, x1 = r.x1 - sat.bounds.x0 + 1;
-  size_t y0 = r.y0 - sat.bounds.y0, y1 = r.y1 - sat.bounds.y0 + 1;
-  const uint32_t* t = satStorage_.get() + sat.offset;
-  return size_t(t[y1 * stride + x1]) - t[y0 * stride + x1] - t[y1 * stride + x0] + t[y0 * stride + x0];
+namespace {
+
+// Rows [a, b] of a tile (bytes), and columns [a, b] of every row.
+inline uint64_t tileRows(int a, int b) { return (~uint64_t(0) >> (8 * (7 - b))) & (~uint64_t(0) << (8 * a)); }
+inline uint64_t tileColumns(int a, int b) {
+  return uint64_t((0xffu >> (7 - b)) & (0xffu << a) & 0xffu) * 0x0101010101010101ull;
+}
+// The part of cells [c0, c1] x [r0, r1] in tile (tx, ty); 0 when none.
+inline uint64_t tileMask(int c0, int c1, int r0, int r1, int tx, int ty) {
+  const int a = std::max(c0 - 8 * tx, 0), b = std::min(c1 - 8 * tx, 7);
+  const int e = std::max(r0 - 8 * ty, 0), f = std::min(r1 - 8 * ty, 7);
+  if (a > b || e > f) return 0;
+  return tileColumns(a, b) & tileRows(e, f);
+}
+
+}  // namespace
+
+Coverage SilhouetteViews::rectCoverage(size_t v, const PixelRect& r, bool exact) const {
+  const Pyramid& p = pyramids_[v];
+  const PixelRect& b = p.bounds;
+  if (b.empty() || r.empty()) return Coverage::Outside;
+  // Relative to the bounds, clipped to them (they lie in the frame, and
+  // pixels outside them are outside).
+  const int x0 = std::max(r.x0, b.x0) - b.x0, x1 = std::min(r.x1, b.x1) - b.x0;
+  const int y0 = std::max(r.y0, b.y0) - b.y0, y1 = std::min(r.y1, b.y1) - b.y0;
+  if (x0 > x1 || y0 > y1) return Coverage::Outside;
+  const bool within = r.x0 >= b.x0 && r.x1 <= b.x1 && r.y0 >= b.y0 && r.y1 <= b.y1;
+  // Start where the rectangle covers at most 16 cells a side (at most 3 x 3
+  // tiles), then refine only while the cells on its border leave the answer open.
+  int l = 0;
+  while (l + 1 < p.levels && std::max((y1 >> l) - (y0 >> l), (x1 >> l) - (x0 >> l)) >= 16) ++l;
+  for (;; --l) {
+    const Pyramid::Level& L = p.level[l];
+    const int cx0 = x0 >> l, cx1 = x1 >> l, cy0 = y0 >> l, cy1 = y1 >> l;
+    // Cells wholly inside the rectangle.
+    const int step = (1 << l) - 1;
+    const int ix0 = (x0 + step) >> l, ix1 = ((x1 + 1) >> l) - 1, iy0 = (y0 + step) >> l, iy1 = ((y1 + 1) >> l) - 1;
+    const int perTile = l == 0 ? 1 : 2;
+    uint64_t coverAny = 0, coverNotAll = 0, innerAny = 0, innerNotAll = 0;
+    for (int ty = cy0 >> 3; ty <= (cy1 >> 3); ++ty) {
+      const uint64_t* t = storage_.get() + L.offset + (size_t(ty) * L.tilesX + (cx0 >> 3)) * perTile;
+      for (int tx = cx0 >> 3; tx <= (cx1 >> 3); ++tx, t += perTile) {
+        const uint64_t cover = tileMask(cx0, cx1, cy0, cy1, tx, ty);
+        const uint64_t inner = ix0 <= ix1 && iy0 <= iy1 ? tileMask(ix0, ix1, iy0, iy1, tx, ty) : 0;
+        const uint64_t a = t[0], c = t[perTile - 1];
+        coverAny |= a & cover;
+        coverNotAll |= ~c & cover;
+        innerAny |= a & inner;
+        innerNotAll |= ~c & inner;
+      }
+      // An inside pixel and an outside one in the rectangle: mixed for sure.
+      if (innerAny && (!within || innerNotAll)) return Coverage::Mixed;
+    }
+    if (!coverAny) return Coverage::Outside;
+    if (within && !coverNotAll) return Coverage::Inside;
+    if (l == 0) return Coverage::Mixed;  // not reached: level 0 always decides
+    if (!exact && ((y1 >> (l - 1)) - (y0 >> (l - 1))) >= 32) return Coverage::Mixed;
+  }
 }
 
 Coverage SilhouetteViews::classifyCenters(size_t v, const Eigen::AlignedBox3d& box) const {
+  double c[3], s[3];
+  boxCenterAndHalfExtent(box, c, s);
+  return classifyCenters(v, c, s);
+}
+
+Coverage SilhouetteViews::classifyCenters(size_t v, const double c[3], const double s[3]) const {
   PixelRect r;
   bool behind;
-  const ViewProjection& p = projections_[v];
-  if (!p.boxRect(box, kBoxMarginPx, r, behind)) return behind ? Coverage::Outside : Coverage::Mixed;
-  size_t area;
-  size_t in = insideInRect(v, r, &area);
-  if (in == 0) return Coverage::Outside;
-  bool inFrame = r.x0 >= 0 && r.y0 >= 0 && r.x1 < p.width && r.y1 < p.height;
-  if (inFrame && in == area) return Coverage::Inside;
-  return Coverage::Mixed;
+  if (!projections_[v].boundRect(c, s, kBoxMarginPx, r, behind)) return behind ? Coverage::Outside : Coverage::Mixed;
+  return rectCoverage(v, r);
 }
 
 bool SilhouetteViews::footprintInside(size_t v, const Eigen::AlignedBox3d& voxel) const {
   PixelRect r;
   bool behind;
   if (!projections_[v].boxRect(voxel, kPointMarginPx, r, behind)) return !behind;
-  return insideInRect(v, r) > 0;
+  return anyInside(v, r);
 }
 
 Coverage SilhouetteViews::classifyFootprints(size_t v, const Eigen::AlignedBox3d& centers,
                                              const Eigen::AlignedBox3d& cubes) const {
   PixelRect r;
   bool behind;
-  if (projections_[v].boxRect(cubes, kBoxMarginPx, r, behind)) {
-    if (insideInRect(v, r) == 0) return Coverage::Outside;
+  // boundRect contains boxRect of every voxel of the box (the voxels' corner
+  // hulls lie in the box, and its margin is twice a voxel's).
+  if (projections_[v].boundRect(cubes, kBoxMarginPx, r, behind)) {
+    if (rectCoverage(v, r) == Coverage::Outside) return Coverage::Outside;
   } else if (behind) {
     return Coverage::Outside;
   }

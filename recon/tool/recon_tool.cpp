@@ -102,8 +102,7 @@ Occupancy carveHull(const Settings& s, const SilhouetteViews& views, nlohmann::j
     bar.finish();
     report["glDevice"] = gl.description();
   } else {
-    const size_t blocks = size_t((grid.dims.x() + 31) / 32) * ((grid.dims.y() + 31) / 32) * ((grid.dims.z() + 31) / 32);
-    ProgressBar bar("carve", blocks, s.common.quiet);
+    ProgressBar bar("carve", hierarchicalCarveSteps(), s.common.quiet);
     occ = carveHierarchical(views, grid, s.carve, &bar);
     bar.finish();
   }

@@ -73,6 +73,77 @@ TEST(Projection, BoxRectContainsEveryPointOfTheBox) {
   }
 }
 
+TEST(Projection, BoundRectContainsEveryPointOfTheBox) {
+  Rig rig = test::smallDomeRig(4, 64, 48, 70);
+  for (size_t c = 0; c < rig.cameras.size(); c += 2) rig.cameras[c].distortion = {-0.25, 0.1, 0.004, -0.003, 0.02};
+  Rng rng(11);
+  for (const Camera& camera : rig.cameras) {
+    ViewProjection p(camera);
+    for (int n = 0; n < 30; ++n) {
+      Eigen::Vector3d lo(rng.uniformDouble() * 0.4 - 0.2, rng.uniformDouble() * 0.4 - 0.2, rng.uniformDouble() * 0.3);
+      Eigen::AlignedBox3d box(lo, lo + Eigen::Vector3d(0.001 + 0.1 * rng.uniformDouble(), 0.001 + 0.1 * rng.uniformDouble(),
+                                                       0.001 + 0.1 * rng.uniformDouble()));
+      PixelRect r, corners;
+      bool behind, behindCorners;
+      ASSERT_TRUE(p.boundRect(box, kBoxMarginPx, r, behind));
+      ASSERT_TRUE(p.boxRect(box, kBoxMarginPx, corners, behindCorners));
+      // Looser than the corners' rectangle, but not by much.
+      EXPECT_TRUE(r.x0 <= corners.x0 && r.y0 <= corners.y0 && r.x1 >= corners.x1 && r.y1 >= corners.y1);
+      EXPECT_LT((r.x1 - r.x0) - (corners.x1 - corners.x0), 0.3 * (corners.x1 - corners.x0) + 3);
+      for (int m = 0; m < 200; ++m) {
+        Eigen::Vector3d X = box.min() + (box.max() - box.min()).cwiseProduct(
+                                            Eigen::Vector3d(rng.uniformDouble(), rng.uniformDouble(), rng.uniformDouble()));
+        if (m < 8) X = Eigen::Vector3d(m & 1 ? box.max().x() : box.min().x(), m & 2 ? box.max().y() : box.min().y(),
+                                       m & 4 ? box.max().z() : box.min().z());
+        int ix, iy;
+        ASSERT_TRUE(p.pixelIndex(X, ix, iy));
+        EXPECT_TRUE(ix >= r.x0 && ix <= r.x1 && iy >= r.y0 && iy <= r.y1);
+      }
+    }
+  }
+}
+
+TEST(SilhouetteViews, PyramidAnswersEqualBruteForce) {
+  // Random blobs of inside pixels on frames of odd sizes; every rectangle's
+  // coverage from the pyramid against counting its pixels.
+  Rng rng(21);
+  for (int trial = 0; trial < 6; ++trial) {
+    const int w = 37 + int(rng.uniformInt(200)), h = 29 + int(rng.uniformInt(150));
+    Rig rig = test::smallDomeRig(1, w, h, 60);
+    Mask m(w, h);
+    for (int b = 0; b < 5; ++b) {
+      double cx = rng.uniformDouble() * w, cy = rng.uniformDouble() * h, r = 3 + rng.uniformDouble() * 0.3 * w;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if ((x - cx) * (x - cx) + (y - cy) * (y - cy) < r * r) m.at(x, y) = 1;
+    }
+    for (int n = 0; n < 50; ++n) m.pixels[rng.uniformInt(uint32_t(m.pixels.size()))] ^= 1;
+    if (trial == 5) m = Mask(w, h, 1);  // full: every level all inside
+    std::vector<Camera> cameras{rig.cameras[0]};
+    cameras[0].width = w, cameras[0].height = h;
+    SilhouetteViews views(cameras, {m});
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) ASSERT_EQ(views.maskBit(0, x, y), m.at(x, y) != 0) << x << " " << y;
+    EXPECT_FALSE(views.maskBit(0, -1, 0));
+    EXPECT_FALSE(views.maskBit(0, w, h - 1));
+    for (int q = 0; q < 3000; ++q) {
+      PixelRect r;
+      r.x0 = int(rng.uniformInt(uint32_t(w + 40))) - 20, r.y0 = int(rng.uniformInt(uint32_t(h + 40))) - 20;
+      int size = q % 3 == 0 ? 1 + int(rng.uniformInt(4)) : 1 + int(rng.uniformInt(uint32_t(std::max(w, h))));
+      r.x1 = r.x0 + int(rng.uniformInt(uint32_t(size))), r.y1 = r.y0 + int(rng.uniformInt(uint32_t(size)));
+      size_t in = 0, area = 0;
+      bool inFrame = r.x0 >= 0 && r.y0 >= 0 && r.x1 < w && r.y1 < h;
+      for (int y = std::max(r.y0, 0); y <= std::min(r.y1, h - 1); ++y)
+        for (int x = std::max(r.x0, 0); x <= std::min(r.x1, w - 1); ++x) in += m.at(x, y), ++area;
+      Coverage truth = in == 0 ? Coverage::Outside : inFrame && in == area ? Coverage::Inside : Coverage::Mixed;
+      ASSERT_EQ(views.rectCoverage(0, r, true), truth) << r.x0 << " " << r.y0 << " " << r.x1 << " " << r.y1;
+      Coverage quick = views.rectCoverage(0, r);
+      ASSERT_TRUE(quick == truth || quick == Coverage::Mixed);
+      ASSERT_EQ(views.anyInside(0, r), in > 0);
+    }
+  }
+}
+
 TEST(Projection, PointsBehindTheCameraAreOutside) {
   Rig rig = test::smallDomeRig(1, 32, 32, 30);
   std::vector<Mask> masks{Mask(32, 32, 1)};

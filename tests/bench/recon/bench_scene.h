@@ -4,6 +4,9 @@
 #include "dome/datasets/dome_layout.h"
 #include "dome/recon/silhouette.h"
 
+#include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -21,6 +24,8 @@ inline const std::vector<std::pair<Eigen::Vector3d, double>>& blobBalls() {
   return balls;
 }
 
+// The masks take ~10 CPU s to make; with DOME_RECON_BENCH_CACHE set to a
+// folder they are kept there (raw bytes) and read back by later runs.
 inline BenchScene makeBenchScene(int width = 1024, int height = 768) {
   BenchScene scene;
   DomeRigSpec spec;
@@ -30,6 +35,19 @@ inline BenchScene makeBenchScene(int width = 1024, int height = 768) {
   spec.target = Eigen::Vector3d(0, 0, 0.12);
   scene.rig = buildDomeRig(spec);
   scene.masks.resize(scene.rig.cameras.size());
+  std::string cache;
+  if (const char* dir = std::getenv("DOME_RECON_BENCH_CACHE"))
+    cache = std::string(dir) + "/blob_" + std::to_string(width) + "x" + std::to_string(height) + ".masks";
+  if (!cache.empty())
+    if (std::FILE* f = std::fopen(cache.c_str(), "rb")) {
+      bool ok = true;
+      for (size_t i = 0; i < scene.masks.size() && ok; ++i) {
+        scene.masks[i] = recon::Mask(width, height);
+        ok = std::fread(scene.masks[i].pixels.data(), 1, scene.masks[i].pixels.size(), f) == scene.masks[i].pixels.size();
+      }
+      std::fclose(f);
+      if (ok) return scene;
+    }
 #pragma omp parallel for schedule(dynamic, 1)
   for (int i = 0; i < int(scene.rig.cameras.size()); ++i) {
     const Camera& c = scene.rig.cameras[i];
@@ -48,6 +66,11 @@ inline BenchScene makeBenchScene(int width = 1024, int height = 768) {
       }
     scene.masks[i] = std::move(m);
   }
+  if (!cache.empty())
+    if (std::FILE* f = std::fopen(cache.c_str(), "wb")) {
+      for (const recon::Mask& m : scene.masks) std::fwrite(m.pixels.data(), 1, m.pixels.size(), f);
+      std::fclose(f);
+    }
   return scene;
 }
 

@@ -30,8 +30,10 @@ Occupancy carvePerVoxel(const SilhouetteViews& views, const VoxelGrid& grid, con
 // each view through the masks' summed-area tables (all in / all out / mixed);
 // only views mixed for a node are passed to its children, and single voxels
 // are tested only in mixed leaves, only against the views still mixed there.
+// The progress bar advances hierarchicalCarveSteps() times (octree levels).
 Occupancy carveHierarchical(const SilhouetteViews& views, const VoxelGrid& grid, const CarveOptions& options = {},
                             ProgressBar* progress = nullptr, CarveStats* stats = nullptr);
+size_t hierarchicalCarveSteps();
 
 // An axis-aligned box that contains the hull: the bounding box of the camera
 // centres extended down to z = 0, shrunk twice to the conservative carving of

@@ -1,0 +1,78 @@
+// Times the CPU carvers on the benchmark scene, phase by phase, with wall and
+// process CPU seconds (all threads), and checks that the hierarchical carver
+// equals the per-voxel definition. JSON on stdout.
+// Usage: dome_recon_carve_timing <resolution> [repeats=3] [--per-voxel]
+#include "dome/recon/carve.h"
+#include "recon/bench_scene.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+
+namespace {
+
+double cpuNow() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+double wallNow() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace dome;
+  using namespace dome::recon;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s <resolution> [repeats] [--per-voxel]\n", argv[0]);
+    return 2;
+  }
+  const int resolution = std::atoi(argv[1]);
+  const int repeats = argc > 2 ? std::atoi(argv[2]) : 3;
+  const bool perVoxel = argc > 3 && std::strcmp(argv[3], "--per-voxel") == 0;
+  const bench::BenchScene scene = bench::makeBenchScene();
+  const VoxelGrid grid = [&] {
+    SilhouetteViews v(scene.rig.cameras, scene.masks);
+    return gridForBox(hullBounds(v), resolution);
+  }();
+  // Best wall time (and its phase split) and, separately, the least process
+  // CPU time over the repeats: on a loaded machine the latter is the steadier.
+  double bestWall = 1e30, bestCpu = 1e30, satWall = 0, satCpu = 1e30;
+  CarveStats stats;
+  Occupancy occ;
+  for (int r = 0; r < repeats; ++r) {
+    std::vector<Camera> cameras = scene.rig.cameras;
+    std::vector<Mask> masks = scene.masks;
+    double w0 = wallNow(), c0 = cpuNow();
+    SilhouetteViews views(std::move(cameras), std::move(masks));
+    double w1 = wallNow(), c1 = cpuNow();
+    CarveStats s;
+    Occupancy o = carveHierarchical(views, grid, {}, nullptr, &s);
+    double w2 = wallNow(), c2 = cpuNow();
+    bestCpu = std::min(bestCpu, c2 - c0), satCpu = std::min(satCpu, c1 - c0);
+    if (w2 - w0 < bestWall) {
+      bestWall = w2 - w0, satWall = w1 - w0, stats = s;
+      occ = std::move(o);
+    }
+  }
+  std::printf("{\"dims\": [%d, %d, %d], \"inside\": %zu, \"seconds\": %.4f, \"cpuSeconds\": %.4f, "
+              "\"viewsSeconds\": %.4f, \"viewsCpuSeconds\": %.4f, \"nodeViewTests\": %zu, \"voxelViewTests\": %zu",
+              grid.dims.x(), grid.dims.y(), grid.dims.z(), occ.insideCount(), bestWall, bestCpu, satWall, satCpu,
+              stats.nodeViewTests, stats.voxelViewTests);
+  if (perVoxel) {
+    SilhouetteViews views(scene.rig.cameras, scene.masks);
+    double w0 = wallNow(), c0 = cpuNow();
+    Occupancy ref = carvePerVoxel(views, grid);
+    double w1 = wallNow(), c1 = cpuNow();
+    size_t differing = 0;
+    for (size_t i = 0; i < ref.inside.size(); ++i) differing += ref.inside[i] != occ.inside[i];
+    std::printf(", \"perVoxelSeconds\": %.4f, \"perVoxelCpuSeconds\": %.4f, \"differing\": %zu, \"speedup\": %.2f, "
+                "\"speedupCpu\": %.2f",
+                w1 - w0, c1 - c0, differing, (w1 - w0) / bestWall, (c1 - c0) / bestCpu);
+  }
+  std::printf("}\n");
+  return 0;
+}
