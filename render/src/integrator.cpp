@@ -147,8 +147,11 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
       aovs->normal = si.shading.z;
       aovs->depth = si.distance;
     }
-    if (depth >= settings.maxDepth) break;
     Vec3 woL = si.shading.toLocal(wo);
+    // Emitters are found by material sampling only (no light sampling of
+    // them), so their radiance counts in full.
+    L += beta * material.emitted(sp, woL);
+    if (depth >= settings.maxDepth) break;
     uint8_t flags = material.flags();
     if (flags != kBsdfSpecular) {
       for (const Light& light : scene.lights()) L += beta * deltaLight(scene, si, woL, light, &localRays, log);

@@ -121,7 +121,14 @@ std::shared_ptr<const Material> materialFromJson(const json& j, const fs::path& 
     if (it == registry().end()) fail(where + ".type", "unknown material type \"" + type.get<std::string>() + "\"");
     factory = it->second;
   }
-  return factory(j, baseDir, where);
+  std::shared_ptr<const Material> m = factory(j, baseDir, where);
+  // Any type may also emit: "emission" is its constant radiance (an area light).
+  if (j.contains("emission")) {
+    RGB e = rgb(j, "emission", where, RGB::Zero());
+    if (!(e >= 0).all() || !e.isFinite().all()) fail(where + ".emission", "must be finite and non-negative");
+    if ((e > 0).any()) m = std::make_shared<EmissiveMaterial>(std::move(m), e);
+  }
+  return m;
 }
 
 std::shared_ptr<const Environment> environmentFromJson(const json& j, const fs::path& baseDir, const std::string& where) {

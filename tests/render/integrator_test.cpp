@@ -65,6 +65,30 @@ TEST(Integrator, PbrtInwardSphereWithPointLight) {
   EXPECT_NEAR(f.albedo.pixels[0], 0.5f, 1e-6f);
 }
 
+TEST(Integrator, PbrtInwardSphereWithEmission) {
+  // pbrt-v4's analytic test, emission variant: inside a closed sphere with
+  // Kd = 0.5 that emits Le = 0.5 everywhere, L = Le + Kd L, so L = 1. No
+  // other light; every path bounces until roulette or maxDepth ends it.
+  Scene scene;
+  auto kd = std::make_shared<LambertMaterial>(RGB::Constant(0.5f));
+  scene.addMesh(makeIcosphere(1.0, 5), std::make_shared<EmissiveMaterial>(kd, RGB::Constant(0.5f)), NormalMode::Flat);
+  scene.commit();
+  Camera cam = makeLookAtCamera({0.2, -0.1, 0.1}, {1, 0.5, 0.2}, {0, 0, 1}, 90, 32, 32);
+  RenderSettings s;
+  s.samplesPerPixel = 32, s.maxDepth = 200, s.threads = 2;
+  Film f = render(scene, cam, s);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(meanOverHits(f, c), 1.0, 0.01);
+  // Shorter paths sum the series exactly (every bounce hits the emitter with
+  // weight Kd): maxDepth 1 (direct lighting: Le + Kd Le) gives 0.75, 2 gives 0.875.
+  s.russianRouletteDepth = 10, s.samplesPerPixel = 2;
+  for (int depth : {1, 2}) {
+    s.maxDepth = depth;
+    Film g = render(scene, cam, s);
+    for (int i = 0; i < g.width * g.height; ++i)
+      ASSERT_NEAR(g.color.pixels[3 * size_t(i)], 1 - std::pow(0.5f, float(depth + 1)), 1e-6f) << "maxDepth " << depth;
+  }
+}
+
 // Real spherical harmonics up to order 2 (l <= 2), in the order l = 0, 1 (m = -1, 0, 1), 2 (m = -2..2).
 std::array<double, 9> shBasis(const Vec3& d) {
   double x = d.x(), y = d.y(), z = d.z();

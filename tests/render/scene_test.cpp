@@ -160,6 +160,12 @@ TEST(SceneFile, OtherStagesCanRegisterMaterials) {
   });
   auto m = materialFromJson({{"type", "test-grey"}, {"level", 0.25}}, ".", "test");
   EXPECT_FLOAT_EQ(m->albedo({})[2], 0.25f);
+  // Any type takes "emission" (and still reflects as before).
+  auto e = materialFromJson({{"type", "test-grey"}, {"level", 0.25}, {"emission", {1, 2, 3}}}, ".", "test");
+  EXPECT_FLOAT_EQ(e->albedo({})[2], 0.25f);
+  EXPECT_FLOAT_EQ(e->emitted({}, Vec3(0, 0, 1))[1], 2.f);
+  EXPECT_FLOAT_EQ(m->emitted({}, Vec3(0, 0, 1))[1], 0.f);
+  EXPECT_THROW(materialFromJson({{"type", "lambert"}, {"emission", -1}}, ".", "test"), InputError);
 }
 
 }  // namespace

@@ -54,6 +54,12 @@ class Material {
   virtual RGB albedo(const ShadingPoint& sp) const = 0;
   // Union of the BsdfFlags this material can produce.
   virtual uint8_t flags() const { return kBsdfDiffuse; }
+  // Radiance the surface emits toward wo (local, wo.z > 0): area light on
+  // both sides, as the material is two-sided. Zero for non-emitters.
+  virtual RGB emitted(const ShadingPoint& sp, const Vec3& wo) const {
+    (void)sp, (void)wo;
+    return RGB::Zero();
+  }
 };
 
 }  // namespace dome::render

@@ -4,6 +4,8 @@
 #include "dome/render/material.h"
 #include "dome/render/microfacet.h"
 
+#include <memory>
+
 namespace dome::render {
 
 class LambertMaterial final : public Material {
@@ -71,6 +73,27 @@ class RoughPlasticMaterial final : public Material {
 
  private:
   PlasticLobes lobes_;
+};
+
+// Any material that also emits a constant radiance (a diffuse area light, on
+// both sides). Emission is gathered where paths hit it (material sampling:
+// unbiased, no light sampling of emitters, so no MIS weight is needed).
+class EmissiveMaterial final : public Material {
+ public:
+  EmissiveMaterial(std::shared_ptr<const Material> base, const RGB& radiance)
+      : base_(std::move(base)), radiance_(radiance) {}
+  RGB evaluate(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi) const override { return base_->evaluate(sp, wo, wi); }
+  std::optional<BsdfSample> sample(const ShadingPoint& sp, const Vec3& wo, const Vec2& u2, float uc) const override {
+    return base_->sample(sp, wo, u2, uc);
+  }
+  float pdf(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi) const override { return base_->pdf(sp, wo, wi); }
+  RGB albedo(const ShadingPoint& sp) const override { return base_->albedo(sp); }
+  uint8_t flags() const override { return base_->flags(); }
+  RGB emitted(const ShadingPoint&, const Vec3& wo) const override { return wo.z() > 0 ? radiance_ : RGB::Zero(); }
+
+ private:
+  std::shared_ptr<const Material> base_;
+  RGB radiance_;
 };
 
 }  // namespace dome::render
