@@ -43,52 +43,6 @@ void checkGrid(const SilhouetteViews& views, const VoxelGrid& grid) {
   if (views.size() > 65535) throw InputError("more than 65535 views");
 }
 
-// The hull's point test (SilhouetteViews::inside) for up to 64 points and an
-// undistorted view: the very same expressions, in the same order, evaluated
-// over arrays so that the compiler vectorises them (IEEE +, *, / give the
-// same bits in a vector lane as in a scalar register). Bit n: point n inside.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("avx512f", "avx2", "default")))
-#endif
-uint64_t insideBatch(const SilhouetteViews& views, size_t v, const double* X, const double* Y, const double* Z, int count) {
-  const double* P = views.projection(v).P;
-  double u[64], w[64];
-  int ix[64], iy[64];
-  for (int n = 0; n < 64; ++n) {  // all 64 lanes: a fixed trip count vectorises fully
-    const double z = P[8] * X[n] + P[9] * Y[n] + P[10] * Z[n] + P[11];
-    const double a = P[0] * X[n] + P[1] * Y[n] + P[2] * Z[n] + P[3];
-    const double b = P[4] * X[n] + P[5] * Y[n] + P[6] * Z[n] + P[7];
-    const double zs = z > 0 ? z : -1.0;  // behind: a negative quotient marks it (and stays finite)
-    u[n] = a / zs;
-    w[n] = z > 0 ? b / zs : -2e6;
-  }
-  for (int n = 0; n < 64; ++n) {
-    // ViewProjection::indexOfPixel, spelt so that it vectorises (with -fno-trapping-math).
-    double cu = u[n] < -1e6 ? -1e6 : u[n], cw = w[n] < -1e6 ? -1e6 : w[n];
-    cu = cu > 1e6 ? 1e6 : cu, cw = cw > 1e6 ? 1e6 : cw;
-    const double yu = cu + 0.5, yw = cw + 0.5;
-    const int tu = int(yu), tw = int(yw);
-    const double fu = double(tu), fw = double(tw);
-    ix[n] = tu - int(fu > yu);
-    iy[n] = tw - int(fw > yw);
-  }
-  // Word and bit of each pixel in the view's bit mask (0 where outside the
-  // mask's bounds, and so outside: behind the camera, iy = -1e6).
-  const SilhouetteViews::MaskBits m = views.maskBits(v);
-  const unsigned bw = unsigned(m.x1 - m.x0), bh = unsigned(m.y1 - m.y0);
-  uint32_t word[64], shift[64], ok[64];
-  for (int n = 0; n < 64; ++n) {
-    const unsigned x = unsigned(ix[n] - m.x0), y = unsigned(iy[n] - m.y0);
-    ok[n] = unsigned(x <= bw) & unsigned(y <= bh);
-    word[n] = ((y >> 3) * unsigned(m.tilesX) + (x >> 3)) & (0u - ok[n]);
-    shift[n] = ((y & 7) << 3) | (x & 7);
-  }
-  uint64_t mask = 0;
-  if (m.x1 < m.x0) return 0;  // an empty mask
-  for (int n = 0; n < count; ++n) mask |= ((m.bits[word[n]] >> shift[n]) & ok[n]) << n;
-  return mask;
-}
-
 constexpr int kTopSize = 32;  // top-level octree nodes
 constexpr int kLeafSize = 4;  // nodes this small (at most 64 voxels) test their voxels directly
 constexpr int kLevels = 4;    // 32, 16, 8, 4
@@ -195,7 +149,7 @@ struct Carver {
     for (size_t v = 0; v < views.size(); ++v) {
       const size_t w = v >> 6;
       const uint64_t bit = uint64_t(1) << (v & 63);
-      const bool batchView = batch && !views.projection(v).distorted;
+      const bool batchView = batch;
       for (size_t n = 0; n < count; ++n) {
         if (!(bits[n * words + w] & bit) || !sc.alive[n]) continue;
         const Node& node = leaves[n];
@@ -204,7 +158,7 @@ struct Carver {
         if (batchView) {
           const double* c = &sc.centers[n * 192];
           tests += __builtin_popcountll(alive);
-          sc.alive[n] = alive & insideBatch(views, v, c, c + 64, c + 128, nx * ny * (node.hi[2] - node.lo[2]));
+          sc.alive[n] = alive & views.insideBatch(v, c, c + 64, c + 128, nx * ny * (node.hi[2] - node.lo[2]));
           continue;
         }
         for (uint64_t todo = alive; todo; todo &= todo - 1) {

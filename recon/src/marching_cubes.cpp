@@ -4,6 +4,11 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <stdexcept>
 
 namespace dome::recon {
@@ -184,7 +189,19 @@ class Extractor {
     for (int row = 0; row < vol_.ny * vol_.nz; ++row) {
       const uint8_t* in = &occ.inside[size_t(row) * vol_.nx];
       uint64_t* out = &vol_.bits[size_t(row) * vol_.words];
-      for (int i = 0; i < vol_.nx; ++i)
+      int i = 0;
+#if defined(__SSE2__)
+      // 16 voxels at a time: a byte compare and movemask.
+      const __m128i zero = _mm_setzero_si128();
+      for (; i + 16 <= vol_.nx; i += 16) {
+        __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + i));
+        uint64_t bits = ~uint64_t(_mm_movemask_epi8(_mm_cmpeq_epi8(bytes, zero))) & 0xffffu;
+        const int at = i + 1;  // bit of voxel i in the padded row
+        out[at >> 6] |= bits << (at & 63);
+        if ((at & 63) > 48) out[(at >> 6) + 1] |= bits >> (64 - (at & 63));
+      }
+#endif
+      for (; i < vol_.nx; ++i)
         if (in[i]) out[(i + 1) >> 6] |= uint64_t(1) << ((i + 1) & 63);
     }
   }
@@ -226,6 +243,54 @@ class Extractor {
   BitVolume vol_;
   int stride_;
 };
+
+// Where the segment from `pin` (inside view v) to `pout` (outside it) first
+// leaves the silhouette, as a fraction of the segment. Undistorted, with
+// both ends in front of the camera, the segment projects to a straight
+// segment: walk the pixels it crosses (pixel k spans [k - 1/2, k + 1/2)) to
+// the first outside one, and map the crossing back to 3D exactly
+// (perspective: t = s z0 / ((1 - s) z1 + s z0) for image fraction s). Else
+// bisect `steps` times.
+double exitAlong(const SilhouetteViews& views, size_t v, const Eigen::Vector3d& pin, const Eigen::Vector3d& pout,
+                 int steps) {
+  const ViewProjection& p = views.projection(v);
+  const double z0 = p.depth(pin), z1 = p.depth(pout);
+  if (!p.distorted && z0 > 0 && z1 > 0) {
+    const double* P = p.P;
+    // Reciprocals: the walk needs the crossing, not the definition's exact pixel.
+    const double r0 = 1 / z0, r1 = 1 / z1;
+    const double u0 = (P[0] * pin.x() + P[1] * pin.y() + P[2] * pin.z() + P[3]) * r0;
+    const double v0 = (P[4] * pin.x() + P[5] * pin.y() + P[6] * pin.z() + P[7]) * r0;
+    const double u1 = (P[0] * pout.x() + P[1] * pout.y() + P[2] * pout.z() + P[3]) * r1;
+    const double v1 = (P[4] * pout.x() + P[5] * pout.y() + P[6] * pout.z() + P[7]) * r1;
+    int cx = ViewProjection::indexOfPixel(u0), cy = ViewProjection::indexOfPixel(v0);
+    const int ex = ViewProjection::indexOfPixel(u1), ey = ViewProjection::indexOfPixel(v1);
+    if (!views.maskBit(v, cx, cy)) return 0.0;
+    const double du = u1 - u0, dv = v1 - v0;
+    const int sx = du > 0 ? 1 : -1, sy = dv > 0 ? 1 : -1;
+    const double inf = std::numeric_limits<double>::infinity();
+    const double stepX = du != 0 ? 1 / std::abs(du) : inf, stepY = dv != 0 ? 1 / std::abs(dv) : inf;
+    double nextX = du != 0 ? (cx + 0.5 * sx - u0) * sx * stepX : inf, nextY = dv != 0 ? (cy + 0.5 * sy - v0) * sy * stepY : inf;
+    for (int guard = std::abs(ex - cx) + std::abs(ey - cy) + 2; guard > 0 && (cx != ex || cy != ey); --guard) {
+      double s;
+      if (nextX < nextY) s = nextX, cx += sx, nextX += stepX;
+      else s = nextY, cy += sy, nextY += stepY;
+      if (!(s <= 1)) break;
+      if (!views.maskBit(v, cx, cy)) {
+        s = std::clamp(s, 0.0, 1.0);
+        return s * z0 / ((1 - s) * z1 + s * z0);
+      }
+    }
+    // Rounding at a pixel corner: fall back to bisection.
+  }
+  double a = 0, z = 1;
+  for (int s = 0; s < std::max(steps, 1); ++s) {
+    double mid = 0.5 * (a + z);
+    if (views.inside(v, pin + mid * (pout - pin))) a = mid;
+    else z = mid;
+  }
+  return 0.5 * (a + z);
+}
 
 }  // namespace
 
@@ -355,8 +420,27 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     for (size_t n = 0; n < edgeVertexCount; ++n) order[fillPos[brickOf(edgeVertices[n])]++] = uint32_t(n);
   }
   std::vector<uint32_t> busyBricks;
+  size_t maxBrickVertices = 0;
   for (size_t b = 0; b < bricks; ++b)
-    if (brickStart[b + 1] > brickStart[b]) busyBricks.push_back(uint32_t(b));
+    if (brickStart[b + 1] > brickStart[b]) {
+      busyBricks.push_back(uint32_t(b));
+      maxBrickVertices = std::max<size_t>(maxBrickVertices, brickStart[b + 1] - brickStart[b]);
+    }
+
+  // Busy bricks ordered by group of 4^3 bricks, then by group of 2^3.
+  auto groupOf = [&](uint32_t b) {
+    const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
+    return (size_t(bk >> 2) * ((bdy + 3) >> 2) + (bj >> 2)) * ((bdx + 3) >> 2) + (bi >> 2);
+  };
+  auto halfOf = [&](uint32_t b) {
+    const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
+    return groupOf(b) * 8 + ((bk >> 1) & 1) * 4 + ((bj >> 1) & 1) * 2 + ((bi >> 1) & 1);
+  };
+  std::stable_sort(busyBricks.begin(), busyBricks.end(), [&](uint32_t a, uint32_t b) { return halfOf(a) < halfOf(b); });
+  std::vector<uint32_t> groupStart;
+  for (uint32_t n = 0; n < busyBricks.size(); ++n)
+    if (n == 0 || groupOf(busyBricks[n]) != groupOf(busyBricks[n - 1])) groupStart.push_back(n);
+  groupStart.push_back(uint32_t(busyBricks.size()));
 
   const bool refine = views && views->size() > 0 && options.refineSteps > 0;
   const Eigen::AlignedBox3d gridBox = grid.box();
@@ -365,20 +449,84 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   {
     std::vector<uint16_t> candidates;
     std::vector<double> exits;
-#pragma omp for schedule(dynamic, 8)
-    for (size_t n = 0; n < busyBricks.size(); ++n) {
+    std::vector<int> slot(size_t(B + 1) * (B + 1) * (B + 1));
+    std::vector<double> px, py, pz;
+    std::vector<uint64_t> rejected;
+    std::vector<uint32_t> vertexPoint(maxBrickVertices), pointViewStart, fillAt;
+    std::vector<uint16_t> pointViews;
+    // Views classified per group of 4^3 bricks, then per 2^3 bricks, then
+    // per brick, each level testing only the views mixed for the one above.
+    std::vector<uint16_t> groupViews, halfViews;
+    int groupRejected = 0, halfRejected = 0;
+    auto classify = [&](int i0, int j0, int k0, int size, const std::vector<uint16_t>* parent,
+                        std::vector<uint16_t>& mixed, int& rejected) {
+      mixed.clear();
+      rejected = 0;
+      Eigen::AlignedBox3d box(grid.center(B * i0 - 1, B * j0 - 1, B * k0 - 1),
+                              grid.center(B * (i0 + size) - 1, B * (j0 + size) - 1, B * (k0 + size) - 1));
+      const size_t count = parent ? parent->size() : views->size();
+      for (size_t n = 0; n < count; ++n) {
+        const uint16_t v = parent ? (*parent)[n] : uint16_t(n);
+        Coverage c = views->classifyCenters(v, box);
+        if (c == Coverage::Outside) ++rejected;
+        else if (c == Coverage::Mixed) mixed.push_back(v);
+      }
+    };
+#pragma omp for schedule(dynamic, 1)
+    for (size_t gn = 0; gn < groupStart.size() - 1; ++gn)
+    for (uint32_t n = groupStart[gn]; n < groupStart[gn + 1]; ++n) {
       const uint32_t b = busyBricks[n];
       const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
       candidates.clear();
       int preRejected = 0;
       if (refine) {
-        Eigen::AlignedBox3d box(grid.center(B * bi - 1, B * bj - 1, B * bk - 1),
-                                grid.center(B * bi + B - 1, B * bj + B - 1, B * bk + B - 1));
-        for (size_t v = 0; v < views->size(); ++v) {
-          Coverage c = views->classifyCenters(v, box);
-          if (c == Coverage::Outside) ++preRejected;
-          else if (c == Coverage::Mixed) candidates.push_back(uint16_t(v));
+        if (n == groupStart[gn]) classify(bi & ~3, bj & ~3, bk & ~3, 4, nullptr, groupViews, groupRejected);
+        if (n == groupStart[gn] || halfOf(busyBricks[n - 1]) != halfOf(b))
+          classify(bi & ~1, bj & ~1, bk & ~1, 2, &groupViews, halfViews, halfRejected);
+        classify(bi, bj, bk, 1, &halfViews, candidates, preRejected);
+        preRejected += groupRejected + halfRejected;
+      }
+      // Fast path (no tolerance): the outside ends of the brick's edges, each
+      // tested once against every candidate view in batches of 64 (an
+      // outside voxel ends up to six edges); per end, the views rejecting it.
+      const bool fast = refine && carve.tolerance == 0 && preRejected == 0;
+      if (fast) {
+        std::fill(slot.begin(), slot.end(), -1);
+        px.clear(), py.clear(), pz.clear();
+        for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
+          const EdgeVertex& ev = edgeVertices[order[o]];
+          const int oi = ev.i + (ev.insideLow && ev.axis == 0), oj = ev.j + (ev.insideLow && ev.axis == 1),
+                    ok = ev.k + (ev.insideLow && ev.axis == 2);
+          const size_t at = (size_t(ok + 1 - B * bk) * (B + 1) + (oj + 1 - B * bj)) * (B + 1) + (oi + 1 - B * bi);
+          if (slot[at] < 0) {
+            slot[at] = int(px.size());
+            const Eigen::Vector3d c = grid.center(oi, oj, ok);
+            px.push_back(c.x()), py.push_back(c.y()), pz.push_back(c.z());
+          }
+          vertexPoint[o - brickStart[b]] = uint32_t(slot[at]);
         }
+        const size_t points = px.size(), groups = (points + 63) / 64;
+        px.resize(groups * 64, 0.0), py.resize(groups * 64, 0.0), pz.resize(groups * 64, 0.0);
+        const size_t C = candidates.size();
+        rejected.assign(groups * C, 0);
+        for (size_t c = 0; c < C; ++c)
+          for (size_t g = 0; g < groups; ++g) {
+            const int count = int(std::min<size_t>(64, points - 64 * g));
+            const uint64_t valid = count == 64 ? ~uint64_t(0) : (uint64_t(1) << count) - 1;
+            rejected[g * C + c] =
+                ~views->insideBatch(candidates[c], &px[64 * g], &py[64 * g], &pz[64 * g], count) & valid;
+          }
+        // Transposed into lists per point (counts, then fill).
+        pointViewStart.assign(points + 1, 0);
+        for (size_t g = 0; g < groups; ++g)
+          for (size_t c = 0; c < C; ++c)
+            for (uint64_t m = rejected[g * C + c]; m; m &= m - 1) ++pointViewStart[64 * g + __builtin_ctzll(m) + 1];
+        for (size_t q = 0; q < points; ++q) pointViewStart[q + 1] += pointViewStart[q];
+        pointViews.resize(pointViewStart[points]);
+        fillAt.assign(pointViewStart.begin(), pointViewStart.end() - 1);
+        for (size_t g = 0; g < groups; ++g)
+          for (size_t c = 0; c < C; ++c)
+            for (uint64_t m = rejected[g * C + c]; m; m &= m - 1) pointViews[fillAt[64 * g + __builtin_ctzll(m)]++] = uint16_t(c);
       }
       for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
         const uint32_t id = order[o];
@@ -387,27 +535,14 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
         Eigen::Vector3d hi = grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
         Eigen::Vector3d pin = ev.insideLow ? lo : hi, pout = ev.insideLow ? hi : lo;
         double t = 0.5;
-        if (refine && carve.tolerance == 0 && preRejected == 0) {
-          // The first exit over all views: a view that still accepts the
-          // point at the best exit so far cannot exit earlier, so most views
-          // cost one test and only the ones that do exit earlier are bisected.
+        if (fast) {
+          // The first exit over the views that reject the outside end.
+          const uint32_t point = vertexPoint[o - brickStart[b]];
           double best = 1.0;
           bool any = false;
-          for (uint16_t v : candidates) {
-            if (views->inside(v, pout)) continue;
+          for (uint32_t r = pointViewStart[point]; r < pointViewStart[point + 1]; ++r) {
             any = true;
-            if (best < 1.0 && views->inside(v, pin + best * (pout - pin))) continue;
-            if (!views->inside(v, pin)) {
-              best = 0.0;
-              break;
-            }
-            double a = 0, z = best;
-            for (int s = 0; s < options.refineSteps; ++s) {
-              double mid = 0.5 * (a + z);
-              if (views->inside(v, pin + mid * (pout - pin))) a = mid;
-              else z = mid;
-            }
-            best = 0.5 * (a + z);
+            best = std::min(best, exitAlong(*views, candidates[pointViews[r]], pin, pout, options.refineSteps));
           }
           if (any) t = best, ++refined;
           if (!gridBox.contains(pout)) t = std::min(t, 0.5);
@@ -420,13 +555,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
               exits.push_back(0.0);
               continue;
             }
-            double a = 0, z = 1;
-            for (int s = 0; s < options.refineSteps; ++s) {
-              double mid = 0.5 * (a + z);
-              if (views->inside(v, pin + mid * (pout - pin))) a = mid;
-              else z = mid;
-            }
-            exits.push_back(0.5 * (a + z));
+            exits.push_back(exitAlong(*views, v, pin, pout, options.refineSteps));
           }
           const size_t needed = size_t(carve.tolerance) + 1;
           if (exits.size() >= needed) {

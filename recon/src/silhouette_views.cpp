@@ -394,6 +394,56 @@ Coverage SilhouetteViews::rectCoverage(size_t v, const PixelRect& r, bool exact)
   }
 }
 
+// The undistorted case evaluates inside()'s very expressions, in the same
+// order, over arrays so that the compiler vectorises them (IEEE +, *, / give
+// the same bits in a vector lane as in a scalar register).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y, const double* Z, int count) const {
+  if (projections_[v].distorted) {
+    uint64_t mask = 0;
+    for (int n = 0; n < count; ++n) mask |= uint64_t(inside(v, Eigen::Vector3d(X[n], Y[n], Z[n]))) << n;
+    return mask;
+  }
+  const double* P = projections_[v].P;
+  double u[64], w[64];
+  int ix[64], iy[64];
+  for (int n = 0; n < 64; ++n) {  // all 64 lanes: a fixed trip count vectorises fully
+    const double z = P[8] * X[n] + P[9] * Y[n] + P[10] * Z[n] + P[11];
+    const double a = P[0] * X[n] + P[1] * Y[n] + P[2] * Z[n] + P[3];
+    const double b = P[4] * X[n] + P[5] * Y[n] + P[6] * Z[n] + P[7];
+    const double zs = z > 0 ? z : -1.0;  // behind: a negative quotient marks it (and stays finite)
+    u[n] = a / zs;
+    w[n] = z > 0 ? b / zs : -2e6;
+  }
+  for (int n = 0; n < 64; ++n) {
+    // ViewProjection::indexOfPixel, spelt so that it vectorises (with -fno-trapping-math).
+    double cu = u[n] < -1e6 ? -1e6 : u[n], cw = w[n] < -1e6 ? -1e6 : w[n];
+    cu = cu > 1e6 ? 1e6 : cu, cw = cw > 1e6 ? 1e6 : cw;
+    const double yu = cu + 0.5, yw = cw + 0.5;
+    const int tu = int(yu), tw = int(yw);
+    const double fu = double(tu), fw = double(tw);
+    ix[n] = tu - int(fu > yu);
+    iy[n] = tw - int(fw > yw);
+  }
+  // Word and bit of each pixel in the view's bit mask (0 where outside the
+  // mask's bounds, and so outside: behind the camera, iy = -1e6).
+  const MaskBits m = maskBits(v);
+  const unsigned bw = unsigned(m.x1 - m.x0), bh = unsigned(m.y1 - m.y0);
+  uint32_t word[64], shift[64], ok[64];
+  for (int n = 0; n < 64; ++n) {
+    const unsigned x = unsigned(ix[n] - m.x0), y = unsigned(iy[n] - m.y0);
+    ok[n] = unsigned(x <= bw) & unsigned(y <= bh);
+    word[n] = ((y >> 3) * unsigned(m.tilesX) + (x >> 3)) & (0u - ok[n]);
+    shift[n] = ((y & 7) << 3) | (x & 7);
+  }
+  uint64_t mask = 0;
+  if (m.x1 < m.x0) return 0;  // an empty mask
+  for (int n = 0; n < count; ++n) mask |= ((m.bits[word[n]] >> shift[n]) & ok[n]) << n;
+  return mask;
+}
+
 Coverage SilhouetteViews::classifyCenters(size_t v, const Eigen::AlignedBox3d& box) const {
   double c[3], s[3];
   boxCenterAndHalfExtent(box, c, s);
