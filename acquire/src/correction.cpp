@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "undistort_avx512.h"
 
 #include <Eigen/LU>
 #include <Imath/half.h>
@@ -529,11 +530,19 @@ void correctFile(const fs::path& input, const fs::path& output, const CameraCorr
     auto run = [&](auto source) { resampleRows(source, w, h, k.camera, k.undistort, colour, rowBuffer, putRow); };
     // Gather offsets are 32-bit: 4 * pixels must fit.
     const bool vector = rgb && pixelBytes == 4 && w >= 16 && h >= 2 && size_t(w) * h < (size_t(1) << 29) && k.undistort &&
-                        k.camera.hasDistortion() && haveAvx2();
-    if (vector) {
+                        k.camera.hasDistortion() && scratch.kernel != ResampleKernel::Scalar;
+    float m[9];
+    for (int i = 0; i < 9; ++i) m[i] = colour(i / 3, i % 3);
+    if (vector && scratch.kernel == ResampleKernel::Best && detail::haveAvx512()) {
+      const detail::Avx512Job job{bytes, table, dark, w, h, &k.camera, m};
+      if (!scratch.linear) scratch.linear = std::make_shared<detail::LinearPlanes>();
+      detail::preparePlanes(job, *scratch.linear);
+      for (int y = 0; y < h; ++y) {
+        detail::undistortRowAvx512(job, *scratch.linear, y, r, g, b);
+        putPlanes(y);
+      }
+    } else if (vector && haveAvx2()) {
       // Vector rows, with the scalar path finishing each row's last pixels.
-      float m[9];
-      for (int i = 0; i < 9; ++i) m[i] = colour(i / 3, i % 3);
       const VectorRowJob job{bytes, table, dark, w, h, &k.camera, m};
       const int vectorWidth = w / 8 * 8;
       const Lens lens(k.camera, true, colour, w, h);

@@ -11,6 +11,8 @@ dome_add_test_suite(dome_acquire_tests
     tool_test.cpp
     virtual_dome_test.cpp
   LIBS dome_acquire PkgConfig::TURBOJPEG PkgConfig::OIIO OpenEXR::OpenEXR)
+# The correction tests read the AVX-512 kernel's counters (acquire/src/undistort_avx512.h).
+target_include_directories(dome_acquire_tests PRIVATE ${PROJECT_SOURCE_DIR}/acquire/src)
 # The Directory Browse driver of the installed libgphoto2 (Debian's libgphoto2-6).
 execute_process(COMMAND pkg-config --variable=driverdir libgphoto2 OUTPUT_VARIABLE GPHOTO2_CAMLIBS OUTPUT_STRIP_TRAILING_WHITESPACE)
 execute_process(COMMAND pkg-config --variable=driverdir libgphoto2_port OUTPUT_VARIABLE GPHOTO2_IOLIBS OUTPUT_STRIP_TRAILING_WHITESPACE)

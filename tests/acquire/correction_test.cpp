@@ -5,12 +5,14 @@
 #include "dome/datasets/random.h"
 
 #include "support/temp_dir.h"
+#include "undistort_avx512.h"  // acquire/src: the AVX-512 kernel's counters
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <Eigen/LU>
 #include <cmath>
+#include <map>
 
 namespace fs = std::filesystem;
 using namespace dome;
@@ -284,4 +286,55 @@ TEST(Correction, DamagedOrMissizedJpegIsAnInputError) {
   // The scratch (and its decoder) still works after the errors.
   correctFile(dir / "good.jpg", dir / "good.exr", k, 1.0, "none", scratch);
   EXPECT_EQ(readImage(dir / "good.exr").width, c.width);
+}
+
+TEST(Correction, EveryResamplerAgreesWithTheReference) {
+  // The AVX-512 kernel (windows of linear rows, gathers where the lens
+  // stretches a group over more than 31 columns or two rows), the AVX2 one
+  // and the scalar one, on 8-bit JPEG and PNG input, against correctImage.
+  test::TempDir dir;
+  Camera gentle = distortedCamera();
+  Camera strong = gentle;  // strong pincushion: 16 output pixels span up to ~45 source columns at the corners
+  strong.id = 6;
+  strong.K << 90, 0, 99.5, 0, 90, 74.5, 0, 0, 1;
+  strong.distortion = {1.2, 0.6, 0.002, -0.001, 0.0};
+  std::map<dome::acquire::ResampleKernel, const char*> kernels = {
+      {ResampleKernel::Best, "best"}, {ResampleKernel::Avx2, "avx2"}, {ResampleKernel::Scalar, "scalar"}};
+  size_t windows = 0, gathers = 0;
+  for (const Camera& c : {gentle, strong}) {
+    for (bool withDark : {false, true}) {
+      CameraCorrection k;
+      k.camera = c;
+      k.colour.matrix = knownMatrix();
+      k.colour.gains = {1.1, 1.0, 0.9};
+      if (withDark) {
+        auto dark = std::make_shared<Image>(c.width, c.height);
+        for (size_t i = 0; i < dark->pixels.size(); ++i) dark->pixels[i] = 0.002f * float(i % 5);
+        k.dark = dark;
+      }
+      for (const char* type : {".jpg", ".png"}) {
+        fs::path input = dir / (std::to_string(c.id) + type);
+        writeImage(input, renderDistorted(c), ImageTransfer::Srgb, 8);
+        Image expected = correctImage(readEncodedImage(input), k, 0.25);
+        for (auto [kernel, name] : kernels) {
+          CorrectionScratch scratch;
+          scratch.kernel = kernel;
+          fs::path output = dir / (std::string(name) + ".exr");
+          correctFile(input, output, k, 0.25, "none", scratch);
+          if (scratch.linear) windows += scratch.linear->windowGroups, gathers += scratch.linear->gatherGroups;
+          Image written = readImage(output);
+          double worst = 0;
+          for (size_t i = 0; i < expected.pixels.size(); ++i)
+            worst = std::max(worst, double(std::abs(written.pixels[i] - expected.pixels[i]) /
+                                           std::max(1e-3f, std::abs(expected.pixels[i]))));
+          EXPECT_LT(worst, 1e-3) << name << " camera " << c.id << " " << type << (withDark ? " dark" : "");
+        }
+      }
+    }
+  }
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
+      __builtin_cpu_supports("avx512vl")) {
+    EXPECT_GT(windows, 0u);
+    EXPECT_GT(gathers, 0u);  // the strong lens took the fallback
+  }
 }

@@ -28,6 +28,10 @@
 
 namespace dome::acquire {
 
+namespace detail {
+struct LinearPlanes;
+}
+
 // Encoded value -> linear, sampled at n equally spaced encoded values in
 // [0, 1] per channel (linear interpolation between samples).
 struct ResponseCurve {
@@ -73,15 +77,22 @@ Image undistortImage(const Image& image, const Camera& camera);
 // (8 and 16-bit integers scaled by their maximum), through OpenImageIO.
 Image readEncodedImage(const std::filesystem::path& path);
 
+// The resamplers of 8-bit RGB images with lens distortion: Best takes the
+// widest the CPU has (AVX-512, else AVX2, else scalar); the others are for
+// the tests, which compare them.
+enum class ResampleKernel { Best, Avx2, Scalar };
+
 // Buffers one worker reuses from image to image.
 struct CorrectionScratch {
   std::vector<unsigned char> file;   // the input file
   std::vector<unsigned char> bytes;  // 8-bit pixels (RGBX, or grey)
   std::vector<float> floats, row, planes;
+  std::shared_ptr<detail::LinearPlanes> linear;  // the AVX-512 kernel's rows and ring depths
   std::vector<uint16_t> half;  // interleaved half output for a compressed EXR
   HalfExrImage exr;            // uncompressed output, written row by row in place
   std::unique_ptr<JpegDecoder> jpeg;
   JpegDecodeMode jpegMode = JpegDecodeMode::Accurate;
+  ResampleKernel kernel = ResampleKernel::Best;
 };
 // Decode, correct and write one file as linear half EXR (the pool's path).
 // JPEGs are decoded by TurboJPEG straight to RGBX (the same bytes as
