@@ -206,13 +206,15 @@ TEST(Integrator, DiffuseSphereUnderRealHdrMatchesQuadrature) {
     for (size_t i = 0; i < dirs.size(); ++i) e += weights[i] * std::max(0.f, n.dot(dirs[i]));
     return e;
   };
+  // Per pixel: the mean over the sphere's pixels of |render - quadrature| /
+  // quadrature (noise included) within 1%, and the mean signed error (bias) too.
   Camera cam = makeLookAtCamera({-4, 0.5, 1.2}, {0, 0, 0}, {0, 0, 1}, 32, 20, 20);
   RenderSettings s;
-  s.samplesPerPixel = 256, s.maxDepth = 4, s.filter = PixelFilter::Box, s.filterRadius = 0.01f, s.threads = 2;
+  s.samplesPerPixel = 1024, s.maxDepth = 4, s.filter = PixelFilter::Box, s.filterRadius = 0.01f, s.threads = 2;
   auto e = sphereErrors(scene, cam, s, [&](const Vec3& n) { return albedo / M_PI * irradiance(n); });
   EXPECT_GT(e.pixels, 100);
   EXPECT_LT(std::abs(e.meanRelative), 0.01);
-  EXPECT_LT(e.meanAbsRelative, 0.05);  // noise of a real map at this sample count
+  EXPECT_LT(e.meanAbsRelative, 0.01);
   EXPECT_LT(e.rmsZ, 1.3);
 }
 
