@@ -34,6 +34,7 @@ layout(std430, binding = 0) readonly buffer Views { REAL data[]; };
 uniform usampler2DArray masks;
 uniform int viewCount;
 uniform int tolerance;
+uniform int conservative;
 uniform int slice;
 uniform REAL originX, originY, originZ, voxelSize;
 layout(location = 0) out uint inside;
@@ -63,6 +64,71 @@ bool insideView(int v, precise REAL X, precise REAL Y, precise REAL Z) {
   return texelFetch(masks, ivec3(ix, iy, v), 0).r != 0u;
 }
 
+// Interval arithmetic as in silhouette_views.cpp (Interval), operation for operation.
+IV ivAdd(IV a, IV b) { precise IV r = IV(a.x + b.x, a.y + b.y); return r; }
+IV ivAddS(REAL s, IV a) { precise IV r = IV(s + a.x, s + a.y); return r; }
+IV ivMul(IV a, IV b) {
+  precise REAL p0 = a.x * b.x, p1 = a.x * b.y, p2 = a.y * b.x, p3 = a.y * b.y;
+  return IV(min(min(p0, p1), min(p2, p3)), max(max(p0, p1), max(p2, p3)));
+}
+IV ivMulS(REAL s, IV a) { precise IV r = s >= REAL(0) ? IV(s * a.x, s * a.y) : IV(s * a.y, s * a.x); return r; }
+IV ivSquare(IV a) {
+  precise REAL l = a.x * a.x, h = a.y * a.y;
+  if (a.x >= REAL(0)) return IV(l, h);
+  if (a.y <= REAL(0)) return IV(h, l);
+  return IV(REAL(0), max(l, h));
+}
+int pixelIndexOf(REAL p) { return int(floor(clamp(p, REAL(-1e6), REAL(1e6)) + REAL(0.5))); }
+
+// SilhouetteViews::footprintInside: the rectangle of the 8 corners'
+// projections (ViewProjection::boxRect with the point margin) holds an
+// inside pixel; a cube straddling the camera plane is kept, one behind it is not.
+bool footprintView(int v, int i, int j, int k) {
+  int b = v * STRIDE;
+  precise REAL lo[3], hi[3];
+  lo[0] = originX + REAL(i) * voxelSize;
+  lo[1] = originY + REAL(j) * voxelSize;
+  lo[2] = originZ + REAL(k) * voxelSize;
+  for (int a = 0; a < 3; ++a) hi[a] = lo[a] + voxelSize;
+  // Seeds only (any bound beyond every value gives the CPU's result).
+  REAL zMin = REAL(1e30), zMax = REAL(-1e30);
+  REAL aMin = REAL(1e30), aMax = REAL(-1e30), bMin = REAL(1e30), bMax = REAL(-1e30);
+  for (int c = 0; c < 8; ++c) {
+    precise REAL X = (c & 1) != 0 ? hi[0] : lo[0], Y = (c & 2) != 0 ? hi[1] : lo[1], Z = (c & 4) != 0 ? hi[2] : lo[2];
+    precise REAL z = data[b + 8] * X + data[b + 9] * Y + data[b + 10] * Z + data[b + 11];
+    zMin = min(zMin, z), zMax = max(zMax, z);
+  }
+  if (!(zMin > REAL(1e-9lf))) return !(zMax < REAL(-1e-9lf));
+  for (int c = 0; c < 8; ++c) {
+    precise REAL X = (c & 1) != 0 ? hi[0] : lo[0], Y = (c & 2) != 0 ? hi[1] : lo[1], Z = (c & 4) != 0 ? hi[2] : lo[2];
+    precise REAL z = data[b + 8] * X + data[b + 9] * Y + data[b + 10] * Z + data[b + 11];
+    precise REAL pa = (data[b + 0] * X + data[b + 1] * Y + data[b + 2] * Z + data[b + 3]) / z;
+    precise REAL pb = (data[b + 4] * X + data[b + 5] * Y + data[b + 6] * Z + data[b + 7]) / z;
+    aMin = min(aMin, pa), aMax = max(aMax, pa), bMin = min(bMin, pb), bMax = max(bMax, pb);
+  }
+  precise REAL uMin = aMin, uMax = aMax, vMin = bMin, vMax = bMax;
+  if (data[b + 22] != REAL(0)) {
+    IV x = IV(aMin, aMax), y = IV(bMin, bMax);
+    IV r2 = ivAdd(ivSquare(x), ivSquare(y));
+    IV radial = ivAddS(REAL(1), ivMul(r2, ivAddS(data[b + 17], ivMul(r2, ivAddS(data[b + 18], ivMulS(data[b + 21], r2))))));
+    IV xy = ivMul(x, y);
+    IV xd = ivAdd(ivAdd(ivMul(x, radial), ivMulS(REAL(2) * data[b + 19], xy)),
+                  ivMulS(data[b + 20], ivAdd(r2, ivMulS(REAL(2), ivSquare(x)))));
+    IV yd = ivAdd(ivAdd(ivMul(y, radial), ivMulS(data[b + 19], ivAdd(r2, ivMulS(REAL(2), ivSquare(y))))),
+                  ivMulS(REAL(2) * data[b + 20], xy));
+    IV u = ivAdd(ivAdd(ivMulS(data[b + 12], xd), ivMulS(data[b + 14], yd)), IV(data[b + 15], data[b + 15]));
+    IV w = ivAdd(ivMulS(data[b + 13], yd), IV(data[b + 16], data[b + 16]));
+    uMin = u.x, uMax = u.y, vMin = w.x, vMax = w.y;
+  }
+  int x0 = max(pixelIndexOf(uMin - REAL(MARGIN)), 0), y0 = max(pixelIndexOf(vMin - REAL(MARGIN)), 0);
+  int x1 = min(pixelIndexOf(uMax + REAL(MARGIN)), int(data[b + 23]) - 1);
+  int y1 = min(pixelIndexOf(vMax + REAL(MARGIN)), int(data[b + 24]) - 1);
+  for (int py = y0; py <= y1; ++py)
+    for (int px = x0; px <= x1; ++px)
+      if (texelFetch(masks, ivec3(px, py, v), 0).r != 0u) return true;
+  return false;
+}
+
 void main() {
   int i = int(gl_FragCoord.x), j = int(gl_FragCoord.y);
   precise REAL X = originX + (REAL(i) + REAL(0.5)) * voxelSize;
@@ -70,7 +136,7 @@ void main() {
   precise REAL Z = originZ + (REAL(slice) + REAL(0.5)) * voxelSize;
   int rejected = 0;
   for (int v = 0; v < viewCount; ++v)
-    if (!insideView(v, X, Y, Z) && ++rejected > tolerance) break;
+    if (!(conservative != 0 ? footprintView(v, i, j, slice) : insideView(v, X, Y, Z)) && ++rejected > tolerance) break;
   inside = rejected <= tolerance ? 1u : 0u;
 }
 )";
@@ -148,8 +214,10 @@ GlCarver::GlCarver() : state_(std::make_unique<State>()) {
     throw std::runtime_error("GL carver: cannot make the context current without a surface");
 
   for (int precision = 0; precision < 2; ++precision) {
+    char margin[64];
+    std::snprintf(margin, sizeof margin, "%.17g", kPointMarginPx);
     std::string header = std::string("#version 430 core\n#define REAL ") + (precision == 0 ? "double" : "float") +
-                         "\n#define STRIDE " + std::to_string(kViewStride) + "\n";
+                         "\n#define STRIDE " + std::to_string(kViewStride) + "\n#define MARGIN " + margin + "lf\n#define IV " + (precision == 0 ? "dvec2" : "vec2") + "\n";
     GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader), fs = compile(GL_FRAGMENT_SHADER, header + kFragmentShader);
     GLuint program = glCreateProgram();
     glAttachShader(program, vs);
@@ -190,7 +258,6 @@ std::string GlCarver::description() const {
 
 Occupancy GlCarver::carve(const SilhouetteViews& views, const VoxelGrid& grid, const CarveOptions& options,
                           const GlCarveOptions& glOptions, ProgressBar* progress) {
-  if (options.conservative) throw InputError("the GL carver has no conservative mode: use --carver cpu");
   if (grid.dims.minCoeff() < 1) throw InputError("voxel grid has no voxels");
   State& s = *state_;
   eglMakeCurrent(s.display, EGL_NO_SURFACE, EGL_NO_SURFACE, s.context);
@@ -251,6 +318,7 @@ Occupancy GlCarver::carve(const SilhouetteViews& views, const VoxelGrid& grid, c
   glUniform1i(glGetUniformLocation(program, "masks"), 0);
   glUniform1i(glGetUniformLocation(program, "viewCount"), GLint(views.size()));
   glUniform1i(glGetUniformLocation(program, "tolerance"), options.tolerance);
+  glUniform1i(glGetUniformLocation(program, "conservative"), options.conservative ? 1 : 0);
   const char* names[4] = {"originX", "originY", "originZ", "voxelSize"};
   const double values[4] = {grid.origin.x(), grid.origin.y(), grid.origin.z(), grid.voxelSize};
   for (int n = 0; n < 4; ++n) {

@@ -58,7 +58,7 @@ void addCarveOptions(CLI::App& app, Settings& s) {
       ->check(CLI::IsMember({"cpu", "gl"}));
   app.add_option("--gl-precision", s.glPrecision, "GL carver arithmetic: double (matches cpu) or float")
       ->check(CLI::IsMember({"double", "float"}));
-  app.add_flag("--conservative", s.carve.conservative, "Carve a voxel only when its whole footprint is outside (cpu)");
+  app.add_flag("--conservative", s.carve.conservative, "Carve a voxel only when its whole footprint is outside");
   app.add_option("--tolerance", s.carve.tolerance, "Keep voxels that at most this many views reject")
       ->check(CLI::NonNegativeNumber);
 }

@@ -57,10 +57,24 @@ TEST(CarveGl, MatchesTheCpuCarverVoxelForVoxel) {
     }
 }
 
-TEST(CarveGl, RefusesConservativeMode) {
+TEST(CarveGl, ConservativeModeMatchesTheCpuCarver) {
   GlCarver gl;
-  GlScene s = scene(false);
-  EXPECT_THROW(gl.carve(s.views, s.grid, {true, 0}), InputError);
+  for (bool distort : {false, true})
+    for (int tolerance : {0, 2}) {
+      GlScene s = scene(distort);
+      s.grid = gridForBox(s.grid.box(), 40);
+      CarveOptions o{true, tolerance};
+      Occupancy cpu = carveHierarchical(s.views, s.grid, o);
+      Occupancy gpuDouble = gl.carve(s.views, s.grid, o, {GlPrecision::Double});
+      Occupancy gpuFloat = gl.carve(s.views, s.grid, o, {GlPrecision::Float});
+      size_t dd = differing(cpu, gpuDouble), df = differing(cpu, gpuFloat);
+      std::printf("conservative, distortion %d tolerance %d: %zu inside of %zu; differing voxels: fp64 %zu, fp32 %zu\n",
+                  distort, tolerance, cpu.insideCount(), s.grid.count(), dd, df);
+      EXPECT_GT(cpu.insideCount(), 2000u);
+      EXPECT_GT(cpu.insideCount(), carveHierarchical(s.views, s.grid, {false, tolerance}).insideCount());
+      EXPECT_LT(double(dd), 1e-5 * s.grid.count());
+      EXPECT_LT(double(df), 1e-3 * s.grid.count());
+    }
 }
 
 }  // namespace

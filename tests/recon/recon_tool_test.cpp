@@ -73,9 +73,6 @@ TEST_F(ReconTool, BadInputExitsWithTwo) {
   EXPECT_EQ(run({"hull", (dir_ / "capture").string(), "--out", (dir_ / "x.ply").string(), "--box", "0", "0", "0", "0",
                  "1", "1", "-q"}),
             2);
-  EXPECT_EQ(run({"hull", (dir_ / "capture").string(), "--out", (dir_ / "x.ply").string(), "--carver", "gl",
-                 "--conservative", "-q"}),
-            2);
   EXPECT_EQ(run({"mesh", (dir_ / "capture").string(), "--occupancy", (dir_ / "capture" / "rig.json").string(), "--out",
                  (dir_ / "x.ply").string(), "-q"}),
             2);

@@ -27,7 +27,7 @@ VoxelGrid grid(int resolution) {
   return gridForBox(box, resolution);
 }
 
-// Summed-area tables included: the views are rebuilt in every iteration.
+// Mask pyramids included: the views are rebuilt in every iteration.
 void BM_CarveHierarchical(benchmark::State& state) {
   VoxelGrid g = grid(int(state.range(0)));
   size_t inside = 0;
@@ -40,13 +40,13 @@ void BM_CarveHierarchical(benchmark::State& state) {
     Occupancy occ = carveHierarchical(v, g);
     inside = occ.insideCount();
     state.PauseTiming();
-    { SilhouetteViews drop = std::move(v); }  // freeing 118 MB is not carving
+    { SilhouetteViews drop = std::move(v); }  // freeing the masks (118 MB) is not carving
     state.ResumeTiming();
   }
   state.counters["voxels"] = double(g.count());
   state.counters["inside"] = double(inside);
 }
-BENCHMARK(BM_CarveHierarchical)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CarveHierarchical)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CarvePerVoxel(benchmark::State& state) {
   VoxelGrid g = grid(int(state.range(0)));

@@ -38,9 +38,9 @@ class GlCarver {
   // "EGL device (NVIDIA ...)" or "EGL surfaceless (llvmpipe ...)": the platform and GL renderer.
   std::string description() const;
 
-  // Same definition as carveHierarchical with conservative = false (the GL
-  // carver implements the centre test and the tolerance; conservative mode
-  // is CPU only and is refused with InputError).
+  // Same definition as carveHierarchical: the centre test, or with
+  // `conservative` the footprint test (the rectangle of the voxel cube's
+  // projected corners, scanned texel by texel), and the tolerance.
   Occupancy carve(const SilhouetteViews& views, const VoxelGrid& grid, const CarveOptions& options = {},
                   const GlCarveOptions& glOptions = {}, ProgressBar* progress = nullptr);
 
