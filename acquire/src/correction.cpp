@@ -488,8 +488,13 @@ void correctFile(const fs::path& input, const fs::path& output, const CameraCorr
   // Rows go straight to half floats: into the uncompressed EXR's bytes, or
   // interleaved for OpenImageIO's (compressing) writer.
   const bool direct = compression == "none";
+  // A failure from here on leaves no partial file behind.
+  struct AbandonOnError {
+    HalfExrWriter& exr;
+    ~AbandonOnError() { exr.abandon(); }  // after commit() there is nothing left to abandon
+  } guard{scratch.exr};
   if (direct)
-    scratch.exr.reset(w, h);
+    scratch.exr.open(output, w, h);
   else
     scratch.half.resize(size_t(w) * h * 3);
   scratch.row.resize(size_t(w) * 3);
@@ -502,6 +507,7 @@ void correctFile(const fs::path& input, const fs::path& output, const CameraCorr
       halfFromFloat(r, scratch.exr.row(y, 0), size_t(w));
       halfFromFloat(g, scratch.exr.row(y, 1), size_t(w));
       halfFromFloat(b, scratch.exr.row(y, 2), size_t(w));
+      scratch.exr.finishRow(y);
     } else {
       for (int x = 0; x < w; ++x) {
         scratch.row[3 * size_t(x)] = r[x];
@@ -567,7 +573,7 @@ void correctFile(const fs::path& input, const fs::path& output, const CameraCorr
     resampleRows(FloatSource{scratch.floats.data()}, w, h, k.camera, k.undistort, colour, rowBuffer, putRow);
   }
   if (direct)
-    scratch.exr.write(output);
+    scratch.exr.commit();
   else
     writeHalfExr(output, scratch.half.data(), w, h, compression);
 }

@@ -13,21 +13,24 @@ using namespace dome::acquire;
 
 TEST(HalfExr, OpenExrReadsTheHalvesBack) {
   test::TempDir dir;
-  // Every width parity (the header's length decides the in-memory shift) and
-  // values across the half range: zero, negative zero, subnormal, the largest.
+  // Several widths and values across the half range: zero, negative zero,
+  // subnormal, the largest.
   for (int w : {1, 6, 37}) {
     const int h = 5;
     const float special[] = {0.f, -0.f, 6e-8f, 65504.f, -3.25f, 1.f / 3.f, 1e-3f};
-    HalfExrImage exr;
-    exr.reset(w, h);
     auto valueAt = [&](int x, int y, int c) { return special[size_t(x * 3 + y * 5 + c) % 7] * float(1 + c); };
-    for (int y = 0; y < h; ++y)
+    auto path = dir / ("sub/t" + std::to_string(w) + ".exr");
+    HalfExrWriter exr;
+    exr.open(path, w, h, 2);  // bands of 2 rows: a partial band at the end
+    for (int y = 0; y < h; ++y) {
       for (int c = 0; c < 3; ++c) {
         uint16_t* row = exr.row(y, c);
         for (int x = 0; x < w; ++x) row[x] = Imath::half(valueAt(x, y, c)).bits();
       }
-    auto path = dir / ("sub/t" + std::to_string(w) + ".exr");
-    exr.write(path);
+      exr.finishRow(y);
+    }
+    EXPECT_FALSE(std::filesystem::exists(path));  // under its temporary name until committed
+    exr.commit();
 
     auto input = OIIO::ImageInput::open(path.string());
     ASSERT_TRUE(input) << OIIO::geterror();
@@ -51,12 +54,21 @@ TEST(HalfExr, OpenExrReadsTheHalvesBack) {
   }
 }
 
-TEST(HalfExr, WriteFailureNamesTheFileAndLeavesNothing) {
+TEST(HalfExr, UnfinishedOrFailedFilesLeaveNothing) {
   test::TempDir dir;
-  HalfExrImage exr;
-  exr.reset(4, 4);
+  {
+    HalfExrWriter exr;
+    exr.open(dir / "a.exr", 4, 4);
+    exr.row(0, 0)[0] = 0;
+    exr.finishRow(0);
+    EXPECT_THROW(exr.finishRow(2), std::logic_error);  // out of order
+    EXPECT_THROW(exr.commit(), std::logic_error);      // rows missing
+  }  // destroyed unfinished: its temporary file goes
   std::filesystem::create_directories(dir / "blocked.exr");  // a folder where the file should go
-  EXPECT_THROW(exr.write(dir / "blocked.exr"), std::runtime_error);
+  HalfExrWriter exr;
+  exr.open(dir / "blocked.exr", 4, 1);
+  exr.finishRow(0);
+  EXPECT_THROW(exr.commit(), std::runtime_error);
   int left = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir.path())) left += entry.path().filename() != "blocked.exr";
   EXPECT_EQ(left, 0);

@@ -89,7 +89,7 @@ struct CorrectionScratch {
   std::vector<float> floats, row, planes;
   std::shared_ptr<detail::LinearPlanes> linear;  // the AVX-512 kernel's rows and ring depths
   std::vector<uint16_t> half;  // interleaved half output for a compressed EXR
-  HalfExrImage exr;            // uncompressed output, written row by row in place
+  HalfExrWriter exr;           // uncompressed output, streamed band by band
   std::unique_ptr<JpegDecoder> jpeg;
   JpegDecodeMode jpegMode = JpegDecodeMode::Accurate;
   ResampleKernel kernel = ResampleKernel::Best;

@@ -1,10 +1,11 @@
-// An uncompressed scanline OpenEXR file of half-float R, G, B assembled in
-// memory, so the correction writes each output row straight into the file's
-// bytes and the file goes to disk in one write. OpenImageIO's EXR writer
-// (through OpenEXR's frame buffers) costs more than the correction itself at
-// this size; with no compression the format is a header, an offset table and
-// one chunk per scanline (y, byte count, then the B, G and R halves of the
-// line: channels in name order), which is all this writes.
+// An uncompressed scanline OpenEXR file of half-float R, G, B, written band
+// by band as the correction finishes its rows: each row goes straight into a
+// band buffer laid out as the file's bytes, and a full band goes to disk in
+// one write while it is still in cache. OpenImageIO's EXR writer (through
+// OpenEXR's frame buffers) costs more than the correction itself at this
+// size. With no compression the format is a header, an offset table and one
+// chunk per scanline (y, byte count, then the B, G and R halves of the line:
+// channels in name order), which is all this writes.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -13,28 +14,36 @@
 
 namespace dome::acquire {
 
-class HalfExrImage {
+class HalfExrWriter {
  public:
-  // Lay out a width x height image (the pixels are left as they were).
-  void reset(int width, int height);
-  int width() const { return width_; }
-  int height() const { return height_; }
-  // The `width` halves of channel `channel` (0 R, 1 G, 2 B) of row y.
+  HalfExrWriter() = default;
+  HalfExrWriter(const HalfExrWriter&) = delete;
+  HalfExrWriter& operator=(const HalfExrWriter&) = delete;
+  ~HalfExrWriter();  // an unfinished file is removed
+
+  // Start `path` (parent folders are created) under a temporary name; rows
+  // then come in order 0 .. height - 1. Throws std::runtime_error naming the file.
+  void open(const std::filesystem::path& path, int width, int height, int bandRows = 32);
+  // The `width` halves of channel `channel` (0 R, 1 G, 2 B) of row y, which
+  // must be in the band being filled (y >= every row already finished).
   uint16_t* row(int y, int channel);
-  // The file's bytes.
-  const unsigned char* data() const { return bytes_.data() + shift_; }
-  size_t size() const { return size_; }
-  // Write under a temporary name in the same folder and rename into place
-  // (creates parent folders); throws std::runtime_error naming the file.
-  void write(const std::filesystem::path& path) const;
+  // Row y is complete; a full band is written.
+  void finishRow(int y);
+  // Write what is left and rename the file into place (every row must be finished).
+  void commit();
+  // Remove the unfinished file.
+  void abandon();
 
  private:
-  int width_ = 0, height_ = 0;
-  size_t pixelsStart_ = 0, size_ = 0;
-  // One spare byte in front keeps the halves 2-byte aligned in memory
+  void writeBytes(const unsigned char* data, size_t size);
+  void flushBand();
+  std::filesystem::path path_, partial_;
+  int fd_ = -1;
+  int width_ = 0, height_ = 0, bandRows_ = 0, bandStart_ = 0, finished_ = 0;
+  size_t chunkBytes_ = 0;
+  // The band's chunks; 2 spare bytes in front keep the halves 2-byte aligned
   // whatever the header's length.
-  size_t shift_ = 0;
-  std::vector<unsigned char> bytes_;
+  std::vector<unsigned char> band_;
 };
 
 }  // namespace dome::acquire
