@@ -1,6 +1,7 @@
 // The dome-acquire tool as a user runs it: plan, capture against the virtual
 // dome killed for real (SIGKILL) and resumed, verify, exit codes.
 #include "dome/acquire/capture_run.h"
+#include "dome/acquire/correction.h"
 #include "dome/acquire/manifest.h"
 #include "dome/datasets/atomic_file.h"
 
@@ -130,6 +131,46 @@ TEST(AcquireTool, FaultsAndCorrectionFromTheCommandLine) {
   Image a = corrected.loadImage(2, 1), b = source.loadImage(2, 1);
   ASSERT_EQ(a.pixels.size(), b.pixels.size());
   for (size_t i = 0; i < a.pixels.size(); ++i) EXPECT_NEAR(a.pixels[i], b.pixels[i] / exposure, 1e-3 * b.pixels[i] / exposure);
+}
+
+TEST(AcquireTool, CorrectionBesideTheCaptureTakesTheJpegPath) {
+  // What a dome delivers: sRGB JPEGs from distorting lenses. The images
+  // corrected while the capture runs (TurboJPEG decode, vector resampler,
+  // streamed EXR) equal the reference correction of the same files.
+  test::TempDir dir;
+  Rig rig = test::smallDomeRig(48, 32);
+  for (Camera& c : rig.cameras) c.distortion = {-0.15, 0.03, 0.001, -0.0005, 0.0};
+  rig.images.pattern = "images/c{camera:03}/l{light:03}.jpg";
+  rig.images.encoding = Encoding::Srgb;
+  writeRig(dir / "source", rig);
+  Capture source{dir / "source", rig};
+  for (const Camera& c : rig.cameras)
+    for (const Light& l : rig.lights) {
+      Image image(c.width, c.height);
+      for (int y = 0; y < c.height; ++y)
+        for (int x = 0; x < c.width; ++x)
+          for (int ch = 0; ch < 3; ++ch)
+            image.at(x, y)[ch] = 0.2f + 0.5f * float((x * (ch + 1) + 3 * y + 5 * c.id + 7 * l.id) % 23) / 23.f;
+      writeImage(source.imagePath(c.id, l.id), image, ImageTransfer::Linear, 8);  // stored values as given
+    }
+  std::string report;
+  ASSERT_EQ(runTool({"--json", "-j", "2", "capture", (dir / "capture").string(), "--virtual", source.folder.string(),
+                     "--correct", (dir / "corrected").string()}, &report), 0);
+  Capture corrected = readCapture(dir / "corrected");
+  const double exposure = (1.0 / 125) / 64;  // the virtual cameras' 1/125 s, ISO 100, f/8
+  for (const Camera& c : rig.cameras)
+    for (const Light& l : rig.lights) {
+      CameraCorrection k;
+      k.camera = c;
+      k.linearisation = Linearisation::Srgb;
+      Image expected = correctImage(readEncodedImage(source.imagePath(c.id, l.id)), k, exposure);
+      Image written = readImage(corrected.imagePath(c.id, l.id));
+      ASSERT_EQ(written.pixels.size(), expected.pixels.size());
+      double worst = 0;
+      for (size_t i = 0; i < expected.pixels.size(); ++i)
+        worst = std::max(worst, double(std::abs(written.pixels[i] - expected.pixels[i]) / std::max(1e-3f, std::abs(expected.pixels[i]))));
+      EXPECT_LT(worst, 1e-3) << "camera " << c.id << " light " << l.id;
+    }
 }
 
 TEST(AcquireTool, BadInputExitsWithCodeTwo) {

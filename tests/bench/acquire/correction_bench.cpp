@@ -85,9 +85,10 @@ void BM_CorrectionPool(benchmark::State& state, const char* compression) {
   const int threads = int(state.range(0));
   Inputs& in = inputs();
   fs::path out = in.folder / "out";
+  // One pool for the whole run, as in a capture: its workers keep their buffers.
+  CorrectionPool pool({{0, benchCorrection()}}, threads, 4, compression);
   double cpuBefore = processCpuSeconds();
   for (auto _ : state) {
-    CorrectionPool pool({{0, benchCorrection()}}, threads, 4, compression);
     for (int i = 0; i < kImages; ++i) pool.submit({0, i, in.jpegs[size_t(i)], out / ("c" + std::to_string(i) + ".exr"), 1.0 / 8000});
     pool.finish();
   }
@@ -100,11 +101,12 @@ void BM_CorrectionPool(benchmark::State& state, const char* compression) {
   // Images per second divided by the dome's 9.5: the goal is >= 3.
   state.counters["x_dome"] = benchmark::Counter(kImages / kDomeImagesPerSecond, benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK_CAPTURE(BM_CorrectionPool, zip, "zip")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Uncompressed first: the correction's default, and the figure the goal is about.
+BENCHMARK_CAPTURE(BM_CorrectionPool, none, "none")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_CorrectionPool, zip, "zip")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_CorrectionPool, piz, "piz")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_CorrectionPool, rle, "rle")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_CorrectionPool, b44, "b44")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_CorrectionPool, none, "none")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The stages of one image, on one thread. Decoding: OpenImageIO to float
 // RGB (readEncodedImage, the reference), and TurboJPEG to RGBX bytes (the
@@ -118,7 +120,6 @@ void BM_DecodeOiioFloat(benchmark::State& state) {
 BENCHMARK(BM_DecodeOiioFloat)->Unit(benchmark::kMillisecond);
 
 void BM_DecodeTurbo(benchmark::State& state, JpegDecodeMode mode) {
-  CorrectionScratch scratch;
   std::ifstream file(inputs().jpegs[0], std::ios::binary);
   std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
   JpegDecoder decoder;
@@ -132,21 +133,27 @@ void BM_DecodeTurbo(benchmark::State& state, JpegDecodeMode mode) {
 BENCHMARK_CAPTURE(BM_DecodeTurbo, accurate, JpegDecodeMode::Accurate)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DecodeTurbo, fast, JpegDecodeMode::Fast)->Unit(benchmark::kMillisecond);
 
-// Decode, correct and write one image on one thread (the pool's per-image work).
-void BM_CorrectFile(benchmark::State& state, const char* compression) {
+// Decode, correct and write one image on one thread (the pool's per-image
+// work), by EXR compression and by resampling kernel (Best: AVX-512 where the
+// CPU has it).
+void BM_CorrectFile(benchmark::State& state, const char* compression, ResampleKernel kernel) {
   CameraCorrection k = benchCorrection();
   CorrectionScratch scratch;
+  scratch.kernel = kernel;
   for (auto _ : state) correctFile(inputs().jpegs[0], inputs().folder / "f.exr", k, 1.0 / 8000, compression, scratch);
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK_CAPTURE(BM_CorrectFile, zip, "zip")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CorrectFile, zip1, "zip:1")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CorrectFile, piz, "piz")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CorrectFile, rle, "rle")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CorrectFile, b44, "b44")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CorrectFile, dwaa, "dwaa")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CorrectFile, none, "none")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, none, "none", ResampleKernel::Best)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, none_avx2, "none", ResampleKernel::Avx2)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, none_scalar, "none", ResampleKernel::Scalar)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, zip, "zip", ResampleKernel::Best)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, zip1, "zip:1", ResampleKernel::Best)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, piz, "piz", ResampleKernel::Best)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, rle, "rle", ResampleKernel::Best)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, b44, "b44", ResampleKernel::Best)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CorrectFile, dwaa, "dwaa", ResampleKernel::Best)->Unit(benchmark::kMillisecond);
 
+// OpenImageIO's EXR writer on a float image (the datasets library's writeExr), for comparison.
 void BM_WriteExr(benchmark::State& state, const char* compression) {
   Image corrected = correctImage(readEncodedImage(inputs().jpegs[0]), benchCorrection(), 1.0 / 8000);
   ExrOptions options;
@@ -154,6 +161,7 @@ void BM_WriteExr(benchmark::State& state, const char* compression) {
   for (auto _ : state) writeExr(inputs().folder / "w.exr", corrected, options);
   state.SetItemsProcessed(state.iterations());
 }
+BENCHMARK_CAPTURE(BM_WriteExr, none, "none")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WriteExr, zip, "zip")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WriteExr, piz, "piz")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WriteExr, rle, "rle")->Unit(benchmark::kMillisecond);
