@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <vector>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -128,30 +129,32 @@ HemisphereTriangulation::HemisphereTriangulation(const std::vector<Eigen::Vector
       neighbours_[f][size_t(k)] = it == edgeFace.end() ? -1 : it->second;
     }
   startFace_.assign(kGrid * kGrid, 0);
+  cellBegin_.assign(kGrid * kGrid + 1, 0);
+  cellFaces_.clear();
+  int previous = 0;
   for (int gy = 0; gy < kGrid; ++gy)
     for (int gx = 0; gx < kGrid; ++gx) {
-      Eigen::Vector2f pc(-1 + (gx + 0.5f) * 2.0f / kGrid, -1 + (gy + 0.5f) * 2.0f / kGrid);
-      if (pc.norm() > 1) pc = pc.normalized();
-      Eigen::Vector3d w = directionFromParabolic(pc).cast<double>();
-      Eigen::Vector3d coords;
-      for (size_t f = 0; f < faces_.size(); ++f)
-        if (inside(int(f), w, coords)) {
-          startFace_[size_t(gy * kGrid + gx)] = int(f);
-          break;
+      const int c = gy * kGrid + gx;
+      std::vector<int> found;
+      const int lattice = 6;
+      for (int sy = 0; sy <= lattice; ++sy)
+        for (int sx = 0; sx <= lattice; ++sx) {
+          Eigen::Vector2f pc(-1 + (gx + float(sx) / lattice) * 2.0f / kGrid, -1 + (gy + float(sy) / lattice) * 2.0f / kGrid);
+          if (pc.norm() > 1) pc = pc.normalized();
+          Eigen::Vector3d w = directionFromParabolic(pc).cast<double>();
+          if (w.z() < 0) w.z() = 0;
+          w.normalize();
+          Eigen::Vector3d coords;
+          previous = walk(previous, w, coords);
+          if (std::find(found.begin(), found.end(), previous) == found.end()) found.push_back(previous);
         }
+      startFace_[size_t(c)] = found.front();
+      cellFaces_.insert(cellFaces_.end(), found.begin(), found.end());
+      cellBegin_[size_t(c) + 1] = int(cellFaces_.size());
     }
 }
 
-bool HemisphereTriangulation::inside(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
-  coords = inverse_[size_t(face)] * w;
-  return coords.minCoeff() >= -1e-12;
-}
-
-int HemisphereTriangulation::locate(const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
-  Eigen::Vector2f pc = parabolicFromDirection(w.cast<float>());
-  int gx = std::clamp(int((pc.x() + 1) * 0.5f * kGrid), 0, kGrid - 1);
-  int gy = std::clamp(int((pc.y() + 1) * 0.5f * kGrid), 0, kGrid - 1);
-  int face = startFace_[size_t(gy * kGrid + gx)];
+int HemisphereTriangulation::walk(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
   // Visibility walk: cross the edge opposite the most negative coordinate.
   for (size_t step = 0; step < faces_.size(); ++step) {
     coords = inverse_[size_t(face)] * w;
@@ -171,6 +174,25 @@ int HemisphereTriangulation::locate(const Eigen::Vector3d& w, Eigen::Vector3d& c
     if (c.minCoeff() > best) best = c.minCoeff(), bestFace = int(f), coords = c;
   }
   return bestFace;
+}
+
+bool HemisphereTriangulation::inside(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
+  coords = inverse_[size_t(face)] * w;
+  return coords.minCoeff() >= -1e-12;
+}
+
+int HemisphereTriangulation::locate(const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
+  Eigen::Vector2f pc = parabolicFromDirection(w.cast<float>());
+  int gx = std::clamp(int((pc.x() + 1) * 0.5f * kGrid), 0, kGrid - 1);
+  int gy = std::clamp(int((pc.y() + 1) * 0.5f * kGrid), 0, kGrid - 1);
+  const int c = gy * kGrid + gx;
+  // Candidates first (the same exact test as the walk), then the walk.
+  for (int i = cellBegin_[size_t(c)]; i < cellBegin_[size_t(c) + 1]; ++i) {
+    int f = cellFaces_[size_t(i)];
+    coords = inverse_[size_t(f)] * w;
+    if (coords.minCoeff() >= -1e-12) return f;
+  }
+  return walk(startFace_[size_t(c)], w, coords);
 }
 
 DirectionWeights HemisphereTriangulation::weights(const Eigen::Vector3f& direction) const {

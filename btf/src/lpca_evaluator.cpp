@@ -5,20 +5,63 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <new>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 
 namespace dome::btf {
 
+namespace {
+
+bool haveSimd() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+#else
+  return false;
+#endif
+}
+
+// a[0, stride) = sum_e weight[e] * blocks[offset[e] .. + stride), halves to floats.
+void blendHalf(const uint16_t* blocks, const size_t* offset, const float* weight, int count, size_t stride, float* a) {
+  std::fill(a, a + stride, 0.f);
+  for (int e = 0; e < count; ++e)
+    for (size_t k = 0; k < stride; ++k) a[k] += weight[e] * halfToFloat(blocks[offset[e] + k]);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2,fma,f16c"))) void blendHalfSimd(const uint16_t* blocks, const size_t* offset,
+                                                             const float* weight, int count, size_t stride, float* a) {
+  for (size_t k = 0; k < stride; k += 8) {
+    __m256 acc = _mm256_setzero_ps();
+    for (int e = 0; e < count; ++e) {
+      __m256 v = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(blocks + offset[e] + k)));
+      acc = _mm256_fmadd_ps(_mm256_set1_ps(weight[e]), v, acc);
+    }
+    _mm256_storeu_ps(a + k, acc);
+  }
+}
+#else
+void blendHalfSimd(const uint16_t* blocks, const size_t* offset, const float* weight, int count, size_t stride, float* a) {
+  blendHalf(blocks, offset, weight, count, stride, a);
+}
+#endif
+
+}  // namespace
+
 LpcaEvaluator::LpcaEvaluator(const LpcaModel& model, const std::vector<int32_t>& assignment,
                              const Eigen::MatrixXf& coefficients, int width, int height, const DirectionLayout& lights,
-                             const DirectionLayout& views)
-    : width_(width), height_(height), lightCount_(lights.size()), viewCount_(views.size()),
+                             const DirectionLayout& views, Storage storage)
+    : width_(width), height_(height), lightCount_(lights.size()), viewCount_(views.size()), storage_(storage),
       lights_(lights.directions), views_(views.directions) {
   build(model, assignment, coefficients);
 }
 
-LpcaEvaluator::LpcaEvaluator(const CompressedBtf& lpca)
+LpcaEvaluator::LpcaEvaluator(const CompressedBtf& lpca, Storage storage)
     : width_(lpca.width), height_(lpca.height), lightCount_(lpca.lights.size()), viewCount_(lpca.views.size()),
-      lights_(lpca.lights.directions), views_(lpca.views.directions) {
+      storage_(storage), lights_(lpca.lights.directions), views_(lpca.views.directions) {
   LpcaCompressed l = lpcaFromCompressed(lpca);
   build(l.model, l.assignment, l.coefficients);
 }
@@ -36,17 +79,28 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
                      std::to_string(kMaxComponents));
   const size_t c1 = size_t(components_) + 1;
   block_ = 3 * c1;
-  packed_.resize(size_t(clusters_) * entries * block_);
+  stride_ = (block_ + 7) / 8 * 8;
+  const size_t total = size_t(clusters_) * entries * stride_;
+  std::vector<float> packed(total, 0.f);
   for (int k = 0; k < clusters_; ++k) {
     const Eigen::MatrixXf& basis = model.bases[size_t(k)];  // D x C
     for (size_t e = 0; e < entries; ++e)
       for (int ch = 0; ch < 3; ++ch) {
         Eigen::Index d = Eigen::Index(3 * e) + ch;
-        float* dst = &packed_[(size_t(k) * entries + e) * block_ + size_t(ch) * c1];
+        float* dst = &packed[(size_t(k) * entries + e) * stride_ + size_t(ch) * c1];
         dst[0] = model.means(k, d);
         for (int c = 0; c < components_; ++c) dst[1 + c] = basis(d, c);
       }
   }
+  if (storage_ == Storage::Half) {
+    size_t bytes = (total * sizeof(uint16_t) + 63) / 64 * 64;
+    half_.reset(static_cast<uint16_t*>(std::aligned_alloc(64, std::max<size_t>(64, bytes))));
+    if (!half_) throw std::bad_alloc();
+    for (size_t i = 0; i < total; ++i) half_[i] = floatToHalf(packed[i]);
+  } else {
+    float_ = std::move(packed);
+  }
+  simd_ = haveSimd();
   coeffs_.assign(n * c1, 0.f);
   cluster_.resize(n);
   for (size_t t = 0; t < n; ++t) {
@@ -59,26 +113,45 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
 }
 
 size_t LpcaEvaluator::memoryBytes() const {
-  return (packed_.size() + coeffs_.size() + size_t(means_.size())) * sizeof(float) + cluster_.size() * sizeof(int32_t);
+  size_t blocks = size_t(clusters_) * lightCount_ * viewCount_ * stride_;
+  return (storage_ == Storage::Half ? blocks * sizeof(uint16_t) : blocks * sizeof(float)) +
+         (coeffs_.size() + size_t(means_.size())) * sizeof(float) + cluster_.size() * sizeof(int32_t);
 }
 
-void LpcaEvaluator::accumulate(int cluster, const float* q, const DirectionWeights& l, const DirectionWeights& v,
-                               float* out) const {
-  const size_t c1 = size_t(components_) + 1, entries = lightCount_ * viewCount_;
-  const float* base = &packed_[size_t(cluster) * entries * block_];
-  float a[3 * (kMaxComponents + 1)];
-  std::fill(a, a + block_, 0.f);
+void LpcaEvaluator::Aligned::operator()(void* p) const { std::free(p); }
+
+int LpcaEvaluator::blocks(int cluster, const DirectionWeights& l, const DirectionWeights& v, size_t* offset,
+                          float* weight) const {
+  const size_t base = size_t(cluster) * viewCount_ * lightCount_;
+  int count = 0;
   for (int i = 0; i < 3; ++i) {
     float wv = v.weight[size_t(i)];
     if (wv == 0) continue;
-    const float* row = base + size_t(v.index[size_t(i)]) * lightCount_ * block_;
     for (int j = 0; j < 3; ++j) {
       float w = wv * l.weight[size_t(j)];
       if (w == 0) continue;
-      const float* b = row + size_t(l.index[size_t(j)]) * block_;
-      for (size_t k = 0; k < block_; ++k) a[k] += w * b[k];
+      offset[count] = (base + size_t(v.index[size_t(i)]) * lightCount_ + size_t(l.index[size_t(j)])) * stride_;
+      weight[count++] = w;
     }
   }
+  return count;
+}
+
+void LpcaEvaluator::accumulate(const size_t* offset, const float* weight, int count, const float* q, float* out) const {
+  alignas(32) float a[3 * (kMaxComponents + 1) + 8];
+  if (storage_ == Storage::Half) {
+    if (simd_)
+      blendHalfSimd(half_.get(), offset, weight, count, stride_, a);
+    else
+      blendHalf(half_.get(), offset, weight, count, stride_, a);
+  } else {
+    std::fill(a, a + stride_, 0.f);
+    for (int e = 0; e < count; ++e) {
+      const float* b = &float_[offset[e]];
+      for (size_t k = 0; k < stride_; ++k) a[k] += weight[e] * b[k];
+    }
+  }
+  const size_t c1 = size_t(components_) + 1;
   for (int ch = 0; ch < 3; ++ch) {
     const float* ac = a + size_t(ch) * c1;
     float s = 0;
@@ -109,39 +182,60 @@ Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::
     weight[k] = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
   }
   const size_t c1 = size_t(components_) + 1;
-  float out[3] = {0, 0, 0};
+  // Distinct clusters among the 4 texels, their blended coefficients and blocks.
+  int distinct = 0;
+  float q[4][kMaxComponents + 1];
+  size_t offset[4][9];
+  float weightOf[4][9];
+  int count[4];
   bool done[4] = {false, false, false, false};
-  float q[kMaxComponents + 1];
   for (int k = 0; k < 4; ++k) {
     if (done[k] || weight[k] == 0) continue;
     int c = cluster_[texel[k]];
     // Texels of one cluster share the model: blend their coefficients first.
-    std::fill(q, q + c1, 0.f);
+    float* qd = q[distinct];
+    std::fill(qd, qd + c1, 0.f);
     for (int m = k; m < 4; ++m) {
       if (done[m] || weight[m] == 0 || cluster_[texel[m]] != c) continue;
       const float* src = &coeffs_[texel[m] * c1];
-      for (size_t i = 0; i < c1; ++i) q[i] += weight[m] * src[i];
+      for (size_t i = 0; i < c1; ++i) qd[i] += weight[m] * src[i];
       done[m] = true;
     }
-    accumulate(c, q, l, v, out);
+    count[distinct] = blocks(c, l, v, offset[distinct], weightOf[distinct]);
+    ++distinct;
   }
+  // Every block's cache lines requested before any is used.
+  const char* base = storage_ == Storage::Half ? reinterpret_cast<const char*>(half_.get())
+                                                : reinterpret_cast<const char*>(float_.data());
+  const size_t valueBytes = storage_ == Storage::Half ? sizeof(uint16_t) : sizeof(float), blockBytes = stride_ * valueBytes;
+  for (int d = 0; d < distinct; ++d)
+    for (int e = 0; e < count[d]; ++e)
+      for (size_t k = 0; k < blockBytes; k += 64) __builtin_prefetch(base + offset[d][e] * valueBytes + k);
+  float out[3] = {0, 0, 0};
+  for (int d = 0; d < distinct; ++d) accumulate(offset[d], weightOf[d], count[d], q[d], out);
   return {out[0], out[1], out[2]};
 }
 
 Eigen::Vector3f LpcaEvaluator::evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const {
+  size_t offset[9];
+  float weight[9];
+  int count = blocks(cluster_[texel], lights_.weights(light), views_.weights(view), offset, weight);
   float out[3] = {0, 0, 0};
-  accumulate(cluster_[texel], &coeffs_[texel * (size_t(components_) + 1)], lights_.weights(light), views_.weights(view), out);
+  accumulate(offset, weight, count, &coeffs_[texel * (size_t(components_) + 1)], out);
   return {out[0], out[1], out[2]};
 }
 
 Eigen::Vector3f LpcaEvaluator::entry(size_t texel, size_t view, size_t light) const {
   const size_t c1 = size_t(components_) + 1;
-  const float* b = &packed_[((size_t(cluster_[texel]) * viewCount_ + view) * lightCount_ + light) * block_];
+  size_t offset = ((size_t(cluster_[texel]) * viewCount_ + view) * lightCount_ + light) * stride_;
   const float* q = &coeffs_[texel * c1];
   Eigen::Vector3f out;
   for (int ch = 0; ch < 3; ++ch) {
     float s = 0;
-    for (size_t k = 0; k < c1; ++k) s += b[size_t(ch) * c1 + k] * q[k];
+    for (size_t k = 0; k < c1; ++k) {
+      size_t i = offset + size_t(ch) * c1 + k;
+      s += (storage_ == Storage::Half ? halfToFloat(half_[i]) : float_[i]) * q[k];
+    }
     out[ch] = s;
   }
   return out;

@@ -40,7 +40,7 @@ Eigen::Vector3f randomDirection(dome::Rng& rng) {
 // At the sample directions the decode is the codec's own decode (float rows).
 TEST(LpcaEvaluator, EntriesAreTheDecodedRows) {
   const Fixture& f = fixture();
-  LpcaEvaluator eval(f.compressed);
+  LpcaEvaluator eval(f.compressed, LpcaEvaluator::Storage::Float);
   EXPECT_EQ(eval.clusters(), 3);
   EXPECT_EQ(eval.components(), 4);
   RowMatrixXf rows = decodeLpca(f.lpca.model, f.lpca.assignment, f.lpca.coefficients);
@@ -62,7 +62,7 @@ TEST(LpcaEvaluator, EntriesAreTheDecodedRows) {
 TEST(LpcaEvaluator, InterpolatesAsTheRawEvaluator) {
   const Fixture& f = fixture();
   LpcaEvaluator eval(f.lpca.model, f.lpca.assignment, f.lpca.coefficients, f.btf.width, f.btf.height, f.btf.lights,
-                     f.btf.views);
+                     f.btf.views, LpcaEvaluator::Storage::Float);
   BtfEvaluator raw(f.decoded, false);
   dome::Rng rng(9);
   double maxValue = 0, maxDiff = 0;
@@ -75,6 +75,27 @@ TEST(LpcaEvaluator, InterpolatesAsTheRawEvaluator) {
   }
   EXPECT_GT(maxValue, 0.0);
   EXPECT_LT(maxDiff, 2e-3);  // half rounding of the decoded values
+}
+
+// Half storage of the model (the renderer's default): the decode of the
+// rounded model, within half precision of the float decode.
+TEST(LpcaEvaluator, HalfStorageIsWithinHalfPrecision) {
+  const Fixture& f = fixture();
+  LpcaEvaluator exact(f.compressed, LpcaEvaluator::Storage::Float), half(f.compressed);
+  EXPECT_LT(half.memoryBytes(), exact.memoryBytes());
+  dome::Rng rng(10);
+  double maxValue = 0, maxDiff = 0;
+  for (int i = 0; i < 3000; ++i) {
+    Eigen::Vector2f uv(rng.uniformFloat(), rng.uniformFloat());
+    Eigen::Vector3f l = randomDirection(rng), v = randomDirection(rng);
+    Eigen::Vector3f a = half.evaluate(uv, l, v), b = exact.evaluate(uv, l, v);
+    maxValue = std::max(maxValue, double(b.cwiseAbs().maxCoeff()));
+    maxDiff = std::max(maxDiff, double((a - b).cwiseAbs().maxCoeff()));
+  }
+  // Mean and basis terms each rounded to 11 bits, coefficients exact.
+  EXPECT_LT(maxDiff, 2e-3 * maxValue);
+  for (size_t t = 0; t < f.btf.texelCount(); t += 7)
+    EXPECT_NEAR(half.entry(t, 2, 3).x(), exact.entry(t, 2, 3).x(), 2e-3 * maxValue);
 }
 
 TEST(LpcaEvaluator, RefusesOtherCodecsAndBadArrays) {

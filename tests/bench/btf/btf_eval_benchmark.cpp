@@ -163,6 +163,61 @@ void BM_BtfMaterialEvaluateLpca(benchmark::State& state) {
 }
 BENCHMARK(BM_BtfMaterialEvaluateLpca);
 
+// The same decode with a layout whose model fits in L2 (4 Bonn rings, 27 x 27
+// directions: 0.7 MB of half blocks): the compute and lookup cost without the
+// memory latency of the 151 x 151 model (23 MB).
+void BM_BtfMaterialEvaluateLpcaCached(benchmark::State& state) {
+  static const std::shared_ptr<const CompressedBtf> c = [] {
+    SyntheticBtfSpec spec;
+    spec.width = spec.height = 32;
+    spec.lights = spec.views = bonnLayout(4);
+    return std::make_shared<const CompressedBtf>(
+        makeCodec("lpca", {{"clusters", 16}, {"components", 8}, {"max_iterations", 5}})->encode(syntheticBtf(spec)));
+  }();
+  BtfMaterialOptions o;
+  o.sampling = BtfSampling::Cosine;
+  BtfMaterial m(c, o);
+  const Queries& q = queries();
+  size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
+    ++i;
+  }
+}
+BENCHMARK(BM_BtfMaterialEvaluateLpcaCached);
+
+// As a path tracer queries it: camera rays of neighbouring pixels hit nearby
+// uv with nearly the same view, lights come from anywhere (env sampling):
+// uv and wo change every 64 queries (within a texel), wi every query.
+void BM_BtfMaterialEvaluateLpcaCoherent(benchmark::State& state) {
+  BtfMaterialOptions o;
+  o.sampling = BtfSampling::Cosine;
+  BtfMaterial m(benchLpca151(), o);
+  const Queries& q = queries();
+  size_t i = 0;
+  for (auto _ : state) {
+    size_t group = (i >> 6) & 4095;
+    dome::render::ShadingPoint sp = q.sp[group];
+    sp.uv += Eigen::Vector2f(float(i & 7), float((i >> 3) & 7)) * (1.f / 512);
+    benchmark::DoNotOptimize(m.evaluate(sp, q.wo[group], q.wi[i & 4095]));
+    ++i;
+  }
+}
+BENCHMARK(BM_BtfMaterialEvaluateLpcaCoherent);
+
+void BM_RenderGgxEvaluateCoherent(benchmark::State& state) {
+  dome::render::ConductorMaterial m(dome::render::GgxDistribution(0.2f, 0.3f),
+                                    dome::render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
+  const Queries& q = queries();
+  size_t i = 0;
+  for (auto _ : state) {
+    size_t group = (i >> 6) & 4095;
+    benchmark::DoNotOptimize(m.evaluate(q.sp[group], q.wo[group], q.wi[i & 4095]));
+    ++i;
+  }
+}
+BENCHMARK(BM_RenderGgxEvaluateCoherent);
+
 void BM_BtfMaterialEvaluateRaw(benchmark::State& state) {
   BtfMaterialOptions o;
   o.sampling = BtfSampling::Cosine;

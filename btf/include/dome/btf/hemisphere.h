@@ -41,13 +41,18 @@ class HemisphereTriangulation {
 
  private:
   int locate(const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
+  int walk(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
   bool inside(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
   std::vector<Eigen::Vector3d> points_;
   std::vector<std::array<int, 3>> faces_;
   std::vector<std::array<int, 3>> neighbours_;  // across the edge opposite each vertex
   std::vector<Eigen::Matrix3d> inverse_;        // cone coordinates of a ray per face
-  static constexpr int kGrid = 16;
-  std::vector<int> startFace_;                  // walk start per parabolic grid cell
+  // Point location: a grid over the parabolic disk lists, per cell, the faces
+  // found at a 6 x 6 lattice of points in the cell (and its corners); a
+  // query tests those first and walks the triangulation only if none holds it.
+  static constexpr int kGrid = 48;
+  std::vector<int> startFace_;                  // walk start per grid cell
+  std::vector<int> cellBegin_, cellFaces_;      // candidate faces of cell c: [cellBegin_[c], cellBegin_[c + 1])
 };
 
 }  // namespace dome::btf

@@ -11,12 +11,20 @@
 // (q = sum of weight x (1, c)), the 9 direction blocks next (A = sum of
 // weight x block), and the value is A q: about 12 (C + 1) multiply-adds per
 // distinct cluster, no allocation.
+//
+// The decode is bound by memory (9 direction blocks per cluster anywhere in
+// K x V x L blocks), so blocks are stored as half floats padded to 8 values
+// (C = 8: 27 values in one 64-byte line), all blocks of a query are
+// prefetched before any is used, and the blend runs 8-wide (AVX2 + F16C, when
+// the CPU has them; the portable path gives the same values up to rounding
+// order). Float storage is kept as an option (exact decode, twice the memory).
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/btf_file.h"
 #include "dome/btf/hemisphere.h"
 #include "dome/btf/lpca.h"
 
+#include <memory>
 #include <vector>
 
 namespace dome::btf {
@@ -26,10 +34,12 @@ class LpcaEvaluator {
   // The renderer decodes at most this many components.
   static constexpr int kMaxComponents = 127;
 
+  enum class Storage { Half, Float };
   LpcaEvaluator(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients,
-                int width, int height, const DirectionLayout& lights, const DirectionLayout& views);
+                int width, int height, const DirectionLayout& lights, const DirectionLayout& views,
+                Storage storage = Storage::Half);
   // From an "lpca" CompressedBtf (InputError for another codec or bad arrays).
-  explicit LpcaEvaluator(const CompressedBtf& lpca);
+  explicit LpcaEvaluator(const CompressedBtf& lpca, Storage storage = Storage::Half);
 
   // uv in [0, 1]^2 (clamped), directions in the local frame.
   Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
@@ -52,13 +62,23 @@ class LpcaEvaluator {
 
  private:
   void build(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients);
-  // Adds weight-blended A q of one cluster over the 3 x 3 directions to out.
-  void accumulate(int cluster, const float* q, const DirectionWeights& l, const DirectionWeights& v, float* out) const;
+  // The 9 (view, light) blocks of a cluster and their weights; returns the count.
+  int blocks(int cluster, const DirectionWeights& l, const DirectionWeights& v, size_t* offset, float* weight) const;
+  // Adds the weight-blended blocks dotted with q to out.
+  void accumulate(const size_t* offset, const float* weight, int count, const float* q, float* out) const;
 
   int width_ = 0, height_ = 0, clusters_ = 0, components_ = 0;
-  size_t lightCount_ = 0, viewCount_ = 0, block_ = 0;  // block_ = 3 (C + 1)
+  size_t lightCount_ = 0, viewCount_ = 0;
+  size_t block_ = 0;   // 3 (C + 1) values used per block
+  size_t stride_ = 0;  // block_ rounded up to 8
+  Storage storage_ = Storage::Half;
+  bool simd_ = false;
   HemisphereTriangulation lights_, views_;
-  std::vector<float> packed_;    // [cluster][view][light][channel][1 + C]
+  struct Aligned {
+    void operator()(void* p) const;
+  };
+  std::unique_ptr<uint16_t[], Aligned> half_;  // [cluster][view][light][channel][1 + C] + padding, 64-byte aligned
+  std::vector<float> float_;                   // the same, as floats (Storage::Float)
   std::vector<float> coeffs_;    // [texel][1 + C], leading 1
   std::vector<int32_t> cluster_;
   Eigen::MatrixXf means_;
