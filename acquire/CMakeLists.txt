@@ -12,6 +12,7 @@ add_library(dome_acquire
   src/jpeg_decode.cpp
   src/manifest.cpp
   src/sha256.cpp
+  src/undistort_avx2.cpp
   src/undistort_avx512.cpp
   src/virtual_dome.cpp
 )
