@@ -24,11 +24,13 @@ struct LeatherPoint {
   double fine;    // fine-scale relief in [-1, 1]
   uint32_t cell;
 };
-LeatherPoint leatherAt(const MesoMaterial& m, const Eigen::Vector3d& p) {
+// The fine relief only shapes the height; the SVBRDF skips it (`withFine` false).
+LeatherPoint leatherAt(const MesoMaterial& m, const Eigen::Vector3d& p, bool withFine = true) {
   double cell = m.leatherCell * m.scale;
   WorleyDistances w = worleyNoise(p / cell, m.seed);
   double border = w.f2 - w.f1;  // 0 on the border between two cells
-  return {1.0 - smoothstep(0.0, 0.35, border), fractalNoise(p / (0.3 * cell), 3, m.seed + 17), w.cellId};
+  double fine = withFine ? fractalNoise(p / (0.3 * cell), 3, m.seed + 17) : 0.0;
+  return {1.0 - smoothstep(0.0, 0.35, border), fine, w.cellId};
 }
 
 // Fabric: plain weave; warp threads run along u, weft along v, alternating over and under.
@@ -140,7 +142,7 @@ SvbrdfSample MesoMaterial::svbrdf(const Eigen::Vector3d& p) const {
       s.alphaU = s.alphaV = plainAlpha;
       break;
     case Kind::Leather: {
-      LeatherPoint l = leatherAt(*this, p);
+      LeatherPoint l = leatherAt(*this, p, false);
       double variation = 0.85 + 0.3 * hashToUnit(l.cell) + 0.1 * fractalNoise(p / (4 * leatherCell * scale), 2, seed + 3);
       s.albedo = leatherColour * variation * (1.0 - 0.45 * l.groove);
       s.specular = 0.045;

@@ -74,6 +74,9 @@ class CaptureRenderer {
   CaptureRenderer(const render::Scene& scene, const SynthSpec& spec);
   // The radiance images of one camera under the given lights, in the order given.
   std::vector<Image> renderCamera(const Camera& camera, const std::vector<const Light*>& lights) const;
+  // The same into `images`, reusing its buffers when they have the camera's size
+  // (a capture renders camera after camera: no fresh pages for each).
+  void renderCamera(const Camera& camera, const std::vector<const Light*>& lights, std::vector<Image>& images) const;
   uint64_t raysTraced() const { return rays_; }
 
  private:
