@@ -62,12 +62,41 @@ struct Node {
   double c[3], s[3];  // centre and half extents of the box of voxel centres
 };
 
+// The order in which views are tried: farthest-point on the viewing
+// directions (each next view the one least like those before it), so that a
+// point outside the hull meets a view that rejects it early; neighbouring
+// views of a dome mostly agree. Verdicts do not depend on the order.
+std::vector<uint16_t> spreadViewOrder(const SilhouetteViews& views) {
+  const size_t n = views.size();
+  std::vector<uint16_t> order;
+  if (n == 0) return order;
+  std::vector<Eigen::Vector3d> d(n);
+  for (size_t v = 0; v < n; ++v) d[v] = views.camera(v).viewDirection().normalized();
+  std::vector<double> nearest(n, 3.0);
+  std::vector<bool> taken(n, false);
+  size_t next = 0;
+  for (size_t m = 0; m < n; ++m) {
+    order.push_back(uint16_t(next));
+    taken[next] = true;
+    size_t best = next;
+    double bestDistance = -1;
+    for (size_t v = 0; v < n; ++v) {
+      if (taken[v]) continue;
+      nearest[v] = std::min(nearest[v], (d[v] - d[next]).norm());
+      if (nearest[v] > bestDistance) bestDistance = nearest[v], best = v;
+    }
+    next = best;
+  }
+  return order;
+}
+
 struct Carver {
   const SilhouetteViews& views;
   const VoxelGrid& grid;
   const CarveOptions& options;
   Occupancy& out;
   const int words;  // of a view bitset
+  const std::vector<uint16_t> order;  // spreadViewOrder
 
   Node makeNode(const int lo[3], const int hi[3], int rejected) const {
     Node n{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}, rejected, true, {}, {}};
@@ -87,7 +116,7 @@ struct Carver {
   size_t classify(Node* nodes, uint64_t* bits, size_t count) const {
     const double h = grid.voxelSize;
     size_t tests = 0;
-    for (size_t v = 0; v < views.size(); ++v) {
+    for (const size_t v : order) {
       const size_t w = v >> 6;
       const uint64_t bit = uint64_t(1) << (v & 63);
       for (size_t n = 0; n < count; ++n) {
@@ -146,7 +175,7 @@ struct Carver {
             }
       }
     }
-    for (size_t v = 0; v < views.size(); ++v) {
+    for (const size_t v : order) {
       const size_t w = v >> 6;
       const uint64_t bit = uint64_t(1) << (v & 63);
       const bool batchView = batch;
@@ -158,7 +187,7 @@ struct Carver {
         if (batchView) {
           const double* c = &sc.centers[n * 192];
           tests += __builtin_popcountll(alive);
-          sc.alive[n] = alive & views.insideBatch(v, c, c + 64, c + 128, nx * ny * (node.hi[2] - node.lo[2]));
+          sc.alive[n] = views.insideBatch(v, c, c + 64, c + 128, alive);
           continue;
         }
         for (uint64_t todo = alive; todo; todo &= todo - 1) {
@@ -213,7 +242,7 @@ Occupancy carveHierarchical(const SilhouetteViews& views, const VoxelGrid& grid,
   checkGrid(views, grid);
   Occupancy out{grid, std::vector<uint8_t>(grid.count(), 0)};
   const int words = int((views.size() + 63) / 64);
-  const Carver carver{views, grid, options, out, words};
+  const Carver carver{views, grid, options, out, words, spreadViewOrder(views)};
   // Level 0: the top blocks, every view mixed.
   std::vector<Node> nodes;
   std::vector<uint64_t> bits;

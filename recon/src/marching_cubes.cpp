@@ -514,7 +514,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
             const int count = int(std::min<size_t>(64, points - 64 * g));
             const uint64_t valid = count == 64 ? ~uint64_t(0) : (uint64_t(1) << count) - 1;
             rejected[g * C + c] =
-                ~views->insideBatch(candidates[c], &px[64 * g], &py[64 * g], &pz[64 * g], count) & valid;
+                ~views->insideBatch(candidates[c], &px[64 * g], &py[64 * g], &pz[64 * g], valid) & valid;
           }
         // Transposed into lists per point (counts, then fill).
         pointViewStart.assign(points + 1, 0);

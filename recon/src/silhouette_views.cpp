@@ -400,10 +400,14 @@ Coverage SilhouetteViews::rectCoverage(size_t v, const PixelRect& r, bool exact)
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx512f", "avx2", "default")))
 #endif
-uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y, const double* Z, int count) const {
+uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y, const double* Z,
+                                      uint64_t lanes) const {
   if (projections_[v].distorted) {
     uint64_t mask = 0;
-    for (int n = 0; n < count; ++n) mask |= uint64_t(inside(v, Eigen::Vector3d(X[n], Y[n], Z[n]))) << n;
+    for (uint64_t l = lanes; l; l &= l - 1) {
+      const int n = __builtin_ctzll(l);
+      mask |= uint64_t(inside(v, Eigen::Vector3d(X[n], Y[n], Z[n]))) << n;
+    }
     return mask;
   }
   const double* P = projections_[v].P;
@@ -440,7 +444,11 @@ uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y
   }
   uint64_t mask = 0;
   if (m.x1 < m.x0) return 0;  // an empty mask
-  for (int n = 0; n < count; ++n) mask |= ((m.bits[word[n]] >> shift[n]) & ok[n]) << n;
+  // The look-ups, scalar: only for the lanes asked for.
+  for (uint64_t l = lanes; l; l &= l - 1) {
+    const int n = __builtin_ctzll(l);
+    mask |= ((m.bits[word[n]] >> shift[n]) & ok[n]) << n;
+  }
   return mask;
 }
 

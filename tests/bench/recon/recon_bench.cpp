@@ -65,10 +65,19 @@ void BM_CarveGl(benchmark::State& state) {
   }
   VoxelGrid g = grid(int(state.range(0)));
   GlCarveOptions o{state.range(1) ? GlPrecision::Double : GlPrecision::Float};
-  for (auto _ : state) benchmark::DoNotOptimize(gl->carve(views(), g, {}, o).inside.data());
-  state.SetLabel(gl->description() + (state.range(1) ? " fp64" : " fp32"));
+  CarveOptions c{state.range(2) != 0, 0};
+  for (auto _ : state) benchmark::DoNotOptimize(gl->carve(views(), g, c, o).inside.data());
+  state.SetLabel(gl->description() + (state.range(1) ? " fp64" : " fp32") + (c.conservative ? " conservative" : ""));
 }
-BENCHMARK(BM_CarveGl)->Args({128, 1})->Args({256, 1})->Args({256, 0})->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Args: resolution, fp64, conservative.
+BENCHMARK(BM_CarveGl)
+    ->Args({128, 1, 0})
+    ->Args({256, 1, 0})
+    ->Args({256, 0, 0})
+    ->Args({128, 1, 1})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_MarchingCubesRefined(benchmark::State& state) {
   VoxelGrid g = grid(int(state.range(0)));
