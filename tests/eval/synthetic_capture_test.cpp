@@ -90,8 +90,12 @@ TEST(SyntheticCapture, SphereSilhouettesMatchTheAnalyticProjection) {
         // One pixel at the sphere's distance, in metres.
         double pixel = t / f;
         bool inside = image.at(x, y)[0] > 0;
-        if (d < R - pixel) EXPECT_TRUE(inside) << "camera " << camera.id << " pixel " << x << "," << y;
-        if (d > R + pixel) EXPECT_FALSE(inside) << "camera " << camera.id << " pixel " << x << "," << y;
+        if (d < R - pixel) {
+          EXPECT_TRUE(inside) << "camera " << camera.id << " pixel " << x << "," << y;
+        }
+        if (d > R + pixel) {
+          EXPECT_FALSE(inside) << "camera " << camera.id << " pixel " << x << "," << y;
+        }
         boundary += std::abs(d - R) <= pixel;
       }
   }
@@ -173,6 +177,53 @@ TEST(SyntheticCapture, GroundTruthReRendersBitExactly) {
         lit += L[0] > 0;
       }
     EXPECT_GT(lit, 100);
+  }
+}
+
+TEST(SyntheticCapture, EveryLightMatchesTheRendererBitExactly) {
+  // The capture shades all lights of a point at once, in vector lanes; each
+  // value must be the renderer's directLighting for that light, bit for bit:
+  // isotropic and anisotropic GGX, a smooth coat, point lights all around
+  // (many behind the surface) and a directional light.
+  for (const char* name : {"leather", "fabric", "plain"}) {
+    SynthSpec spec = smallSpec("echinite", name);
+    spec.object.echinite.latitudeSegments = 24;
+    spec.object.echinite.longitudeSegments = 48;
+    spec.material.scale = 6;
+    spec.material.plainSpecular = 0.05;
+    spec.material.plainAlpha = 1e-4;  // effectively smooth: the diffuse term alone reaches delta lights
+    GroundTruth truth = makeGroundTruth(spec);
+    auto scene = makeGroundTruthScene(truth);
+    std::vector<Light> extra(2);
+    extra[0].type = Light::Type::Directional;
+    extra[0].direction = Eigen::Vector3d(0.3, -0.5, 0.8);  // not unit: normalised as the renderer does
+    extra[0].irradiance = Eigen::Vector3d(1, 2, 3);
+    extra[1].position = Eigen::Vector3d(0.01, 0.0, 0.2);  // close above the object
+    std::vector<const Light*> lights;
+    for (const Light& l : truth.rig.lights) lights.push_back(&l);
+    for (const Light& l : extra) lights.push_back(&l);
+    const Camera& camera = truth.rig.cameras[7];
+    CaptureRenderer renderer(*scene, spec);
+    std::vector<Image> images = renderer.renderCamera(camera, lights);
+    ASSERT_EQ(images.size(), lights.size());
+    int lit = 0;
+    for (int y = 0; y < camera.height; ++y)
+      for (int x = 0; x < camera.width; ++x) {
+        Ray ray = worldRayFromPixel(camera, captureSamplePosition(x, y, 0, 1, spec.seed, camera.id));
+        render::Vec3 d = ray.direction.cast<float>();
+        auto hit = scene->intersect(ray.origin.cast<float>(), d);
+        for (size_t l = 0; l < lights.size(); ++l) {
+          render::RGB L = hit ? render::directLighting(*scene, *hit, -d, *lights[l]) : render::RGB::Zero();
+          for (int k = 0; k < 3; ++k)
+            ASSERT_EQ(images[l].at(x, y)[k], L[k]) << name << " light " << l << " pixel " << x << "," << y;
+          lit += L[0] > 0;
+        }
+      }
+    EXPECT_GT(lit, 2000) << name;
+    // Buffers reused from another camera are overwritten everywhere.
+    std::vector<Image> fresh = renderer.renderCamera(truth.rig.cameras[0], lights);
+    renderer.renderCamera(truth.rig.cameras[0], lights, images);
+    for (size_t l = 0; l < lights.size(); ++l) EXPECT_EQ(images[l].pixels, fresh[l].pixels) << name << " light " << l;
   }
 }
 
