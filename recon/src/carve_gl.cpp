@@ -34,7 +34,6 @@ layout(std430, binding = 0) readonly buffer Views { REAL data[]; };
 uniform usampler2DArray masks;
 uniform int viewCount;
 uniform int tolerance;
-uniform int conservative;
 uniform int slice;
 uniform REAL originX, originY, originZ, voxelSize;
 layout(location = 0) out uint inside;
@@ -136,7 +135,11 @@ void main() {
   precise REAL Z = originZ + (REAL(slice) + REAL(0.5)) * voxelSize;
   int rejected = 0;
   for (int v = 0; v < viewCount; ++v)
-    if (!(conservative != 0 ? footprintView(v, i, j, slice) : insideView(v, X, Y, Z)) && ++rejected > tolerance) break;
+#if CONSERVATIVE
+    if (!footprintView(v, i, j, slice) && ++rejected > tolerance) break;
+#else
+    if (!insideView(v, X, Y, Z) && ++rejected > tolerance) break;
+#endif
   inside = rejected <= tolerance ? 1u : 0u;
 }
 )";
@@ -170,7 +173,7 @@ struct GlCarver::State {
   EGLDisplay display = EGL_NO_DISPLAY;
   EGLContext context = EGL_NO_CONTEXT;
   std::string platform;
-  GLuint programs[2] = {0, 0};  // double, float
+  GLuint programs[4] = {0, 0, 0, 0};  // double, float; centre test, then conservative
   GLuint vao = 0;
 };
 
@@ -213,11 +216,15 @@ GlCarver::GlCarver() : state_(std::make_unique<State>()) {
   if (!eglMakeCurrent(s.display, EGL_NO_SURFACE, EGL_NO_SURFACE, s.context))
     throw std::runtime_error("GL carver: cannot make the context current without a surface");
 
-  for (int precision = 0; precision < 2; ++precision) {
+  for (int variant = 0; variant < 4; ++variant) {
+    // Separate programs per mode, so that the centre test's shader carries
+    // none of the footprint code.
+    const int precision = variant & 1, conservative = variant >> 1;
     char margin[64];
     std::snprintf(margin, sizeof margin, "%.17g", kPointMarginPx);
     std::string header = std::string("#version 430 core\n#define REAL ") + (precision == 0 ? "double" : "float") +
-                         "\n#define STRIDE " + std::to_string(kViewStride) + "\n#define MARGIN " + margin + "lf\n#define IV " + (precision == 0 ? "dvec2" : "vec2") + "\n";
+                         "\n#define STRIDE " + std::to_string(kViewStride) + "\n#define MARGIN " + margin + "lf\n#define IV " + (precision == 0 ? "dvec2" : "vec2") +
+                         "\n#define CONSERVATIVE " + std::to_string(conservative) + "\n";
     GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader), fs = compile(GL_FRAGMENT_SHADER, header + kFragmentShader);
     GLuint program = glCreateProgram();
     glAttachShader(program, vs);
@@ -228,7 +235,7 @@ GlCarver::GlCarver() : state_(std::make_unique<State>()) {
     GLint ok = 0;
     glGetProgramiv(program, GL_LINK_STATUS, &ok);
     if (!ok) throw std::runtime_error("GL carver: program does not link");
-    s.programs[precision] = program;
+    s.programs[variant] = program;
   }
   glGenVertexArrays(1, &s.vao);
 }
@@ -272,7 +279,7 @@ Occupancy GlCarver::carve(const SilhouetteViews& views, const VoxelGrid& grid, c
     throw InputError("GL carver: masks or grid slices exceed the GL texture limits (" + std::to_string(maxSize) + " px, " +
                      std::to_string(maxLayers) + " layers)");
   const bool useDouble = glOptions.precision == GlPrecision::Double;
-  const GLuint program = s.programs[useDouble ? 0 : 1];
+  const GLuint program = s.programs[(useDouble ? 0 : 1) + (options.conservative ? 2 : 0)];
 
   // Silhouettes as layers of an unsigned-integer texture array, fetched per texel (no filtering).
   GLuint masks = 0, viewBuffer = 0, target = 0, fbo = 0;
@@ -318,7 +325,6 @@ Occupancy GlCarver::carve(const SilhouetteViews& views, const VoxelGrid& grid, c
   glUniform1i(glGetUniformLocation(program, "masks"), 0);
   glUniform1i(glGetUniformLocation(program, "viewCount"), GLint(views.size()));
   glUniform1i(glGetUniformLocation(program, "tolerance"), options.tolerance);
-  glUniform1i(glGetUniformLocation(program, "conservative"), options.conservative ? 1 : 0);
   const char* names[4] = {"originX", "originY", "originZ", "voxelSize"};
   const double values[4] = {grid.origin.x(), grid.origin.y(), grid.origin.z(), grid.voxelSize};
   for (int n = 0; n < 4; ++n) {
