@@ -98,8 +98,8 @@ struct CorrectionScratch {
 // JPEGs are decoded by TurboJPEG straight to RGBX (the same bytes as
 // OpenImageIO's decode in the accurate mode), other files through
 // OpenImageIO; 8-bit values are linearised through exact 256-entry tables
-// while resampling, and with compression "none" rows are written straight
-// into the EXR file's bytes. Gives the same result as
+// while resampling, and with compression "none" rows go straight into the
+// EXR file's own layout, streamed to disk in bands. Gives the same result as
 // correctImage(readEncodedImage(input), ...) up to the half rounding.
 void correctFile(const std::filesystem::path& input, const std::filesystem::path& output,
                  const CameraCorrection& correction, double exposure, const std::string& exrCompression,
