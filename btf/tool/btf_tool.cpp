@@ -230,8 +230,13 @@ void benchRateDistortion(const BenchArgs& b, const CodecArgs& a, const cli::Comm
       Btf decoded = codecImpl->decode(c);
       double dec = secondsSince(t);
       BtfError e = compareBtf(truth, decoded);
-      std::string params = p.dump();
-      for (char& ch : params) if (ch == ',') ch = ';';
+      // One CSV field: commas become semicolons, quotes are doubled.
+      std::string params;
+      for (char ch : p.dump()) {
+        if (ch == ',') ch = ';';
+        if (ch == '"') params += '"';
+        params += ch;
+      }
       std::string file;
       if (!b.save.empty()) {
         file = codec + "-" + std::to_string(index++) + ".btf";
