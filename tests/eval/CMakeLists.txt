@@ -29,3 +29,13 @@ if(TARGET dome)
   add_dependencies(dome_demo_tests dome)
   target_compile_definitions(dome_demo_tests PRIVATE DOME_DEMO_EXE="$<TARGET_FILE:dome>")
 endif()
+
+# The issue's end-to-end check of BTF measurement: the Lambert sphere from
+# capture to a novel-view, novel-light render (every stage as a process, ~1
+# minute on 2 cores; out of the sanitizer pass for the same reason as the demo).
+if(TARGET dome)
+  dome_add_test_suite(dome_end_to_end_tests SOURCES sphere_end_to_end_test.cpp
+    LIBS dome_render dome_datasets nlohmann_json::nlohmann_json LABELS no-sanitizer)
+  add_dependencies(dome_end_to_end_tests dome)
+  target_compile_definitions(dome_end_to_end_tests PRIVATE DOME_EXE="$<TARGET_FILE:dome>")
+endif()
