@@ -46,7 +46,7 @@ void BM_CarveHierarchical(benchmark::State& state) {
   state.counters["voxels"] = double(g.count());
   state.counters["inside"] = double(inside);
 }
-BENCHMARK(BM_CarveHierarchical)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CarveHierarchical)->Arg(128)->Arg(256)->Arg(512)->MinTime(2.0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CarvePerVoxel(benchmark::State& state) {
   VoxelGrid g = grid(int(state.range(0)));
