@@ -483,12 +483,13 @@ void CaptureRenderer::renderCamera(const Camera& camera, const std::vector<const
   const int w = camera.width, h = camera.height, spp = std::max(1, spec_.samplesPerPixel);
   const size_t count = size_t(w) * h * spp;
   // Per camera sample: whether its ray hit, and its prepared primary point and
-  // bounce (indices into `points`, -1 for none), the bounce's weight.
+  // bounce (indices into its row's points; -1 none, -2 a bounce hit with no
+  // point to shade), the bounce's weight.
   std::vector<char> hit(count, 0);
   std::vector<int> primary(count, -1), secondary(count, -1);
   std::vector<RGB> bounceWeight(spec_.interreflection ? count : 0, RGB::Zero());
-  // Prepared points, row by row: each row's points are appended by the
-  // thread that traced it, then gathered in row order (deterministic).
+  // Prepared points, row by row: the thread that traces a row appends them;
+  // the light phase, also row by row, reads them there.
   std::vector<std::vector<ShadePoint>> rowPoints(static_cast<size_t>(h));
   uint64_t rays = 0;
   // Camera rays: traced once, shared by every light.
@@ -540,23 +541,6 @@ void CaptureRenderer::renderCamera(const Camera& camera, const std::vector<const
       }
     }
   }
-  // Row-local indices to global ones.
-  std::vector<ShadePoint> points;
-  {
-    std::vector<size_t> rowStart(size_t(h) + 1, 0);
-    for (int y = 0; y < h; ++y) rowStart[size_t(y) + 1] = rowStart[size_t(y)] + rowPoints[size_t(y)].size();
-    points.reserve(rowStart.back());
-    for (int y = 0; y < h; ++y) {
-      points.insert(points.end(), rowPoints[size_t(y)].begin(), rowPoints[size_t(y)].end());
-      std::vector<ShadePoint>().swap(rowPoints[size_t(y)]);
-      size_t begin = size_t(y) * w * spp, end = begin + size_t(w) * spp;
-      for (size_t i = begin; i < end; ++i) {
-        if (primary[i] >= 0) primary[i] += int(rowStart[size_t(y)]);
-        if (secondary[i] >= 0) secondary[i] += int(rowStart[size_t(y)]);
-      }
-    }
-  }
-
   const size_t nl = lights.size();
   std::vector<DeltaLight> deltaLights(nl);
   for (size_t l = 0; l < nl; ++l) deltaLights[l] = deltaLightOf(*lights[l]);
@@ -579,6 +563,7 @@ void CaptureRenderer::renderCamera(const Camera& camera, const std::vector<const
   for (int y = 0; y < h; ++y) {
     std::vector<RGB> sum(nl), direct(lanes.padded), bounced(lanes.padded);
     std::vector<float> block(nl * chunk * 3);  // [light][pixel of the chunk][channel]
+    const std::vector<ShadePoint>& points = rowPoints[size_t(y)];
     for (int x0 = 0; x0 < w; x0 += chunk) {
       const int n = std::min(chunk, w - x0);
       std::fill(block.begin(), block.end(), 0.f);
