@@ -184,11 +184,12 @@ DOME_LANES_INLINE I8 loadMask(const int* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-DOME_LANES_INLINE F8 sum3(F8 a, F8 b, F8 c) { return a + (b + c); }  // Eigen's order for Vector3f
+DOME_LANES_INLINE F8 sum3(const F8& a, const F8& b, const F8& c) { return a + (b + c); }  // Eigen's order for Vector3f
 
 // Square roots of eight lanes: SSE halves, or one AVX instruction.
 struct PortableSqrt {
-  static DOME_LANES_INLINE F8 sqrt(F8 v) {
+  static DOME_LANES_INLINE F8 sqrt(const F8& x) {
+    F8 v = x;
 #if defined(__SSE2__)
     __m128 half[2];
     std::memcpy(half, &v, sizeof v);
@@ -202,13 +203,13 @@ struct PortableSqrt {
 };
 #if defined(__SSE2__) && defined(__GNUC__)
 struct Avx2Sqrt {
-  __attribute__((target("avx2"))) static inline F8 sqrt(F8 v) { return F8(_mm256_sqrt_ps(__m256(v))); }
+  __attribute__((target("avx2"))) static inline F8 sqrt(const F8& v) { return F8(_mm256_sqrt_ps(__m256(v))); }
 };
 #endif
 
 // render::fresnelDielectric in eight lanes (eta the same for all).
 template <class Ops>
-DOME_LANES_INLINE F8 fresnelDielectric8(F8 cosTheta, float eta) {
+DOME_LANES_INLINE F8 fresnelDielectric8(const F8& cosTheta, float eta) {
   F8 zero = splat(0), one = splat(1), e = splat(eta);
   F8 ci = cosTheta < zero ? zero : (one < cosTheta ? one : cosTheta);  // std::clamp
   F8 sin2t = (one - ci * ci) / splat(eta * eta);
