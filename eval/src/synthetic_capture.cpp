@@ -56,6 +56,7 @@ struct ShadePoint {
   Vec3 woLocal;
   render::PlasticLobes lobes;             // the rough plastic at this point (ground-truth material)
   const render::Material* other = nullptr;  // any other material: evaluated per light through its interface
+  bool shadingHorizon = false;              // the mesh's render::Horizon is Shading (Scene::arrivesFrom)
   render::ShadingPoint sp;
 };
 
@@ -92,6 +93,7 @@ bool prepareShadePoint(const render::Scene& scene, render::SurfaceInteraction si
   // (Scene::spawnOrigin depends on the direction only through its side).
   out.origin = scene.spawnOrigin(si, si.geometricNormal);
   out.sp = si.shadingPoint();
+  out.shadingHorizon = scene.horizon(si.meshId) == render::Horizon::Shading;
   if (const auto* gt = dynamic_cast<const GroundTruthMaterial*>(si.material)) {
     out.lobes = gt->lobesAt(out.sp);
     out.other = nullptr;
@@ -120,7 +122,7 @@ RGB shadeDelta(const render::Scene& scene, const ShadePoint& p, const DeltaLight
     wi = light.direction;
     incident = light.power;
   }
-  if (p.ng.dot(wi) <= 0) return RGB::Zero();
+  if (!(p.ng.dot(wi) > 0 || (p.shadingHorizon && p.frame.z.dot(wi) > 0))) return RGB::Zero();  // Scene::arrivesFrom
   Vec3 wiLocal = p.frame.toLocal(wi);
   RGB f = RGB::Zero();
   if (p.other) {
@@ -276,10 +278,12 @@ DOME_LANES_INLINE void shadeLanes(const render::Scene& scene, const ShadePoint& 
     F8 len = Ops::sqrt(dist2);
     F8 wx = point ? tx / len : lx, wy = point ? ty / len : ly, wz = point ? tz / len : lz;
     I8 ok = active & (point ? dist2 > zero : active);
-    ok &= sum3(splat(p.ng.x()) * wx, splat(p.ng.y()) * wy, splat(p.ng.z()) * wz) > zero;
     F8 ix = sum3(splat(fr.x.x()) * wx, splat(fr.x.y()) * wy, splat(fr.x.z()) * wz);
     F8 iy = sum3(splat(fr.y.x()) * wx, splat(fr.y.y()) * wy, splat(fr.y.z()) * wz);
     F8 iz = sum3(splat(fr.z.x()) * wx, splat(fr.z.y()) * wy, splat(fr.z.z()) * wz);
+    I8 arrives = sum3(splat(p.ng.x()) * wx, splat(p.ng.y()) * wy, splat(p.ng.z()) * wz) > zero;  // Scene::arrivesFrom
+    if (p.shadingHorizon) arrives |= iz > zero;
+    ok &= arrives;
     ok &= iz > zero;  // where evaluatePlastic is zero (with wo below the shading horizon too)
     // The shadow rays from the cached origin (render::unoccluded).
     F8 dx = lx - splat(p.origin.x()), dy = ly - splat(p.origin.y()), dz = lz - splat(p.origin.z());

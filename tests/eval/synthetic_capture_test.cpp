@@ -184,8 +184,10 @@ TEST(SyntheticCapture, EveryLightMatchesTheRendererBitExactly) {
   // The capture shades all lights of a point at once, in vector lanes; each
   // value must be the renderer's directLighting for that light, bit for bit:
   // isotropic and anisotropic GGX, a smooth coat, point lights all around
-  // (many behind the surface) and a directional light.
-  for (const char* name : {"leather", "fabric", "plain"}) {
+  // (many behind the surface) and a directional light, and the renderer's
+  // shading-normal horizon (render::Horizon::Shading) as well.
+  const std::pair<const char*, bool> cases[] = {{"leather", false}, {"fabric", false}, {"plain", false}, {"leather", true}};
+  for (auto [name, shadingHorizon] : cases) {
     SynthSpec spec = smallSpec("echinite", name);
     spec.object.echinite.latitudeSegments = 24;
     spec.object.echinite.longitudeSegments = 48;
@@ -194,6 +196,7 @@ TEST(SyntheticCapture, EveryLightMatchesTheRendererBitExactly) {
     spec.material.plainAlpha = 1e-4;  // effectively smooth: the diffuse term alone reaches delta lights
     GroundTruth truth = makeGroundTruth(spec);
     auto scene = makeGroundTruthScene(truth);
+    if (shadingHorizon) scene->setHorizon(0, render::Horizon::Shading);
     std::vector<Light> extra(2);
     extra[0].type = Light::Type::Directional;
     extra[0].direction = Eigen::Vector3d(0.3, -0.5, 0.8);  // not unit: normalised as the renderer does
