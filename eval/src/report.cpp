@@ -228,7 +228,8 @@ fs::path writeReport(const fs::path& folder) {
   for (const json& env : metrics["environments"]) {
     std::string e = env.get<std::string>();
     const json* image = stepOutput(metrics, "image-" + e);
-    h << "<h3>" << e << "</h3>" << embed(folder / "renders" / ("recon_" + e + ".png"), "reconstruction (hull + LPCA BTF)")
+    h << "<h3>" << (e == "point" ? std::string("a point light that is not a flash (novel light)") : "environment: " + e) << "</h3>"
+      << embed(folder / "renders" / ("recon_" + e + ".png"), "reconstruction (hull + LPCA BTF)")
       << embed(folder / "renders" / ("truth_" + e + ".png"), "ground truth")
       << embed(folder / "renders" / ("error_" + e + ".png"), "error (CIEDE2000, viridis)");
     h << "<table><tr><th>RMSE</th><th>relMSE</th><th>PSNR linear</th><th>PSNR sRGB</th><th>SSIM</th><th>CIEDE2000 mean</th></tr><tr><td>"

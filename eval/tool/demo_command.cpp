@@ -52,13 +52,30 @@ json environmentJson(const std::string& file) {
   return {{"sky", {{"sunElevation", 35.0}, {"sunAzimuth", 120.0}}}};
 }
 
-void writeScene(const fs::path& path, const fs::path& mesh, const json& material, const json& camera, const json& env,
-                int spp, uint64_t seed) {
-  json scene{{"meshes", json::array({{{"file", fs::absolute(mesh).string()}, {"material", material}}})},
-             {"environment", env},
+// Lighting for a render: an environment (json object) or, for the novel-light
+// protocol, point lights (json array).
+// The hull is a low-poly stand-in for a smooth surface, so its shading
+// normals decide the horizon (render/README.md); the ground truth is finely
+// tessellated and keeps the geometric one.
+void writeScene(const fs::path& path, const fs::path& mesh, const json& material, const json& camera, const json& lighting,
+                int spp, uint64_t seed, bool hull) {
+  json scene{{"meshes", json::array({{{"file", fs::absolute(mesh).string()},
+                                      {"material", material},
+                                      {"horizon", hull ? "shading" : "geometric"}}})},
              {"camera", camera},
              {"render", {{"spp", spp}, {"maxDepth", 4}, {"seed", seed}}}};
+  scene[lighting.is_array() ? "lights" : "environment"] = lighting;
   writeFileAtomically(path, scene.dump(2) + "\n");
+}
+
+// A novel light: a point light that is none of the flashes (between rings
+// and azimuths, nearer than the dome), as bright at the object as a flash.
+json novelLight() {
+  double theta = 33.0 * M_PI / 180, phi = -64.0 * M_PI / 180, distance = 0.5;
+  Eigen::Vector3d p = Eigen::Vector3d(0, 0, 0.02) +
+                      distance * Eigen::Vector3d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+  double intensity = 2.0 * (distance * distance) / (0.65 * 0.65);
+  return json::array({{{"type", "point"}, {"position", {p.x(), p.y(), p.z()}}, {"intensity", {intensity, intensity, intensity}}}});
 }
 
 // The object's pixels in a render: camera rays that hit the ground-truth surface.
@@ -117,6 +134,7 @@ void runDemoPipeline(const DemoArgs& a) {
   std::vector<std::pair<std::string, json>> environments = {{"sky", environmentJson(a.environment)}};
   fs::path extra = "/usr/share/blender/datafiles/studiolights/world/courtyard.exr";
   if (a.environment.empty() && fs::exists(extra)) environments.push_back({"courtyard", environmentJson(extra.string())});
+  environments.push_back({"point", novelLight()});  // the novel-light protocol
   auto vec = [](const json& v) { return Eigen::Vector3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>()); };
   Camera maskCamera = render::makeLookAtCamera(vec(camera["eye"]), vec(camera["target"]), Eigen::Vector3d::UnitZ(),
                                                19.0, a.renderWidth, a.renderHeight);
@@ -124,10 +142,10 @@ void runDemoPipeline(const DemoArgs& a) {
   for (const auto& [name, env] : environments) {
     fs::path reconScene = renders / ("recon_" + name + ".json"), truthScene = renders / ("truth_" + name + ".json");
     writeScene(reconScene, btfDir / "hull_uv.ply", {{"type", "btf"}, {"file", (btfDir / "lpca_decoded.btf").string()}},
-               camera, env, a.spp, a.common.seed);
+               camera, env, a.spp, a.common.seed, true);
     writeScene(truthScene, capture / "groundtruth" / "surface.ply",
                {{"type", "groundtruth"}, {"file", (capture / "groundtruth" / "material.json").string()}}, camera, env,
-               a.spp, a.common.seed);
+               a.spp, a.common.seed, false);
     step("render-recon-" + name, withQuiet({"render", reconScene.string(), "-o", (renders / ("recon_" + name + ".exr")).string(),
                                             "--png", (renders / ("recon_" + name + ".png")).string()}));
     step("render-truth-" + name, withQuiet({"render", truthScene.string(), "-o", (renders / ("truth_" + name + ".exr")).string(),
