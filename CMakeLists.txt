@@ -16,6 +16,17 @@ option(DOME_NATIVE "Tune for this machine's CPU (-march=native); binaries are th
 option(DOME_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DOME_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DOME_BUILD_BENCHMARKS "Build the Google Benchmark programs in tests/bench" ON)
+# Unity builds compile a target's sources in batches (CMake's UNITY_BUILD):
+# the heavy template headers (Eigen, GoogleTest, nlohmann/json, CLI11) are
+# instantiated once per batch instead of once per file, which more than
+# halves the builds CI makes on 2 cores. Helpers local to a source file must
+# therefore have names unique within their target. OFF for file-by-file
+# builds while editing one file.
+option(DOME_UNITY_BUILD "Compile each target's sources in batches" ON)
+if(DOME_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
+endif()
 
 if(DOME_NATIVE)
   add_compile_options(-march=native)

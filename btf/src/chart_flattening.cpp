@@ -1,4 +1,5 @@
 #include "dome/btf/chart_flattening.h"
+#include "mesh_edges.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -11,11 +12,6 @@
 
 namespace dome::btf {
 namespace {
-
-uint64_t edgeKey(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
-}
 
 // Per triangle: area and the gradients of the three barycentric functions in
 // the triangle's own orthonormal frame (x along p0->p1, y = n x x).
@@ -65,11 +61,11 @@ double springWeight(const std::vector<TriangleGradients>& tg) {
 std::vector<int> boundaryVertices(const std::vector<Eigen::Vector3i>& tris) {
   std::unordered_map<uint64_t, int> uses;
   for (const Eigen::Vector3i& t : tris)
-    for (int i = 0; i < 3; ++i) ++uses[edgeKey(t[i], t[(i + 1) % 3])];
+    for (int i = 0; i < 3; ++i) ++uses[undirectedEdgeKey(t[i], t[(i + 1) % 3])];
   std::vector<int> out;
   for (const Eigen::Vector3i& t : tris)
     for (int i = 0; i < 3; ++i)
-      if (uses[edgeKey(t[i], t[(i + 1) % 3])] == 1) out.push_back(t[i]);
+      if (uses[undirectedEdgeKey(t[i], t[(i + 1) % 3])] == 1) out.push_back(t[i]);
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
@@ -225,11 +221,11 @@ int countFlippedTriangles(const std::vector<Eigen::Vector3i>& triangles, const s
 bool boundaryOverlaps(const std::vector<Eigen::Vector3i>& triangles, const std::vector<Eigen::Vector2d>& uv) {
   std::unordered_map<uint64_t, int> uses;
   for (const Eigen::Vector3i& t : triangles)
-    for (int i = 0; i < 3; ++i) ++uses[edgeKey(t[i], t[(i + 1) % 3])];
+    for (int i = 0; i < 3; ++i) ++uses[undirectedEdgeKey(t[i], t[(i + 1) % 3])];
   std::vector<std::pair<int, int>> edges;
   for (const Eigen::Vector3i& t : triangles)
     for (int i = 0; i < 3; ++i)
-      if (uses[edgeKey(t[i], t[(i + 1) % 3])] == 1) edges.emplace_back(t[i], t[(i + 1) % 3]);
+      if (uses[undirectedEdgeKey(t[i], t[(i + 1) % 3])] == 1) edges.emplace_back(t[i], t[(i + 1) % 3]);
   // Sweep over x: only edges whose x ranges overlap are tested.
   std::sort(edges.begin(), edges.end(), [&](auto a, auto b) {
     return std::min(uv[a.first].x(), uv[a.second].x()) < std::min(uv[b.first].x(), uv[b.second].x());

@@ -1,4 +1,5 @@
 #include "dome/btf/chart_segmentation.h"
+#include "mesh_edges.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,11 +10,6 @@
 
 namespace dome::btf {
 namespace {
-
-uint64_t edgeKey(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
-}
 
 struct FaceGeometry {
   std::vector<Eigen::Vector3d> normal, centroid;
@@ -129,7 +125,7 @@ FaceAdjacency buildFaceAdjacency(const TriangleMesh& mesh) {
   std::unordered_map<uint64_t, std::vector<std::pair<int, int>>> edges;  // key -> (face, local edge)
   edges.reserve(n * 2);
   for (size_t f = 0; f < n; ++f)
-    for (int i = 0; i < 3; ++i) edges[edgeKey(mesh.triangles[f][i], mesh.triangles[f][(i + 1) % 3])].emplace_back(int(f), i);
+    for (int i = 0; i < 3; ++i) edges[undirectedEdgeKey(mesh.triangles[f][i], mesh.triangles[f][(i + 1) % 3])].emplace_back(int(f), i);
   FaceAdjacency adj;
   adj.neighbours.assign(n, {-1, -1, -1});
   for (const auto& [key, uses] : edges)
@@ -151,7 +147,7 @@ ChartTopology chartTopology(const TriangleMesh& mesh, const FaceAdjacency& adjac
     for (int i = 0; i < 3; ++i) {
       const int a = mesh.triangles[f][i], b = mesh.triangles[f][(i + 1) % 3];
       vertexIndex.emplace(a, int(vertexIndex.size()));
-      ++edgeUses[edgeKey(a, b)];
+      ++edgeUses[undirectedEdgeKey(a, b)];
     }
   t.vertices = int(vertexIndex.size());
   t.edges = int(edgeUses.size());
@@ -170,7 +166,7 @@ ChartTopology chartTopology(const TriangleMesh& mesh, const FaceAdjacency& adjac
   for (int f : faces)
     for (int i = 0; i < 3; ++i) {
       const int a = mesh.triangles[f][i], b = mesh.triangles[f][(i + 1) % 3];
-      if (edgeUses[edgeKey(a, b)] != 1) continue;
+      if (edgeUses[undirectedEdgeKey(a, b)] != 1) continue;
       const int la = vertexIndex[a], lb = vertexIndex[b];
       ++degree[la], ++degree[lb];
       onBoundary[la] = onBoundary[lb] = 1;

@@ -4,6 +4,7 @@
 #include "dome/datasets/error.h"
 #include "dome/datasets/progress.h"
 #include "dome/datasets/random.h"
+#include "seconds_since.h"
 
 #include <Eigen/Dense>
 
@@ -17,7 +18,6 @@ namespace dome::btf {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 constexpr Eigen::Index kBlock = 256;
 
 // Per-cluster mean and top-C principal directions of the member rows of

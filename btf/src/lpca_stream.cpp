@@ -2,6 +2,7 @@
 
 #include "dome/btf/codec.h"
 #include "dome/datasets/error.h"
+#include "seconds_since.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,11 +10,6 @@
 
 namespace dome::btf {
 
-namespace {
-double secondsSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-}  // namespace
 
 std::vector<size_t> strideSample(size_t texels, size_t samples) {
   samples = std::min(samples, texels);

@@ -1,6 +1,7 @@
 #include "dome/btf/codec.h"
 #include "dome/btf/linalg.h"
 #include "dome/btf/synthetic.h"
+#include "btf/small_synthetic.h"
 #include "dome/datasets/error.h"
 #include "support/temp_dir.h"
 
@@ -11,14 +12,6 @@ using namespace dome::btf;
 using nlohmann::json;
 
 namespace {
-
-Btf smallSynthetic(int size, int rings, uint64_t seed) {
-  SyntheticBtfSpec spec;
-  spec.width = spec.height = size;
-  spec.lights = spec.views = bonnLayout(rings);
-  spec.seed = seed;
-  return syntheticBtf(spec);
-}
 
 // RMSE of the best rank-c approximation of the centred rows (Eckart-Young).
 double optimalPcaRmse(const RowMatrixXf& x, int c) {
@@ -40,7 +33,7 @@ double roundTripRmse(const Btf& btf, const std::string& codec, const json& param
 }  // namespace
 
 TEST(Codec, RandomizedSvdMatchesExactSvd) {
-  Btf btf = smallSynthetic(8, 3, 1);
+  Btf btf = dome::test::smallSyntheticBtf(8, 3, 1);
   RowMatrixXf x = texelMatrix(btf);
   TruncatedSvd svd = randomizedSvd(x, 6, 10, 2, 3);
   Eigen::BDCSVD<Eigen::MatrixXd> exact(x.cast<double>());
@@ -52,7 +45,7 @@ TEST(Codec, RandomizedSvdMatchesExactSvd) {
 // perview and lpca with as many parameters per texel at most that; fmf of
 // rank-1 colour data exact up to half rounding; analytic exact on analytic data.
 TEST(Codec, PcaIsWithinTwoPercentOfOptimal) {
-  Btf btf = smallSynthetic(12, 3, 2);
+  Btf btf = dome::test::smallSyntheticBtf(12, 3, 2);
   RowMatrixXf x = texelMatrix(btf);
   double optimal = optimalPcaRmse(x, 6);
   double got = roundTripRmse(btf, "pca", {{"components", 6}});
@@ -60,7 +53,7 @@ TEST(Codec, PcaIsWithinTwoPercentOfOptimal) {
 }
 
 TEST(Codec, LpcaAndPerViewBeatGlobalPca) {
-  Btf btf = smallSynthetic(12, 3, 3);
+  Btf btf = dome::test::smallSyntheticBtf(12, 3, 3);
   double pca = roundTripRmse(btf, "pca", {{"components", 4}});
   CompressedBtf lpcaC;
   double lpca = roundTripRmse(btf, "lpca", {{"clusters", 4}, {"components", 4}}, &lpcaC);
@@ -113,7 +106,7 @@ TEST(Codec, AnalyticRecoversAnalyticMaterial) {
 }
 
 TEST(Codec, HalfStorageHalvesTheSize) {
-  Btf btf = smallSynthetic(8, 3, 4);
+  Btf btf = dome::test::smallSyntheticBtf(8, 3, 4);
   CompressedBtf f32, f16;
   double a = roundTripRmse(btf, "pca", {{"components", 4}}, &f32);
   double b = roundTripRmse(btf, "pca", {{"components", 4}, {"half", true}}, &f16);
@@ -124,7 +117,7 @@ TEST(Codec, HalfStorageHalvesTheSize) {
 
 TEST(Codec, CompressedFilesDecodeAfterReading) {
   dome::test::TempDir dir;
-  Btf btf = smallSynthetic(6, 3, 5);
+  Btf btf = dome::test::smallSyntheticBtf(6, 3, 5);
   for (std::string name : {"lpca", "pca", "perview", "fmf"}) {
     auto codec = makeCodec(name, {{"components", 3}, {"clusters", 2}});
     CompressedBtf c = codec->encode(btf);

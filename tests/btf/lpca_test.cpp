@@ -1,5 +1,6 @@
 #include "dome/btf/lpca.h"
 #include "dome/btf/synthetic.h"
+#include "btf/small_synthetic.h"
 #include "dome/datasets/random.h"
 
 #include <Eigen/Dense>
@@ -49,14 +50,6 @@ Subspaces drawSubspaces(int k, int c, int d, int perCluster, float noise, uint64
   return s;
 }
 
-Btf smallSynthetic(int size, int rings, uint64_t seed) {
-  SyntheticBtfSpec spec;
-  spec.width = spec.height = size;
-  spec.lights = spec.views = bonnLayout(rings);
-  spec.seed = seed;
-  return syntheticBtf(spec);
-}
-
 }  // namespace
 
 TEST(Lpca, RecoversKnownSubspaces) {
@@ -89,7 +82,7 @@ TEST(Lpca, RecoversKnownSubspaces) {
 }
 
 TEST(Lpca, ErrorNeverRisesOverIterations) {
-  Btf btf = smallSynthetic(12, 3, 5);
+  Btf btf = dome::test::smallSyntheticBtf(12, 3, 5);
   RowMatrixXf x = texelMatrix(btf);
   for (bool plain : {false, true}) {
     LpcaOptions options;
@@ -110,7 +103,7 @@ TEST(Lpca, ErrorNeverRisesOverIterations) {
 TEST(Lpca, FullRankReductionConvergesToThePlainResult) {
   // With the reduced rank equal to the data's rank, the reduced problem is
   // the full one in rotated coordinates: same assignment, same error.
-  Btf btf = smallSynthetic(10, 3, 2);
+  Btf btf = dome::test::smallSyntheticBtf(10, 3, 2);
   RowMatrixXf x = texelMatrix(btf);
   LpcaOptions options;
   options.clusters = 4;
@@ -126,7 +119,7 @@ TEST(Lpca, FullRankReductionConvergesToThePlainResult) {
 }
 
 TEST(Lpca, DeterministicRegardlessOfThreads) {
-  Btf btf = smallSynthetic(16, 3, 8);
+  Btf btf = dome::test::smallSyntheticBtf(16, 3, 8);
   RowMatrixXf x = texelMatrix(btf);
   LpcaOptions options;
   options.clusters = 6;

@@ -26,12 +26,6 @@ GlScene scene(bool distort) {
   return s;
 }
 
-size_t differing(const Occupancy& a, const Occupancy& b) {
-  size_t n = 0;
-  for (size_t i = 0; i < a.inside.size(); ++i) n += a.inside[i] != b.inside[i];
-  return n;
-}
-
 // The GL carver must run here: when EGL cannot initialise, the constructor
 // throws and this test fails with the reason (it is never skipped).
 TEST(CarveGl, MatchesTheCpuCarverVoxelForVoxel) {
@@ -44,7 +38,7 @@ TEST(CarveGl, MatchesTheCpuCarverVoxelForVoxel) {
       Occupancy cpu = carveHierarchical(s.views, s.grid, o);
       Occupancy gpuDouble = gl.carve(s.views, s.grid, o, {GlPrecision::Double});
       Occupancy gpuFloat = gl.carve(s.views, s.grid, o, {GlPrecision::Float});
-      size_t dd = differing(cpu, gpuDouble), df = differing(cpu, gpuFloat);
+      size_t dd = test::differingVoxels(cpu, gpuDouble), df = test::differingVoxels(cpu, gpuFloat);
       std::printf("distortion %d tolerance %d: %zu inside of %zu; differing voxels: fp64 %zu, fp32 %zu\n", distort,
                   tolerance, cpu.insideCount(), s.grid.count(), dd, df);
       EXPECT_GT(cpu.insideCount(), 10000u);
@@ -67,7 +61,7 @@ TEST(CarveGl, ConservativeModeMatchesTheCpuCarver) {
       Occupancy cpu = carveHierarchical(s.views, s.grid, o);
       Occupancy gpuDouble = gl.carve(s.views, s.grid, o, {GlPrecision::Double});
       Occupancy gpuFloat = gl.carve(s.views, s.grid, o, {GlPrecision::Float});
-      size_t dd = differing(cpu, gpuDouble), df = differing(cpu, gpuFloat);
+      size_t dd = test::differingVoxels(cpu, gpuDouble), df = test::differingVoxels(cpu, gpuFloat);
       std::printf("conservative, distortion %d tolerance %d: %zu inside of %zu; differing voxels: fp64 %zu, fp32 %zu\n",
                   distort, tolerance, cpu.insideCount(), s.grid.count(), dd, df);
       EXPECT_GT(cpu.insideCount(), 2000u);

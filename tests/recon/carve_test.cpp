@@ -24,12 +24,6 @@ Scene sphereScene(int rings, double radius, bool distort = false) {
   return s;
 }
 
-size_t differing(const Occupancy& a, const Occupancy& b) {
-  size_t n = 0;
-  for (size_t i = 0; i < a.inside.size(); ++i) n += a.inside[i] != b.inside[i];
-  return n;
-}
-
 TEST(Projection, MatchesDatasetsCameraModel) {
   Rig rig = test::smallDomeRig(3, 64, 48, 70);
   rig.cameras[4].distortion = {-0.2, 0.07, 0.003, 0.002, -0.01};
@@ -161,7 +155,7 @@ TEST(Carve, HierarchicalEqualsPerVoxel) {
   Occupancy ref = carvePerVoxel(s.views, grid);
   CarveStats stats;
   Occupancy fast = carveHierarchical(s.views, grid, {}, nullptr, &stats);
-  EXPECT_EQ(differing(ref, fast), 0u);
+  EXPECT_EQ(test::differingVoxels(ref, fast), 0u);
   EXPECT_GT(ref.insideCount(), 1000u);
   EXPECT_LT(ref.insideCount(), grid.count() / 2);
   // It did skip work: far fewer single-voxel tests than voxels times views.
@@ -181,7 +175,7 @@ TEST(Carve, HierarchicalEqualsPerVoxelWithDistortionConservativeAndTolerance) {
       CarveOptions o{conservative, tolerance};
       Occupancy ref = carvePerVoxel(s.views, grid, o);
       Occupancy fast = carveHierarchical(s.views, grid, o);
-      EXPECT_EQ(differing(ref, fast), 0u) << "conservative " << conservative << " tolerance " << tolerance;
+      EXPECT_EQ(test::differingVoxels(ref, fast), 0u) << "conservative " << conservative << " tolerance " << tolerance;
       EXPECT_GT(ref.insideCount(), 0u);
     }
 }

@@ -7,6 +7,7 @@
 #include "dome/datasets/image.h"
 #include "dome/datasets/ray_caster.h"
 #include "dome/datasets/shapes.h"
+#include "dome/recon/carve.h"
 #include "dome/recon/silhouette.h"
 
 #include <algorithm>
@@ -99,6 +100,13 @@ inline void writeFlashCapture(const std::filesystem::path& folder, const Rig& ri
     std::filesystem::create_directories(path.parent_path());
     writeExr(path, images[i]);
   }
+}
+
+// Voxels whose occupancy differs between two carvings of one grid.
+inline size_t differingVoxels(const recon::Occupancy& a, const recon::Occupancy& b) {
+  size_t n = 0;
+  for (size_t i = 0; i < a.inside.size(); ++i) n += a.inside[i] != b.inside[i];
+  return n;
 }
 
 }  // namespace dome::test
