@@ -446,8 +446,8 @@ void correctFile(const fs::path& input, const fs::path& output, const CameraCorr
                         k.camera.hasDistortion() && scratch.kernel != ResampleKernel::Scalar;
     float m[9];
     for (int i = 0; i < 9; ++i) m[i] = colour(i / 3, i % 3);
+    const detail::UndistortJob job{bytes, table, dark, w, h, &k.camera, m};
     if (vector && scratch.kernel == ResampleKernel::Best && detail::haveAvx512()) {
-      const detail::Avx512Job job{bytes, table, dark, w, h, &k.camera, m};
       if (!scratch.linear) scratch.linear = std::make_shared<detail::LinearPlanes>();
       detail::preparePlanes(job, *scratch.linear);
       for (int y = 0; y < h; ++y) {
@@ -456,7 +456,6 @@ void correctFile(const fs::path& input, const fs::path& output, const CameraCorr
       }
     } else if (vector && detail::haveAvx2()) {
       // Vector rows, with the scalar path finishing each row's last pixels.
-      const detail::Avx2Job job{bytes, table, dark, w, h, &k.camera, m};
       const int vectorWidth = w / 8 * 8;
       const Lens lens(k.camera, true, colour, w, h);
       for (int y = 0; y < h; ++y) {

@@ -5,7 +5,7 @@
 
 namespace dome::acquire::detail {
 
-__attribute__((target("avx2,fma"))) void undistortRowAvx2(const Avx2Job& job, int y, float* r, float* g, float* b) {
+__attribute__((target("avx2,fma"))) void undistortRowAvx2(const UndistortJob& job, int y, float* r, float* g, float* b) {
   const Camera& camera = *job.camera;
   const int w = job.w, h = job.h;
   const Eigen::Matrix3f Kinv = camera.K.inverse().cast<float>();

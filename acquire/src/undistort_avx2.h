@@ -1,7 +1,7 @@
 // The AVX2 undistortion of 8-bit RGBX images (internal to correction.cpp),
 // for CPUs without AVX-512.
 #pragma once
-#include "dome/datasets/camera.h"
+#include "undistort_job.h"
 
 namespace dome::acquire::detail {
 
@@ -11,17 +11,8 @@ namespace dome::acquire::detail {
 // linear values, so linearisation, dark frame, interpolation and colour are
 // one pass with no intermediate image. The scalar samplePixel is the
 // reference; the tests compare the two.
-struct Avx2Job {
-  const unsigned char* rgbx;
-  const float (*table)[256];
-  const float* dark;  // linear RGB, or null
-  int w, h;
-  const Camera* camera;
-  const float* colour;  // row-major 3x3
-};
-
 bool haveAvx2();
 // Output planes r, g, b of row y for x in [0, w / 8 * 8) (the caller finishes the row).
-void undistortRowAvx2(const Avx2Job& job, int y, float* r, float* g, float* b);
+void undistortRowAvx2(const UndistortJob& job, int y, float* r, float* g, float* b);
 
 }  // namespace dome::acquire::detail

@@ -83,7 +83,7 @@ DOME_AVX512 __mmask16 lanesFrom(int x, int w) { return w - x >= 16 ? __mmask16(0
 // rows linearised on demand, so when row y is made every row up to the
 // deepest one needed so far (+1 for the bilinear pair) is done, and the
 // ring must still hold the shallowest row y needs.
-DOME_AVX512 int ringRowsFor(const Avx512Job& job) {
+DOME_AVX512 int ringRowsFor(const UndistortJob& job) {
   int deepest = -1, need = 2;
   for (int y = 0; y < job.h; ++y) {
     const Lens16 lens(*job.camera, job.w, job.h, y);
@@ -103,7 +103,7 @@ DOME_AVX512 int ringRowsFor(const Avx512Job& job) {
   return rows;
 }
 
-DOME_AVX512 void lineariseRow(const Avx512Job& job, LinearPlanes& planes, int y) {
+DOME_AVX512 void lineariseRow(const UndistortJob& job, LinearPlanes& planes, int y) {
   const int w = job.w;
   const int* pixels = reinterpret_cast<const int*>(job.rgbx) + size_t(y) * w;
   const size_t slot = size_t(y & (planes.rows - 1));
@@ -127,7 +127,7 @@ DOME_AVX512 void lineariseRow(const Avx512Job& job, LinearPlanes& planes, int y)
 
 }  // namespace
 
-DOME_AVX512 void preparePlanes(const Avx512Job& job, LinearPlanes& planes) {
+DOME_AVX512 void preparePlanes(const UndistortJob& job, LinearPlanes& planes) {
   const Camera& c = *job.camera;
   std::vector<double> lens = {double(job.w), double(job.h)};
   lens.insert(lens.end(), c.K.data(), c.K.data() + 9);
@@ -143,7 +143,7 @@ DOME_AVX512 void preparePlanes(const Avx512Job& job, LinearPlanes& planes) {
   planes.done = 0;
 }
 
-DOME_AVX512 void undistortRowAvx512(const Avx512Job& job, LinearPlanes& planes, int y, float* r, float* g, float* b) {
+DOME_AVX512 void undistortRowAvx512(const UndistortJob& job, LinearPlanes& planes, int y, float* r, float* g, float* b) {
   const int w = job.w, stride = planes.stride, ringMask = planes.rows - 1;
   const float* plane[3];
   for (int c = 0; c < 3; ++c) plane[c] = planes.values.data() + size_t(c) * planes.rows * stride;

@@ -10,7 +10,7 @@
 // group that does not (a strong distortion) falls back to gathers from the
 // same planes; the result is the same arithmetic either way.
 #pragma once
-#include "dome/datasets/camera.h"
+#include "undistort_job.h"
 
 #include <map>
 #include <vector>
@@ -25,19 +25,10 @@ struct LinearPlanes {
   std::map<std::vector<double>, int> ringRows;
 };
 
-struct Avx512Job {
-  const unsigned char* rgbx;
-  const float (*table)[256];
-  const float* dark;  // linear RGB, or null
-  int w, h;
-  const Camera* camera;
-  const float* colour;  // row-major 3x3
-};
-
 bool haveAvx512();
 // Size `planes` for the job (w >= 16, h >= 2, w * h < 2^29) and mark no row linearised.
-void preparePlanes(const Avx512Job& job, LinearPlanes& planes);
+void preparePlanes(const UndistortJob& job, LinearPlanes& planes);
 // Output row y (0 outside the source) into the planes r, g, b of w floats.
-void undistortRowAvx512(const Avx512Job& job, LinearPlanes& planes, int y, float* r, float* g, float* b);
+void undistortRowAvx512(const UndistortJob& job, LinearPlanes& planes, int y, float* r, float* g, float* b);
 
 }  // namespace dome::acquire::detail
