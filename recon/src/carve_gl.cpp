@@ -177,25 +177,71 @@ struct GlCarver::State {
   GLuint vao = 0;
 };
 
-GlCarver::GlCarver() : state_(std::make_unique<State>()) {
-  State& s = *state_;
-  std::string tried;
-  // A hardware device first (EGL device platform), else Mesa's surfaceless platform.
+namespace {
+
+struct EglDevice {
+  EGLDeviceEXT device;
+  bool software;
+  std::string name;
+};
+
+std::vector<EglDevice> queryEglDevices() {
+  std::vector<EglDevice> out;
   auto queryDevices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
   auto queryDeviceString = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
-  if (queryDevices && queryDeviceString) {
-    EGLDeviceEXT devices[16];
-    EGLint count = 0;
-    if (queryDevices(16, devices, &count))
-      for (EGLint d = 0; d < count && s.display == EGL_NO_DISPLAY; ++d) {
-        const char* ext = queryDeviceString(devices[d], EGL_EXTENSIONS);
-        if (ext && std::strstr(ext, "EGL_MESA_device_software")) continue;
-        EGLDisplay dpy = eglGetPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[d], nullptr);
-        EGLint major, minor;
-        if (dpy != EGL_NO_DISPLAY && eglInitialize(dpy, &major, &minor)) s.display = dpy, s.platform = "EGL device";
-      }
+  if (!queryDevices || !queryDeviceString) return out;
+  EGLDeviceEXT devices[16];
+  EGLint count = 0;
+  if (!queryDevices(16, devices, &count)) return out;
+  for (EGLint d = 0; d < count; ++d) {
+    const char* ext = queryDeviceString(devices[d], EGL_EXTENSIONS);
+    const bool software = ext && std::strstr(ext, "EGL_MESA_device_software");
+    std::string name = software ? "software (EGL_MESA_device_software)" : "hardware";
+    if (!software && ext && std::strstr(ext, "EGL_EXT_device_drm"))
+      if (const char* file = queryDeviceString(devices[d], EGL_DRM_DEVICE_FILE_EXT))
+        name += std::string(" (DRM ") + file + ")";
+    out.push_back({devices[d], software, name});
   }
-  if (s.display == EGL_NO_DISPLAY) {
+  return out;
+}
+
+}  // namespace
+
+GlPlatform parseGlPlatform(const std::string& name) {
+  if (name == "auto") return GlPlatform::Auto;
+  if (name == "device") return GlPlatform::Device;
+  if (name == "surfaceless") return GlPlatform::Surfaceless;
+  throw InputError("GL platform '" + name + "': expected auto, device or surfaceless");
+}
+
+std::vector<std::string> eglDevices() {
+  std::vector<std::string> names;
+  for (const EglDevice& d : queryEglDevices()) names.push_back(d.name);
+  return names;
+}
+
+GlCarver::GlCarver(GlPlatform platform) : state_(std::make_unique<State>()) {
+  State& s = *state_;
+  // The device platform: hardware devices first; Mesa's software device only
+  // when the device platform is forced (auto prefers surfaceless then, the
+  // better-trodden path for llvmpipe).
+  if (platform != GlPlatform::Surfaceless) {
+    const std::vector<EglDevice> devices = queryEglDevices();
+    for (int pass = 0; pass < (platform == GlPlatform::Device ? 2 : 1) && s.display == EGL_NO_DISPLAY; ++pass)
+      for (const EglDevice& d : devices) {
+        if (d.software != (pass == 1)) continue;
+        EGLDisplay dpy = eglGetPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, d.device, nullptr);
+        EGLint major, minor;
+        if (dpy != EGL_NO_DISPLAY && eglInitialize(dpy, &major, &minor)) {
+          s.display = dpy, s.platform = "EGL device, " + d.name;
+          break;
+        }
+      }
+    if (platform == GlPlatform::Device && s.display == EGL_NO_DISPLAY)
+      throw std::runtime_error("GL carver: no EGL device initialises (" + std::to_string(devices.size()) +
+                               " listed by eglQueryDevicesEXT)");
+  }
+  if (s.display == EGL_NO_DISPLAY && platform != GlPlatform::Device) {
     EGLDisplay dpy = eglGetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     EGLint major, minor;
     if (dpy != EGL_NO_DISPLAY && eglInitialize(dpy, &major, &minor)) s.display = dpy, s.platform = "EGL surfaceless";

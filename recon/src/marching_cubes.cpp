@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <limits>
 
 #if defined(__SSE2__)
@@ -14,7 +15,6 @@
 namespace dome::recon {
 
 namespace {
-
 // Cube corners c = x | y << 1 | z << 2; edges by axis, then by the other two
 // coordinates (the first of them in the low bit).
 constexpr int kEdgeCorners[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
@@ -244,6 +244,48 @@ class Extractor {
   int stride_;
 };
 
+// The pixel walk of exitAlong from the ends' projections (u0, v0), (u1, v1)
+// and depths z0, z1 > 0 in an undistorted view: the fraction of the 3D
+// segment where it first leaves the silhouette, in `t`; false when rounding
+// at a pixel corner leaves it undecided (then bisect).
+inline bool walkExit(const SilhouetteViews& views, size_t v, double u0, double v0, double u1, double v1, double z0,
+                     double z1, double& t) {
+  int cx = ViewProjection::indexOfPixel(u0), cy = ViewProjection::indexOfPixel(v0);
+  const int ex = ViewProjection::indexOfPixel(u1), ey = ViewProjection::indexOfPixel(v1);
+  if (!views.maskBit(v, cx, cy)) {
+    t = 0.0;
+    return true;
+  }
+  const double du = u1 - u0, dv = v1 - v0;
+  const int sx = du > 0 ? 1 : -1, sy = dv > 0 ? 1 : -1;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double stepX = du != 0 ? 1 / std::abs(du) : inf, stepY = dv != 0 ? 1 / std::abs(dv) : inf;
+  double nextX = du != 0 ? (cx + 0.5 * sx - u0) * sx * stepX : inf, nextY = dv != 0 ? (cy + 0.5 * sy - v0) * sy * stepY : inf;
+  for (int guard = std::abs(ex - cx) + std::abs(ey - cy) + 2; guard > 0 && (cx != ex || cy != ey); --guard) {
+    double s;
+    if (nextX < nextY) s = nextX, cx += sx, nextX += stepX;
+    else s = nextY, cy += sy, nextY += stepY;
+    if (!(s <= 1)) break;
+    if (!views.maskBit(v, cx, cy)) {
+      s = std::clamp(s, 0.0, 1.0);
+      t = s * z0 / ((1 - s) * z1 + s * z0);
+      return true;
+    }
+  }
+  return false;
+}
+
+double bisectExit(const SilhouetteViews& views, size_t v, const Eigen::Vector3d& pin, const Eigen::Vector3d& pout,
+                  int steps) {
+  double a = 0, z = 1;
+  for (int s = 0; s < std::max(steps, 1); ++s) {
+    double mid = 0.5 * (a + z);
+    if (views.inside(v, pin + mid * (pout - pin))) a = mid;
+    else z = mid;
+  }
+  return 0.5 * (a + z);
+}
+
 // Where the segment from `pin` (inside view v) to `pout` (outside it) first
 // leaves the silhouette, as a fraction of the segment. Undistorted, with
 // both ends in front of the camera, the segment projects to a straight
@@ -263,33 +305,61 @@ double exitAlong(const SilhouetteViews& views, size_t v, const Eigen::Vector3d& 
     const double v0 = (P[4] * pin.x() + P[5] * pin.y() + P[6] * pin.z() + P[7]) * r0;
     const double u1 = (P[0] * pout.x() + P[1] * pout.y() + P[2] * pout.z() + P[3]) * r1;
     const double v1 = (P[4] * pout.x() + P[5] * pout.y() + P[6] * pout.z() + P[7]) * r1;
-    int cx = ViewProjection::indexOfPixel(u0), cy = ViewProjection::indexOfPixel(v0);
-    const int ex = ViewProjection::indexOfPixel(u1), ey = ViewProjection::indexOfPixel(v1);
-    if (!views.maskBit(v, cx, cy)) return 0.0;
-    const double du = u1 - u0, dv = v1 - v0;
-    const int sx = du > 0 ? 1 : -1, sy = dv > 0 ? 1 : -1;
-    const double inf = std::numeric_limits<double>::infinity();
-    const double stepX = du != 0 ? 1 / std::abs(du) : inf, stepY = dv != 0 ? 1 / std::abs(dv) : inf;
-    double nextX = du != 0 ? (cx + 0.5 * sx - u0) * sx * stepX : inf, nextY = dv != 0 ? (cy + 0.5 * sy - v0) * sy * stepY : inf;
-    for (int guard = std::abs(ex - cx) + std::abs(ey - cy) + 2; guard > 0 && (cx != ex || cy != ey); --guard) {
-      double s;
-      if (nextX < nextY) s = nextX, cx += sx, nextX += stepX;
-      else s = nextY, cy += sy, nextY += stepY;
-      if (!(s <= 1)) break;
-      if (!views.maskBit(v, cx, cy)) {
-        s = std::clamp(s, 0.0, 1.0);
-        return s * z0 / ((1 - s) * z1 + s * z0);
-      }
+    double t;
+    if (walkExit(views, v, u0, v0, u1, v1, z0, z1, t)) return t;
+  }
+  return bisectExit(views, v, pin, pout, steps);
+}
+
+// exitAlong's projections for n segments of one view at once (the same
+// expressions, over arrays, so that they vectorise with the same bits).
+// e[0..5]: the ends' x, y, z (inside end, then outside end); out[0..5]:
+// z0, z1, u0, v0, u1, v1.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void projectSegments(const double* P, int n, const double* __restrict x0, const double* __restrict y0,
+                     const double* __restrict w0, const double* __restrict x1, const double* __restrict y1,
+                     const double* __restrict w1, double* __restrict z0, double* __restrict z1,
+                     double* __restrict u0, double* __restrict v0, double* __restrict u1, double* __restrict v1) {
+  for (int k = 0; k < n; ++k) {
+    z0[k] = P[8] * x0[k] + P[9] * y0[k] + P[10] * w0[k] + P[11];
+    z1[k] = P[8] * x1[k] + P[9] * y1[k] + P[10] * w1[k] + P[11];
+    const double r0 = 1 / z0[k], r1 = 1 / z1[k];
+    u0[k] = (P[0] * x0[k] + P[1] * y0[k] + P[2] * w0[k] + P[3]) * r0;
+    v0[k] = (P[4] * x0[k] + P[5] * y0[k] + P[6] * w0[k] + P[7]) * r0;
+    u1[k] = (P[0] * x1[k] + P[1] * y1[k] + P[2] * w1[k] + P[3]) * r1;
+    v1[k] = (P[4] * x1[k] + P[5] * y1[k] + P[6] * w1[k] + P[7]) * r1;
+  }
+}
+
+// computeVertexNormals (area-weighted sums of face normals, in triangle
+// order, normalised), in parallel: each thread owns a range of vertices and
+// adds, in triangle order, the triangles touching it. Every vertex sums the
+// same terms in the same order whatever the thread count: the same bits.
+std::vector<Eigen::Vector3f> vertexNormals(const TriangleMesh& mesh) {
+  std::vector<Eigen::Vector3f> normals(mesh.positions.size());
+  const size_t vertices = mesh.positions.size();
+#pragma omp parallel
+  {
+    const size_t threads = size_t(omp_get_num_threads()), t = size_t(omp_get_thread_num());
+    const size_t lo = vertices * t / threads, hi = vertices * (t + 1) / threads;
+    for (size_t v = lo; v < hi; ++v) normals[v].setZero();
+    for (const Eigen::Vector3i& tri : mesh.triangles) {
+      const size_t a = size_t(tri[0]), b = size_t(tri[1]), c = size_t(tri[2]);
+      const bool ina = a - lo < hi - lo, inb = b - lo < hi - lo, inc = c - lo < hi - lo;
+      if (!(ina | inb | inc)) continue;
+      const Eigen::Vector3f n = (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+      if (ina) normals[a] += n;
+      if (inb) normals[b] += n;
+      if (inc) normals[c] += n;
     }
-    // Rounding at a pixel corner: fall back to bisection.
+    for (size_t v = lo; v < hi; ++v) {
+      const float length = normals[v].norm();
+      normals[v] = length > 0 ? Eigen::Vector3f(normals[v] / length) : Eigen::Vector3f::UnitZ();
+    }
   }
-  double a = 0, z = 1;
-  for (int s = 0; s < std::max(steps, 1); ++s) {
-    double mid = 0.5 * (a + z);
-    if (views.inside(v, pin + mid * (pout - pin))) a = mid;
-    else z = mid;
-  }
-  return 0.5 * (a + z);
+  return normals;
 }
 
 }  // namespace
@@ -303,6 +373,14 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
                            const MarchingCubesOptions& options, MarchingCubesStats* stats, ProgressBar* progress) {
   const std::vector<Case>& table = caseTable();
   const VoxelGrid& grid = occ.grid;
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point phaseStart = Clock::now();
+  double phase[5] = {};
+  auto endPhase = [&](int n) {
+    const Clock::time_point now = Clock::now();
+    phase[n] = std::chrono::duration<double>(now - phaseStart).count();
+    phaseStart = now;
+  };
   Extractor ex(occ);
   const BitVolume& vol = ex.volume();
   const int nz = vol.nz, ny = vol.ny, words = vol.words, stride = ex.stride();
@@ -396,6 +474,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     }
   }
 
+  endPhase(0);
   // Refine the edge vertices, grouped by 8^3 bricks of lower samples so that
   // each brick classifies the views once and each vertex tests only the
   // views that can reject a point of its brick.
@@ -411,13 +490,29 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   auto brickOf = [&](const EdgeVertex& v) {
     return (size_t((v.k + 1) / B) * bdy + ((v.j + 1) / B)) * bdx + ((v.i + 1) / B);
   };
+  // Layer L's vertices (lower sample k = L - 1) all lie in brick slab L / B,
+  // and vertex ids run layer by layer: each slab's counting sort is its own
+  // work item (the order is the serial one, whatever the thread count).
   std::vector<uint32_t> brickStart(bricks + 1, 0);
-  for (const EdgeVertex& v : edgeVertices) ++brickStart[brickOf(v) + 1];
-  for (size_t b = 0; b < bricks; ++b) brickStart[b + 1] += brickStart[b];
   std::vector<uint32_t> order(edgeVertexCount);
-  {
-    std::vector<uint32_t> fillPos(brickStart.begin(), brickStart.end() - 1);
-    for (size_t n = 0; n < edgeVertexCount; ++n) order[fillPos[brickOf(edgeVertices[n])]++] = uint32_t(n);
+  const size_t slabBricks = size_t(bdx) * bdy;
+  auto slabVertices = [&](int s, size_t& first, size_t& last) {
+    const int L0 = std::min(s * B, layers), L1 = std::min(s * B + B, layers);
+    first = layerOffset[L0], last = layerOffset[L1];
+  };
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int s = 0; s < bdz; ++s) {
+    size_t first, last;
+    slabVertices(s, first, last);
+    for (size_t n = first; n < last; ++n) ++brickStart[brickOf(edgeVertices[n]) + 1];
+  }
+  for (size_t b = 0; b < bricks; ++b) brickStart[b + 1] += brickStart[b];
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int s = 0; s < bdz; ++s) {
+    size_t first, last;
+    slabVertices(s, first, last);
+    std::vector<uint32_t> fillPos(brickStart.begin() + s * slabBricks, brickStart.begin() + (s + 1) * slabBricks);
+    for (size_t n = first; n < last; ++n) order[fillPos[brickOf(edgeVertices[n]) - s * slabBricks]++] = uint32_t(n);
   }
   std::vector<uint32_t> busyBricks;
   size_t maxBrickVertices = 0;
@@ -442,6 +537,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     if (n == 0 || groupOf(busyBricks[n]) != groupOf(busyBricks[n - 1])) groupStart.push_back(n);
   groupStart.push_back(uint32_t(busyBricks.size()));
 
+  endPhase(1);
   const bool refine = views && views->size() > 0 && options.refineSteps > 0;
   const Eigen::AlignedBox3d gridBox = grid.box();
   size_t refined = 0;
@@ -452,8 +548,12 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     std::vector<int> slot(size_t(B + 1) * (B + 1) * (B + 1));
     std::vector<double> px, py, pz;
     std::vector<uint64_t> rejected;
-    std::vector<uint32_t> vertexPoint(maxBrickVertices), pointViewStart, fillAt;
-    std::vector<uint16_t> pointViews;
+    std::vector<uint32_t> vertexPoint(maxBrickVertices), pointEdgeStart, fillAt;
+    std::vector<uint32_t> pointEdges(maxBrickVertices), list(maxBrickVertices);
+    std::vector<double> ends[6], seg[6], proj[6], best(maxBrickVertices);
+    for (int d = 0; d < 6; ++d)
+      ends[d].resize(maxBrickVertices), seg[d].resize(maxBrickVertices), proj[d].resize(maxBrickVertices);
+    std::vector<uint8_t> hit(maxBrickVertices);
     // Views classified per group of 4^3 bricks, then per 2^3 bricks, then
     // per brick, each level testing only the views mixed for the one above.
     std::vector<uint16_t> groupViews, halfViews;
@@ -516,17 +616,55 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
             rejected[g * C + c] =
                 ~views->insideBatch(candidates[c], &px[64 * g], &py[64 * g], &pz[64 * g], valid) & valid;
           }
-        // Transposed into lists per point (counts, then fill).
-        pointViewStart.assign(points + 1, 0);
-        for (size_t g = 0; g < groups; ++g)
-          for (size_t c = 0; c < C; ++c)
-            for (uint64_t m = rejected[g * C + c]; m; m &= m - 1) ++pointViewStart[64 * g + __builtin_ctzll(m) + 1];
-        for (size_t q = 0; q < points; ++q) pointViewStart[q + 1] += pointViewStart[q];
-        pointViews.resize(pointViewStart[points]);
-        fillAt.assign(pointViewStart.begin(), pointViewStart.end() - 1);
-        for (size_t g = 0; g < groups; ++g)
-          for (size_t c = 0; c < C; ++c)
-            for (uint64_t m = rejected[g * C + c]; m; m &= m - 1) pointViews[fillAt[64 * g + __builtin_ctzll(m)]++] = uint16_t(c);
+        // Per point, the brick's edges ending in it (local vertex numbers, in order).
+        const size_t nv = brickStart[b + 1] - brickStart[b];
+        pointEdgeStart.assign(points + 1, 0);
+        for (size_t lo = 0; lo < nv; ++lo) ++pointEdgeStart[vertexPoint[lo] + 1];
+        for (size_t q = 0; q < points; ++q) pointEdgeStart[q + 1] += pointEdgeStart[q];
+        fillAt.assign(pointEdgeStart.begin(), pointEdgeStart.end() - 1);
+        for (size_t lo = 0; lo < nv; ++lo) pointEdges[fillAt[vertexPoint[lo]]++] = uint32_t(lo);
+        for (size_t lo = 0; lo < nv; ++lo) {
+          const EdgeVertex& ev = edgeVertices[order[brickStart[b] + lo]];
+          const Eigen::Vector3d lowEnd = grid.center(ev.i, ev.j, ev.k);
+          const Eigen::Vector3d highEnd =
+              grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
+          const Eigen::Vector3d& pin = ev.insideLow ? lowEnd : highEnd;
+          const Eigen::Vector3d& pout = ev.insideLow ? highEnd : lowEnd;
+          for (int d = 0; d < 3; ++d) ends[d][lo] = pin[d], ends[3 + d][lo] = pout[d];
+          best[lo] = 1.0;
+          hit[lo] = 0;
+        }
+        // View by view, the first exit of every edge whose outside end the
+        // view rejects: the projections of the view's edges in one batch,
+        // then the pixel walks. The minimum over the views does not depend
+        // on their order: the result equals exitAlong per edge and view.
+        for (size_t c = 0; c < C; ++c) {
+          const size_t v = candidates[c];
+          size_t K = 0;
+          for (size_t g = 0; g < groups; ++g)
+            for (uint64_t m = rejected[g * C + c]; m; m &= m - 1) {
+              const size_t q = 64 * g + __builtin_ctzll(m);
+              for (uint32_t r = pointEdgeStart[q]; r < pointEdgeStart[q + 1]; ++r) list[K++] = pointEdges[r];
+            }
+          if (K == 0) continue;
+          const ViewProjection& p = views->projection(v);
+          for (size_t k = 0; k < K; ++k)
+            for (int d = 0; d < 6; ++d) seg[d][k] = ends[d][list[k]];
+          if (!p.distorted)
+            projectSegments(p.P, int(K), seg[0].data(), seg[1].data(), seg[2].data(), seg[3].data(), seg[4].data(),
+                            seg[5].data(), proj[0].data(), proj[1].data(), proj[2].data(), proj[3].data(),
+                            proj[4].data(), proj[5].data());
+          for (size_t k = 0; k < K; ++k) {
+            const uint32_t lo = list[k];
+            double t;
+            if (p.distorted || !(proj[0][k] > 0 && proj[1][k] > 0) ||
+                !walkExit(*views, v, proj[2][k], proj[3][k], proj[4][k], proj[5][k], proj[0][k], proj[1][k], t))
+              t = bisectExit(*views, v, Eigen::Vector3d(seg[0][k], seg[1][k], seg[2][k]),
+                             Eigen::Vector3d(seg[3][k], seg[4][k], seg[5][k]), options.refineSteps);
+            best[lo] = std::min(best[lo], t);
+            hit[lo] = 1;
+          }
+        }
       }
       for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
         const uint32_t id = order[o];
@@ -537,14 +675,8 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
         double t = 0.5;
         if (fast) {
           // The first exit over the views that reject the outside end.
-          const uint32_t point = vertexPoint[o - brickStart[b]];
-          double best = 1.0;
-          bool any = false;
-          for (uint32_t r = pointViewStart[point]; r < pointViewStart[point + 1]; ++r) {
-            any = true;
-            best = std::min(best, exitAlong(*views, candidates[pointViews[r]], pin, pout, options.refineSteps));
-          }
-          if (any) t = best, ++refined;
+          const size_t lo = o - brickStart[b];
+          if (hit[lo]) t = best[lo], ++refined;
           if (!gridBox.contains(pout)) t = std::min(t, 0.5);
           t = std::clamp(t, 1e-3, 1 - 1e-3);
         } else if (refine) {
@@ -572,6 +704,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     }
   }
 
+  endPhase(2);
   // Centroids, then triangles with centroid ids resolved, in layer order.
   size_t triangleTotal = 0;
   for (const auto& t : layerTriangles) triangleTotal += t.size();
@@ -595,8 +728,12 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
       mesh.triangles[triangleOffset[L] + n] = {resolve(t[0]), resolve(t[1]), resolve(t[2])};
     }
   }
-  mesh.normals = computeVertexNormals(mesh);
+  endPhase(3);
+  mesh.normals = vertexNormals(mesh);
+  endPhase(4);
   if (stats) {
+    stats->extractSeconds = phase[0], stats->groupSeconds = phase[1], stats->refineSeconds = phase[2];
+    stats->finishSeconds = phase[3], stats->normalSeconds = phase[4];
     stats->activeCells = 0;
     for (size_t a : layerActive) stats->activeCells += a;
     stats->edgeVertices = edgeVertexCount;

@@ -410,10 +410,14 @@ uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y
     }
     return mask;
   }
+  if (!lanes) return 0;
   const double* P = projections_[v].P;
   double u[64], w[64];
   int ix[64], iy[64];
-  for (int n = 0; n < 64; ++n) {  // all 64 lanes: a fixed trip count vectorises fully
+  // Lanes up to the highest one asked for, in whole vectors of 8 (a trip
+  // count that is a multiple of the vector width vectorises fully).
+  const int count = ((64 - __builtin_clzll(lanes)) + 7) & ~7;
+  for (int n = 0; n < count; ++n) {
     const double z = P[8] * X[n] + P[9] * Y[n] + P[10] * Z[n] + P[11];
     const double a = P[0] * X[n] + P[1] * Y[n] + P[2] * Z[n] + P[3];
     const double b = P[4] * X[n] + P[5] * Y[n] + P[6] * Z[n] + P[7];
@@ -421,7 +425,7 @@ uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y
     u[n] = a / zs;
     w[n] = z > 0 ? b / zs : -2e6;
   }
-  for (int n = 0; n < 64; ++n) {
+  for (int n = 0; n < count; ++n) {
     // ViewProjection::indexOfPixel, spelt so that it vectorises (with -fno-trapping-math).
     double cu = u[n] < -1e6 ? -1e6 : u[n], cw = w[n] < -1e6 ? -1e6 : w[n];
     cu = cu > 1e6 ? 1e6 : cu, cw = cw > 1e6 ? 1e6 : cw;
@@ -436,7 +440,7 @@ uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y
   const MaskBits m = maskBits(v);
   const unsigned bw = unsigned(m.x1 - m.x0), bh = unsigned(m.y1 - m.y0);
   uint32_t word[64], shift[64], ok[64];
-  for (int n = 0; n < 64; ++n) {
+  for (int n = 0; n < count; ++n) {
     const unsigned x = unsigned(ix[n] - m.x0), y = unsigned(iy[n] - m.y0);
     ok[n] = unsigned(x <= bw) & unsigned(y <= bh);
     word[n] = ((y >> 3) * unsigned(m.tilesX) + (x >> 3)) & (0u - ok[n]);

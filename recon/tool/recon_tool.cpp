@@ -28,6 +28,7 @@ struct Settings {
   std::vector<double> box;  // x0 y0 z0 x1 y1 z1, or empty: from the silhouettes
   std::string carver = "cpu";
   std::string glPrecision = "double";
+  std::string glPlatform = "auto";
   CarveOptions carve;
   MarchingCubesOptions mc;
   int smooth = 0;
@@ -58,6 +59,10 @@ void addCarveOptions(CLI::App& app, Settings& s) {
       ->check(CLI::IsMember({"cpu", "gl"}));
   app.add_option("--gl-precision", s.glPrecision, "GL carver arithmetic: double (matches cpu) or float")
       ->check(CLI::IsMember({"double", "float"}));
+  app.add_option("--gl-platform", s.glPlatform,
+                 "GL carver's EGL platform: auto (a hardware EGL device, else surfaceless), device (the EGL device "
+                 "platform only, Mesa's software device when no hardware one), surfaceless")
+      ->check(CLI::IsMember({"auto", "device", "surfaceless"}));
   app.add_flag("--conservative", s.carve.conservative, "Carve a voxel only when its whole footprint is outside");
   app.add_option("--tolerance", s.carve.tolerance, "Keep voxels that at most this many views reject")
       ->check(CLI::NonNegativeNumber);
@@ -96,7 +101,7 @@ Occupancy carveHull(const Settings& s, const SilhouetteViews& views, nlohmann::j
   auto start = std::chrono::steady_clock::now();
   Occupancy occ;
   if (s.carver == "gl") {
-    GlCarver gl;
+    GlCarver gl(parseGlPlatform(s.glPlatform));
     ProgressBar bar("carve (gl)", size_t(grid.dims.z()), s.common.quiet);
     occ = gl.carve(views, grid, s.carve, {s.glPrecision == "float" ? GlPrecision::Float : GlPrecision::Double}, &bar);
     bar.finish();

@@ -71,5 +71,41 @@ TEST(CarveGl, ConservativeModeMatchesTheCpuCarver) {
     }
 }
 
+// The EGL device platform (the path a GPU takes), forced: on a machine
+// without a GPU it runs on Mesa's software device. Skipped only when EGL
+// lists no device at all.
+TEST(CarveGl, DevicePlatformMatchesTheCpuCarver) {
+  const std::vector<std::string> devices = eglDevices();
+  if (devices.empty()) GTEST_SKIP() << "eglQueryDevicesEXT lists no EGL device (hardware or Mesa software)";
+  for (const std::string& d : devices) std::printf("EGL device: %s\n", d.c_str());
+  GlCarver gl(GlPlatform::Device);
+  const std::string description = gl.description();
+  std::printf("GL carver on %s\n", description.c_str());
+  EXPECT_EQ(description.rfind("EGL device, ", 0), 0u) << description;
+  for (bool distort : {false, true}) {
+    GlScene s = scene(distort);
+    s.grid = gridForBox(s.grid.box(), 48);
+    for (bool conservative : {false, true}) {
+      CarveOptions o{conservative, distort ? 1 : 0};
+      Occupancy cpu = carveHierarchical(s.views, s.grid, o);
+      Occupancy gpu = gl.carve(s.views, s.grid, o, {GlPrecision::Double});
+      const size_t differing = test::differingVoxels(cpu, gpu);
+      std::printf("device platform, distortion %d conservative %d: %zu inside of %zu; differing voxels %zu\n", distort,
+                  conservative, cpu.insideCount(), s.grid.count(), differing);
+      EXPECT_GT(cpu.insideCount(), 5000u);
+      EXPECT_EQ(differing, 0u);
+    }
+  }
+}
+
+TEST(CarveGl, PlatformNames) {
+  EXPECT_EQ(parseGlPlatform("auto"), GlPlatform::Auto);
+  EXPECT_EQ(parseGlPlatform("device"), GlPlatform::Device);
+  EXPECT_EQ(parseGlPlatform("surfaceless"), GlPlatform::Surfaceless);
+  EXPECT_THROW(parseGlPlatform("gpu"), InputError);
+  GlCarver surfaceless(GlPlatform::Surfaceless);
+  EXPECT_EQ(surfaceless.description().rfind("EGL surfaceless", 0), 0u) << surfaceless.description();
+}
+
 }  // namespace
 }  // namespace dome::recon

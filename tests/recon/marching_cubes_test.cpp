@@ -2,6 +2,8 @@
 
 #include "dome/datasets/mesh_check.h"
 #include "dome/datasets/random.h"
+#include "dome/datasets/shapes.h"
+#include "recon/synthetic.h"
 
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -143,6 +145,41 @@ TEST(MarchingCubes, OutputDoesNotDependOnThreadCount) {
   ASSERT_EQ(a.triangles.size(), b.triangles.size());
   for (size_t i = 0; i < a.positions.size(); ++i) EXPECT_EQ(a.positions[i], b.positions[i]);
   for (size_t i = 0; i < a.triangles.size(); ++i) EXPECT_EQ(a.triangles[i], b.triangles[i]);
+}
+
+TEST(MarchingCubes, RefinedOutputDoesNotDependOnThreadCount) {
+  // Refinement against real silhouettes (two blobs; one camera distorted so
+  // that its exits are bisected, the others walked), without and with
+  // tolerance (the batched path and the general one).
+  Rig rig = test::smallDomeRig(3, 96, 72, 110);
+  rig.cameras[2].distortion = {-0.1, 0.04, 0.001, -0.002, 0.01};
+  TriangleMesh shape = mergeMeshes({makeIcosphere(0.12, 3, Eigen::Vector3d(0, 0, 0.1)),
+                                    makeIcosphere(0.07, 3, Eigen::Vector3d(0.12, 0.03, 0.15))});
+  SilhouetteViews views(rig.cameras, test::renderMasks(shape, rig));
+  for (int tolerance : {0, 1}) {
+    CarveOptions carve;
+    carve.tolerance = tolerance;
+    Occupancy occ = carveHierarchical(views, gridForBox(hullBounds(views, carve), 40), carve);
+    int before = omp_get_max_threads();
+    std::vector<TriangleMesh> meshes;
+    for (int threads : {1, 2, 3}) {
+      omp_set_num_threads(threads);
+      MarchingCubesStats stats;
+      meshes.push_back(marchingCubes(occ, &views, carve, {}, &stats));
+      EXPECT_GT(stats.refinedVertices, stats.edgeVertices / 2);
+    }
+    omp_set_num_threads(before);
+    EXPECT_TRUE(checkMesh(meshes[0]).watertight());
+    for (size_t m = 1; m < meshes.size(); ++m) {
+      ASSERT_EQ(meshes[0].positions.size(), meshes[m].positions.size());
+      ASSERT_EQ(meshes[0].triangles.size(), meshes[m].triangles.size());
+      for (size_t i = 0; i < meshes[0].positions.size(); ++i) {
+        ASSERT_EQ(meshes[0].positions[i], meshes[m].positions[i]) << "tolerance " << tolerance << ", vertex " << i;
+        ASSERT_EQ(meshes[0].normals[i], meshes[m].normals[i]) << "tolerance " << tolerance << ", vertex " << i;
+      }
+      for (size_t i = 0; i < meshes[0].triangles.size(); ++i) ASSERT_EQ(meshes[0].triangles[i], meshes[m].triangles[i]);
+    }
+  }
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // Times marching cubes (with and without refinement) on the carved benchmark
 // blob and writes the occupancy, so compare_skimage.py can run scikit-image
-// on the very same volume. Usage: dome_recon_mc_timing <resolution> <out.occ> [repeats]
+// on the very same volume. Usage: dome_recon_mc_timing <resolution> <out.occ> [repeats] [--reuse]
+// (--reuse: read <out.occ> from an earlier run instead of carving; for profiling).
 #include "dome/recon/carve.h"
 #include "dome/recon/marching_cubes.h"
 #include "recon/bench_scene.h"
@@ -9,6 +10,7 @@
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 int main(int argc, char** argv) {
   using namespace dome::recon;
@@ -20,9 +22,17 @@ int main(int argc, char** argv) {
   dome::bench::BenchScene scene = dome::bench::makeBenchScene();
   SilhouetteViews views(scene.rig.cameras, std::move(scene.masks));
   VoxelGrid grid = gridForBox(hullBounds(views), resolution);
-  Occupancy occ = carveHierarchical(views, grid);
-  writeOccupancy(argv[2], occ);
-  // Best wall time of the repeats, and the process CPU time (all threads) of that run.
+  const bool reuse = argc > 4 && std::string(argv[4]) == "--reuse";
+  Occupancy occ = reuse ? readOccupancy(argv[2]) : carveHierarchical(views, grid);
+  if (!reuse) writeOccupancy(argv[2], occ);
+  // Best wall time of the repeats, and the least process CPU time (all threads).
+  MarchingCubesStats phases;
+  // FNV-1a over the refined mesh's positions, normals and triangles: equal
+  // across thread counts and versions when the output is bit-identical.
+  uint64_t refinedHash = 1469598103934665603ull;
+  auto hashBytes = [&](const void* data, size_t bytes) {
+    for (size_t n = 0; n < bytes; ++n) refinedHash = (refinedHash ^ static_cast<const uint8_t*>(data)[n]) * 1099511628211ull;
+  };
   auto best = [&](const SilhouetteViews* v, int steps, size_t& triangles, double& cpu) {
     double b = 1e30;
     for (int r = 0; r < repeats; ++r) {
@@ -30,18 +40,34 @@ int main(int argc, char** argv) {
       std::clock_t c0 = std::clock();
       MarchingCubesOptions o;
       o.refineSteps = steps;
-      triangles = marchingCubes(occ, v, {}, o).triangleCount();
+      MarchingCubesStats stats;
+      dome::TriangleMesh mesh = marchingCubes(occ, v, {}, o, &stats);
+      triangles = mesh.triangleCount();
+      if (v && r == 0) {
+        hashBytes(mesh.positions.data(), mesh.positions.size() * sizeof(mesh.positions[0]));
+        hashBytes(mesh.normals.data(), mesh.normals.size() * sizeof(mesh.normals[0]));
+        hashBytes(mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
+      }
       double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (wall < b) b = wall, cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+      const double used = double(std::clock() - c0) / CLOCKS_PER_SEC;
+      if (wall < b) b = wall, phases = stats;
+      if (r == 0 || used < cpu) cpu = used;
     }
     return b;
   };
   size_t trianglesRefined = 0, trianglesPlain = 0;
   double cpuRefined = 0, cpuPlain = 0;
-  double refined = best(&views, 10, trianglesRefined, cpuRefined), plain = best(nullptr, 0, trianglesPlain, cpuPlain);
+  double refined = best(&views, 10, trianglesRefined, cpuRefined);
+  const MarchingCubesStats refinedPhases = phases;
+  double plain = best(nullptr, 0, trianglesPlain, cpuPlain);
+  // The phase split of the best refined run, on stderr (stdout is the JSON).
+  std::fprintf(stderr, "refined phases (wall s): extract %.4f, group %.4f, refine %.4f, finish %.4f, normals %.4f\n",
+               refinedPhases.extractSeconds, refinedPhases.groupSeconds, refinedPhases.refineSeconds,
+               refinedPhases.finishSeconds, refinedPhases.normalSeconds);
   std::printf("{\"dims\": [%d, %d, %d], \"inside\": %zu, \"triangles\": %zu, \"refinedSeconds\": %.4f, "
-              "\"refinedCpuSeconds\": %.4f, \"midpointSeconds\": %.4f, \"midpointCpuSeconds\": %.4f}\n",
+              "\"refinedCpuSeconds\": %.4f, \"midpointSeconds\": %.4f, \"midpointCpuSeconds\": %.4f, "
+              "\"refinedHash\": \"%016llx\"}\n",
               grid.dims.x(), grid.dims.y(), grid.dims.z(), occ.insideCount(), trianglesRefined, refined, cpuRefined,
-              plain, cpuPlain);
+              plain, cpuPlain, static_cast<unsigned long long>(refinedHash));
   return 0;
 }

@@ -5,7 +5,10 @@
 // views that reject it; the slice is the AND of the silhouettes (or, with
 // tolerance k, "at most k rejections"). The context comes from EGL: the
 // device platform when a hardware GPU is present, else Mesa's surfaceless
-// platform (llvmpipe on a machine without a GPU). No window or display is needed.
+// platform (llvmpipe on a machine without a GPU). No window or display is
+// needed. The device platform can be forced, which then also takes Mesa's
+// software device (EGL_MESA_device_software): the device code path runs on
+// a machine without a GPU.
 #pragma once
 #include "dome/datasets/progress.h"
 #include "dome/recon/carve.h"
@@ -14,6 +17,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace dome::recon {
 
@@ -26,16 +30,29 @@ struct GlCarveOptions {
   GlPrecision precision = GlPrecision::Double;
 };
 
+enum class GlPlatform {
+  Auto,         // a hardware EGL device if there is one, else surfaceless
+  Device,       // the EGL device platform only: a hardware device, else Mesa's software device
+  Surfaceless,  // EGL_PLATFORM_SURFACELESS_MESA only
+};
+GlPlatform parseGlPlatform(const std::string& name);  // "auto", "device", "surfaceless"; InputError otherwise
+
+// The EGL devices eglQueryDevicesEXT lists, one line each: "hardware (DRM
+// /dev/dri/renderD128)" or "software (EGL_MESA_device_software)"; empty
+// when EGL has no device enumeration.
+std::vector<std::string> eglDevices();
+
 class GlCarver {
  public:
-  // Creates the EGL context; throws std::runtime_error naming the failing
-  // step when there is no usable EGL display or GL 4.3 core context.
-  GlCarver();
+  // Creates the EGL context on `platform`; throws std::runtime_error naming
+  // the failing step when there is no usable EGL display or GL 4.3 core context.
+  explicit GlCarver(GlPlatform platform = GlPlatform::Auto);
   ~GlCarver();
   GlCarver(const GlCarver&) = delete;
   GlCarver& operator=(const GlCarver&) = delete;
 
-  // "EGL device (NVIDIA ...)" or "EGL surfaceless (llvmpipe ...)": the platform and GL renderer.
+  // "EGL device, hardware (NVIDIA ...)", "EGL device, software (llvmpipe ...)"
+  // or "EGL surfaceless (llvmpipe ...)": the platform and GL renderer.
   std::string description() const;
 
   // Same definition as carveHierarchical: the centre test, or with

@@ -27,6 +27,9 @@ struct MarchingCubesStats {
   size_t activeCells = 0;
   size_t edgeVertices = 0, centroidVertices = 0;
   size_t refinedVertices = 0;  // vertices some view moved off the midpoint
+  // Wall seconds per phase: bit packing and cells, grouping edges into
+  // bricks, refinement, centroids and triangles, normals.
+  double extractSeconds = 0, groupSeconds = 0, refineSeconds = 0, finishSeconds = 0, normalSeconds = 0;
 };
 
 // `views` may be null: vertices stay at edge midpoints. `carve` must be the
