@@ -27,6 +27,10 @@ struct Case {
   // Triangles of local vertex ids: 0-11 edges, 12 + n the centroid of centroid loop n.
   std::vector<std::array<uint8_t, 3>> triangles;
   std::vector<std::vector<uint8_t>> centroidLoops;  // edges averaged into each centroid vertex
+  // The same, flat for the cell pass: the crossing edges, and the triangles
+  // (at most 12: a loop of n edges gives n - 2 or n triangles, over <= 12 edges).
+  uint8_t crossingCount = 0, crossing[12] = {};
+  uint8_t triangleCount = 0, flat[12][3] = {};
 };
 
 Eigen::Vector3d cornerPosition(int c) { return {double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)}; }
@@ -124,6 +128,12 @@ Case buildCase(int config) {
   for (int e = 0; e < 12; ++e) {
     bool crossingEdge = inside(kEdgeCorners[e][0]) != inside(kEdgeCorners[e][1]);
     if (crossingEdge != visited[e]) throw std::logic_error("marching cubes: crossing edge not on a loop");
+    if (crossingEdge) result.crossing[result.crossingCount++] = uint8_t(e);
+  }
+  if (result.triangles.size() > 12) throw std::logic_error("marching cubes: more than 12 triangles in a cube");
+  for (const auto& t : result.triangles) {
+    for (int n = 0; n < 3; ++n) result.flat[result.triangleCount][n] = t[n];
+    ++result.triangleCount;
   }
   return result;
 }
@@ -171,6 +181,15 @@ void forEachBit(uint64_t word, int w, F f) {
     word &= word - 1;
   }
 }
+
+// Where an edge's vertex id is found for the cell at (c, cj): map (x edges
+// of the cell's lower / upper sample layer, y edges likewise, z edges), row
+// cj + 1 + row, column c + column.
+struct EdgeMap {
+  int map, row, column;
+};
+constexpr EdgeMap kEdgeMap[12] = {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {1, 1, 0}, {2, 0, 0}, {2, 0, 1},
+                                  {3, 0, 0}, {3, 0, 1}, {4, 0, 0}, {4, 0, 1}, {4, 1, 0}, {4, 1, 1}};
 
 struct LayerMaps {
   std::vector<int> x[2], y[2], z;
@@ -423,7 +442,9 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
         (axis == 0 ? maps.x[1] : maps.y[1])[size_t(j + 1) * stride + c] = int(nextId++);
       });
 
+      const int* mapOf[5] = {maps.x[0].data(), maps.x[1].data(), maps.y[0].data(), maps.y[1].data(), maps.z.data()};
       std::vector<Eigen::Vector3i>& tris = layerTriangles[L];
+      tris.reserve(2 * (layerOffset[L + 1] - layerOffset[L]) + 64);  // a closed mesh has ~2 triangles per vertex
       std::vector<int>& centroids = layerCentroids[L];
       size_t centroidCount = 0, active = 0;
       for (int cj = -1; cj < ny; ++cj) {
@@ -444,19 +465,10 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
             const Case& cs = table[config];
             ++active;
             int local[16];
-            for (int e = 0; e < 12; ++e) {
-              int a = kEdgeCorners[e][0], b = kEdgeCorners[e][1];
-              if (((config >> a) & 1) == ((config >> b) & 1)) continue;
-              if (e < 4) {
-                int dy = e & 1, dz = e >> 1;
-                local[e] = maps.x[dz][size_t(cj + dy + 1) * stride + c];
-              } else if (e < 8) {
-                int dx = (e - 4) & 1, dz = (e - 4) >> 1;
-                local[e] = maps.y[dz][size_t(cj + 1) * stride + c + dx];
-              } else {
-                int dx = (e - 8) & 1, dy = (e - 8) >> 1;
-                local[e] = maps.z[size_t(cj + dy + 1) * stride + c + dx];
-              }
+            for (int n = 0; n < cs.crossingCount; ++n) {
+              const int e = cs.crossing[n];
+              const EdgeMap& em = kEdgeMap[e];
+              local[e] = mapOf[em.map][size_t(cj + 1 + em.row) * stride + c + em.column];
             }
             for (size_t n = 0; n < cs.centroidLoops.size(); ++n) {
               // Layer-local centroid ids are encoded as -1 - id until offsets are known.
@@ -464,7 +476,8 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
               centroids.push_back(int(cs.centroidLoops[n].size()));
               for (uint8_t e : cs.centroidLoops[n]) centroids.push_back(local[e]);
             }
-            for (const auto& t : cs.triangles) tris.emplace_back(local[t[0]], local[t[1]], local[t[2]]);
+            for (int n = 0; n < cs.triangleCount; ++n)
+              tris.emplace_back(local[cs.flat[n][0]], local[cs.flat[n][1]], local[cs.flat[n][2]]);
           });
         }
       }

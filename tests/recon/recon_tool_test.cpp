@@ -1,3 +1,4 @@
+#include "dome/recon/carve_gl.h"
 #include "dome/datasets/mesh_check.h"
 #include "dome/recon/voxel_grid.h"
 #include "recon/synthetic.h"
@@ -61,6 +62,14 @@ TEST_F(ReconTool, GlCarverGivesTheSameOccupancy) {
   ASSERT_EQ(run({"carve", (dir_ / "capture").string(), "--out", cpu, "--resolution", "32", "-q"}), 0);
   ASSERT_EQ(run({"carve", (dir_ / "capture").string(), "--out", gl, "--resolution", "32", "--carver", "gl", "-q"}), 0);
   EXPECT_EQ(readOccupancy(cpu).inside, readOccupancy(gl).inside);
+  if (!eglDevices().empty()) {  // the EGL device platform, forced (Mesa's software device without a GPU)
+    std::string device = (dir_ / "device.occ").string();
+    ASSERT_EQ(run({"carve", (dir_ / "capture").string(), "--out", device, "--resolution", "32", "--carver", "gl",
+                   "--gl-platform", "device", "-q"}),
+              0);
+    EXPECT_EQ(readOccupancy(cpu).inside, readOccupancy(device).inside);
+  }
+  EXPECT_EQ(run({"carve", (dir_ / "capture").string(), "--out", gl, "--carver", "gl", "--gl-platform", "gpu", "-q"}), 2);
 }
 
 TEST_F(ReconTool, SilhouettesCommandWritesEveryMask) {

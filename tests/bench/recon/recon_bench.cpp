@@ -56,9 +56,11 @@ void BM_CarvePerVoxel(benchmark::State& state) {
 BENCHMARK(BM_CarvePerVoxel)->Arg(256)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_CarveGl(benchmark::State& state) {
-  static std::unique_ptr<GlCarver> gl;
+  // One carver per platform (arg 3: 0 auto, 1 the EGL device platform forced).
+  static std::unique_ptr<GlCarver> carvers[2];
+  std::unique_ptr<GlCarver>& gl = carvers[state.range(3) != 0];
   try {
-    if (!gl) gl = std::make_unique<GlCarver>();
+    if (!gl) gl = std::make_unique<GlCarver>(state.range(3) ? GlPlatform::Device : GlPlatform::Auto);
   } catch (const std::exception& e) {
     state.SkipWithError(e.what());
     return;
@@ -69,12 +71,13 @@ void BM_CarveGl(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(gl->carve(views(), g, c, o).inside.data());
   state.SetLabel(gl->description() + (state.range(1) ? " fp64" : " fp32") + (c.conservative ? " conservative" : ""));
 }
-// Args: resolution, fp64, conservative.
+// Args: resolution, fp64, conservative, device platform forced.
 BENCHMARK(BM_CarveGl)
-    ->Args({128, 1, 0})
-    ->Args({256, 1, 0})
-    ->Args({256, 0, 0})
-    ->Args({128, 1, 1})
+    ->Args({128, 1, 0, 0})
+    ->Args({128, 1, 0, 1})
+    ->Args({256, 1, 0, 0})
+    ->Args({256, 0, 0, 0})
+    ->Args({128, 1, 1, 0})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
