@@ -152,6 +152,11 @@ const std::vector<Case>& caseTable() {
 constexpr int kBrick = 8;
 
 struct EdgeVertex {
+  // Left uninitialised: the cell pass writes every record (in parallel),
+  // so the serial zeroing of a value-initialised vector would be wasted.
+  EdgeVertex() {}
+  EdgeVertex(int i_, int j_, int k_, uint8_t axis_, uint8_t insideLow_)
+      : i(i_), j(j_), k(k_), axis(axis_), insideLow(insideLow_) {}
   int i, j, k;  // the lower sample (padded grid: -1 .. n)
   uint8_t axis;
   uint8_t insideLow;
