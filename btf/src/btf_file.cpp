@@ -74,10 +74,12 @@ std::string btfFileKind(const fs::path& path) {
 
 // ---- raw ----
 
-BtfStreamWriter::BtfStreamWriter(fs::path path, int width, int height, DirectionLayout lights, DirectionLayout views)
+BtfStreamWriter::BtfStreamWriter(fs::path path, int width, int height, DirectionLayout lights, DirectionLayout views,
+                                 bool completed)
     : writer_(std::move(path)) {
   header_ = btfHeaderBase(width, height, lights, views);
   header_["kind"] = "raw";
+  header_["completed"] = completed;
   total_ = size_t(width) * size_t(height);
   entries_ = lights.size() * views.size();
   dimension_ = 3 * entries_;
@@ -108,7 +110,7 @@ void BtfStreamWriter::commit() {
 
 void writeBtf(const fs::path& path, const Btf& btf) {
   checkBtf(btf);
-  BtfStreamWriter writer(path, btf.width, btf.height, btf.lights, btf.views);
+  BtfStreamWriter writer(path, btf.width, btf.height, btf.lights, btf.views, btf.completed);
   writer.write(btf.texelCount(), btf.values.data(), btf.missing.empty() ? nullptr : btf.missing.data());
   writer.commit();
 }
@@ -117,6 +119,9 @@ BtfReader::BtfReader(const fs::path& path) : archive_(path) {
   if (archive_.header().value("kind", "") != "raw")
     throw InputError(path.string() + ": not a raw BTF (kind '" + archive_.header().value("kind", "") + "')");
   checkHeaderBase(archive_, width_, height_);
+  const json& completed = archive_.header().value("completed", json(false));
+  if (!completed.is_boolean()) throw InputError(path.string() + ": header key 'completed' is not a boolean");
+  completed_ = completed.get<bool>();
   lights_ = readDirections(archive_, "lights", archive_.header().value("light_layout", "custom"));
   views_ = readDirections(archive_, "views", archive_.header().value("view_layout", "custom"));
   int64_t n = int64_t(width_) * height_, v = int64_t(views_.size()), l = int64_t(lights_.size());
@@ -135,6 +140,7 @@ Btf BtfReader::readTexels(size_t first, size_t count) const {
   btf.missing.resize(count * btf.entriesPerTexel());
   archive_.readRows("missing", first, count, btf.missing.data());
   if (!btf.hasMissing()) btf.missing.clear();
+  btf.completed = completed_;
   return btf;
 }
 
@@ -247,6 +253,7 @@ json btfFileInfo(const fs::path& path, bool verify) {
     info["missing_entries"] = missing;
     info["missing_fraction"] = n * e > 0 ? double(missing) / double(n * e) : 0.0;
     info["incomplete_texels"] = incomplete;
+    info["completed"] = reader.completed();
   }
   return info;
 }

@@ -140,6 +140,7 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
   std::vector<size_t> incomplete;
   for (size_t t = 0; t < complete.size(); ++t) (complete[t] ? report.completeTexels : (incomplete.push_back(t), report.incompleteTexels))++;
   report.filledEntries = btf.missingCount();
+  btf.completed = true;  // every missing entry is filled below (the mask stays as provenance)
   if (incomplete.empty()) return report;
   size_t entries = btf.entriesPerTexel(), d = btf.dimension();
   int minPresent = options.minPresent > 0 ? options.minPresent : options.lpca.components + 1;

@@ -35,7 +35,7 @@ StreamingLpcaReport compressLpcaStreaming(const std::filesystem::path& input, co
     size_t count = std::min(options.chunkTexels, n - first);
     if (sample[next] >= first + count) continue;  // nothing sampled here: skip the read
     Btf chunk = reader.readTexels(first, count);
-    if (chunk.hasMissing()) throw InputError(input.string() + ": texels from " + std::to_string(first) + " have missing entries; complete the BTF first");
+    if (!chunk.usable()) throw InputError(input.string() + ": texels from " + std::to_string(first) + " have missing entries; complete the BTF first");
     for (; next < sample.size() && sample[next] < first + count; ++next)
       for (size_t i = 0; i < d; ++i)
         fitRows(Eigen::Index(next), Eigen::Index(i)) = halfToFloat(chunk.values[(sample[next] - first) * d + i]);
@@ -79,7 +79,7 @@ StreamingLpcaReport compressLpcaStreaming(const std::filesystem::path& input, co
   for (size_t first = 0; first < n; first += options.chunkTexels) {
     size_t count = std::min(options.chunkTexels, n - first);
     Btf chunk = reader.readTexels(first, count);
-    if (chunk.hasMissing()) throw InputError(input.string() + ": texels from " + std::to_string(first) + " have missing entries; complete the BTF first");
+    if (!chunk.usable()) throw InputError(input.string() + ": texels from " + std::to_string(first) + " have missing entries; complete the BTF first");
     RowMatrixXf rows = texelMatrix(chunk);
     std::vector<int32_t> assignment;
     Eigen::MatrixXf coeffs;

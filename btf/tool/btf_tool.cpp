@@ -291,6 +291,9 @@ int runBtfTool(int argc, char** argv) {
     if (j.contains("missing_entries"))
       text << "  missing entries: " << j["missing_entries"] << " (" << j["missing_fraction"].get<double>() * 100 << "%), incomplete texels: "
            << j["incomplete_texels"] << "\n";
+    if (j.contains("completed"))
+      text << "  completed: " << (j["completed"].get<bool>() ? "yes (missing entries filled by `dome-btf complete`; the mask records which)" : "no")
+           << "\n";
     print(common, j, text.str());
   });
 
@@ -339,7 +342,7 @@ int runBtfTool(int argc, char** argv) {
       return print(common, j, text.str());
     }
     Btf btf = loadRaw(inPath);
-    if (btf.hasMissing() && !common.quiet) std::fprintf(stderr, "warning: %s has missing entries; run `dome-btf complete` first\n", inPath.c_str());
+    if (!btf.usable() && !common.quiet) std::fprintf(stderr, "warning: %s has missing entries; run `dome-btf complete` first\n", inPath.c_str());
     auto codec = makeCodec(codecArgs.codec, codecParams(codecArgs, common.seed));
     ProgressBar bar("lpca iterations", size_t(codecArgs.maxIterations), common.quiet || codecArgs.codec != "lpca");
     codec->progress = &bar;

@@ -165,3 +165,32 @@ TEST(BtfFile, PythonWithNumpyReadsIt) {
   std::string command = std::string(DOME_BTF_PYTHON) + " " + DOME_BTF_READ_SCRIPT + " " + (dir / "p.btf").string();
   EXPECT_EQ(std::system(command.c_str()), 0) << command;
 }
+
+// The "completed" header key: written and read back, false for files written
+// before it existed (no key), shown by info; the missing mask is kept.
+TEST(BtfFile, CompletedFlagRoundTrips) {
+  dome::test::TempDir dir;
+  Btf btf = patternBtf(3, 2, 2);
+  EXPECT_FALSE(btf.completed);
+  EXPECT_FALSE(btf.usable());
+  writeBtf(dir / "plain.btf", btf);
+  btf.completed = true;
+  EXPECT_TRUE(btf.usable());
+  writeBtf(dir / "done.btf", btf);
+  Btf plain = readBtf(dir / "plain.btf"), done = readBtf(dir / "done.btf");
+  EXPECT_FALSE(plain.completed);
+  EXPECT_TRUE(done.completed);
+  EXPECT_EQ(done.missing, btf.missing);  // provenance kept
+  EXPECT_TRUE(BtfReader(dir / "done.btf").completed());
+  EXPECT_TRUE(BtfReader(dir / "done.btf").readTexels(1, 2).completed);
+  EXPECT_EQ(btfFileInfo(dir / "done.btf", true)["completed"], true);
+  EXPECT_EQ(btfFileInfo(dir / "plain.btf", true)["completed"], false);
+  // An older file: no key at all reads as not completed.
+  nlohmann::json header = nlohmann::json::parse(std::ifstream(dir / "done.btf" / "header.json"));
+  header.erase("completed");
+  std::ofstream(dir / "done.btf" / "header.json") << header.dump();
+  EXPECT_FALSE(readBtf(dir / "done.btf").completed);
+  header["completed"] = "yes";
+  std::ofstream(dir / "done.btf" / "header.json") << header.dump();
+  EXPECT_NE(errorOf(dir / "done.btf").find("'completed' is not a boolean"), std::string::npos);
+}

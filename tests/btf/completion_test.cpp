@@ -113,9 +113,12 @@ TEST(Completion, BaselinesFillAsDefined) {
     for (size_t l = 0; l < btf.lightCount(); ++l) btf.setRgb(0, v, l, Eigen::Vector3f(float(v), float(l), 1.0f));
   btf.missing[btf.entryIndex(0, 2, 3)] = 1;  // view 2, light 3
   Btf zero = btf, mean = btf, nearest = btf;
+  EXPECT_FALSE(btf.completed);
   CompletionOptions o;
   o.method = CompletionMethod::Zero;
   completeBtf(zero, o);
+  EXPECT_TRUE(zero.completed);  // the header flag the material honours
+  EXPECT_EQ(zero.missing, btf.missing);
   EXPECT_EQ(zero.rgb(0, 2, 3), Eigen::Vector3f::Zero());
   o.method = CompletionMethod::Mean;
   completeBtf(mean, o);

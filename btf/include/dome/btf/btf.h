@@ -43,6 +43,9 @@ struct Btf {
   DirectionLayout lights, views;
   std::vector<uint16_t> values;   // half floats, texelCount() * dimension()
   std::vector<uint8_t> missing;   // 1 = missing; empty means nothing is missing
+  // Every missing entry has been filled (by completion): the mask is kept as
+  // provenance, and the values may be used everywhere.
+  bool completed = false;
 
   size_t texelCount() const { return size_t(width) * size_t(height); }
   size_t lightCount() const { return lights.size(); }
@@ -61,6 +64,8 @@ struct Btf {
     return !missing.empty() && missing[entryIndex(texel, view, light)] != 0;
   }
   bool hasMissing() const;
+  // Every value may be used: nothing missing, or the missing ones completed.
+  bool usable() const { return completed || !hasMissing(); }
   size_t missingCount() const;
 };
 

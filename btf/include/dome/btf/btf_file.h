@@ -39,7 +39,9 @@ std::string btfFileKind(const std::filesystem::path& path);
 // Streaming a raw BTF texel range by texel range (values as half floats).
 class BtfStreamWriter {
  public:
-  BtfStreamWriter(std::filesystem::path path, int width, int height, DirectionLayout lights, DirectionLayout views);
+  // completed: the header's "completed" key (the missing entries were filled).
+  BtfStreamWriter(std::filesystem::path path, int width, int height, DirectionLayout lights, DirectionLayout views,
+                  bool completed = false);
   // Texels must come in order; `missing` may be null (nothing missing).
   void write(size_t texelCount, const uint16_t* values, const uint8_t* missing);
   void commit();  // all texels written
@@ -57,6 +59,8 @@ class BtfReader {
   int height() const { return height_; }
   const DirectionLayout& lights() const { return lights_; }
   const DirectionLayout& views() const { return views_; }
+  // The header's "completed" key (false when absent: files before it existed).
+  bool completed() const { return completed_; }
   // A Btf of the texel range [first, first + count) as a 1-row-high atlas
   // (width = count); its missing mask is empty when nothing is missing there.
   Btf readTexels(size_t first, size_t count) const;
@@ -66,6 +70,7 @@ class BtfReader {
  private:
   ArchiveReader archive_;
   int width_ = 0, height_ = 0;
+  bool completed_ = false;
   DirectionLayout lights_, views_;
 };
 
