@@ -55,7 +55,7 @@ void BtfMaterial::buildTables(const Eigen::MatrixXf& prototypes, const Direction
 
 Eigen::Vector3f BtfMaterial::lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
                                     const Eigen::Vector3f& view) const {
-  return lpca_ ? lpca_->evaluate(uv, light, view) : raw_->evaluate(uv, light, view);
+  return lpca_ ? lpca_->evaluate(uv, light, view, options_.texelFilter) : raw_->evaluate(uv, light, view);
 }
 
 int BtfMaterial::prototypeAt(const Eigen::Vector2f& uv) const { return lpca_ ? lpca_->cluster(lpca_->texelAt(uv)) : 0; }
@@ -128,6 +128,18 @@ T optionalKey(const nlohmann::json& j, const char* key, T fallback, const std::s
 }
 }  // namespace
 
+std::shared_ptr<const render::Material> loadBtfMaterial(const std::filesystem::path& path, BtfMaterialOptions options) {
+  if (btfFileKind(path) == "compressed") {
+    auto compressed = std::make_shared<const CompressedBtf>(readCompressedBtf(path));
+    if (compressed->codec == "lpca") return std::make_shared<const BtfMaterial>(compressed, options);
+    return std::make_shared<const BtfMaterial>(std::make_shared<const Btf>(decodeCompressed(*compressed)), options);
+  }
+  auto btf = std::make_shared<const Btf>(readBtf(path));
+  if (!btf->usable())
+    throw InputError(path.string() + ": the raw BTF has missing entries and is not completed; run `dome-btf complete` first");
+  return std::make_shared<const BtfMaterial>(btf, options);
+}
+
 void registerBtfMaterialType() {
   render::registerMaterialType(
       "btf", [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
@@ -143,21 +155,17 @@ void registerBtfMaterialType() {
           throw InputError(where + ": key 'sampling': '" + sampling + "' is neither 'data' nor 'cosine'");
         options.grid = optionalKey<int>(j, "sampling_grid", options.grid, where);
         options.cosineFraction = optionalKey<float>(j, "cosine_fraction", options.cosineFraction, where);
+        std::string filter = optionalKey<std::string>(j, "texel_filter", "dominant", where);
+        if (filter == "exact")
+          options.texelFilter = LpcaEvaluator::TexelFilter::Exact;
+        else if (filter != "dominant")
+          throw InputError(where + ": key 'texel_filter': '" + filter + "' is neither 'dominant' nor 'exact'");
         try {
           checkOptions(options);
         } catch (const InputError& e) {
           throw InputError(where + ": " + e.what());
         }
-        if (btfFileKind(path) == "compressed") {
-          auto compressed = std::make_shared<const CompressedBtf>(readCompressedBtf(path));
-          if (compressed->codec == "lpca") return std::shared_ptr<const render::Material>(std::make_shared<const BtfMaterial>(compressed, options));
-          return std::shared_ptr<const render::Material>(
-              std::make_shared<const BtfMaterial>(std::make_shared<const Btf>(decodeCompressed(*compressed)), options));
-        }
-        auto btf = std::make_shared<const Btf>(readBtf(path));
-        if (btf->hasMissing())
-          throw InputError(path.string() + ": the BTF has missing entries; run `dome-btf complete` first");
-        return std::shared_ptr<const render::Material>(std::make_shared<const BtfMaterial>(btf, options));
+        return loadBtfMaterial(path, options);
       });
 }
 

@@ -128,30 +128,105 @@ HemisphereTriangulation::HemisphereTriangulation(const std::vector<Eigen::Vector
       auto it = edgeFace.find({faces_[f][size_t((k + 2) % 3)], faces_[f][size_t((k + 1) % 3)]});
       neighbours_[f][size_t(k)] = it == edgeFace.end() ? -1 : it->second;
     }
-  startFace_.assign(kGrid * kGrid, 0);
-  cellBegin_.assign(kGrid * kGrid + 1, 0);
+  buildCells();
+}
+
+namespace {
+// Range over [a, b] of h(t) = -nz t^2 + 2 nx t (one coordinate's part of the
+// edge function below): a quadratic's extremes lie at the ends or its vertex.
+void quadraticRange(double nx, double nz, double a, double b, double& lo, double& hi) {
+  auto h = [&](double t) { return -nz * t * t + 2 * nx * t; };
+  lo = std::min(h(a), h(b));
+  hi = std::max(h(a), h(b));
+  if (nz != 0) {
+    double t = nx / nz;
+    if (t > a && t < b) lo = std::min(lo, h(t)), hi = std::max(hi, h(t));
+  }
+}
+}  // namespace
+
+void HemisphereTriangulation::buildCells() {
+  const int closure = int(points_.size()) - 1;
+  faceData_.resize(faces_.size());
+  for (size_t f = 0; f < faces_.size(); ++f) {
+    FaceData& d = faceData_[f];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) d.m[3 * r + c] = inverse_[f](r, c);
+    d.closureSlot = -1;
+    for (int k = 0; k < 3; ++k) {
+      d.index[k] = faces_[f][size_t(k)] == closure ? 0 : faces_[f][size_t(k)];
+      if (faces_[f][size_t(k)] == closure) d.closureSlot = k;
+    }
+  }
+  // A direction w(p) at parabolic p has w = (2 px, 2 py, 1 - |p|^2) / (1 + |p|^2),
+  // so its cone coordinate k on face f, row_k(inverse_f) . w, has the sign of
+  // g(p) = 2 nx px + 2 ny py + nz (1 - px^2 - py^2) with n = row_k: separable,
+  // so its exact range over a box is the sum of two 1D ranges. A face can
+  // meet the box only if every g_k reaches >= 0 there; it covers the box if
+  // every g_k stays > 0. Boxes are widened a little so a query rounded into
+  // a neighbouring cell still finds its face. Two levels: faces that can meet
+  // a block of 8 x 8 cells, then per cell only those.
+  auto test = [&](int f, double x0, double x1, double y0, double y1, bool& covers) {
+    double low = 1e300, high = 1e300;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d n = inverse_[size_t(f)].row(k).transpose();
+      double lx, hx, ly, hy;
+      quadraticRange(n.x(), n.z(), x0, x1, lx, hx);
+      quadraticRange(n.y(), n.z(), y0, y1, ly, hy);
+      double scale = n.norm();
+      low = std::min(low, (lx + ly + n.z()) / scale);
+      high = std::min(high, (hx + hy + n.z()) / scale);
+    }
+    covers = low > 1e-9;
+    return high >= -1e-9;  // may meet the box
+  };
+  const int block = 8, blocks = kGrid / block;
+  const double cell = 2.0 / kGrid, pad = 1e-4;
+  cell_.assign(size_t(kGrid) * kGrid, 0);
   cellFaces_.clear();
-  int previous = 0;
+  std::vector<int> near;
+  std::vector<std::pair<double, int>> found;
+  for (int by = 0; by < blocks; ++by)
+    for (int bx = 0; bx < blocks; ++bx) {
+      near.clear();
+      bool covers = false;
+      for (int f = 0; f < int(faces_.size()); ++f)
+        if (test(f, -1 + bx * block * cell - pad, -1 + (bx + 1) * block * cell + pad, -1 + by * block * cell - pad,
+                 -1 + (by + 1) * block * cell + pad, covers))
+          near.push_back(f);
+      for (int gy = by * block; gy < (by + 1) * block; ++gy)
+        for (int gx = bx * block; gx < (bx + 1) * block; ++gx) {
+          const double x0 = -1 + gx * cell - pad, x1 = x0 + cell + 2 * pad, y0 = -1 + gy * cell - pad, y1 = y0 + cell + 2 * pad;
+          found.clear();
+          int covering = -1;
+          for (int f : near) {
+            if (!test(f, x0, x1, y0, y1, covers)) continue;
+            if (covers) covering = f;
+            found.push_back({0, f});
+          }
+          int32_t& entry = cell_[size_t(gy) * kGrid + size_t(gx)];
+          if (covering >= 0 || found.size() == 1) {
+            entry = covering >= 0 ? covering : found[0].second;
+            continue;
+          }
+          entry = -(1 + int32_t(cellFaces_.size()));
+          for (const auto& [key, f] : found) cellFaces_.push_back(f);
+          cellFaces_.push_back(-1);
+        }
+    }
+}
+
+double HemisphereTriangulation::coveredCellFraction() const {
+  const double cell = 2.0 / kGrid;
+  size_t inDisk = 0, covered = 0;
   for (int gy = 0; gy < kGrid; ++gy)
     for (int gx = 0; gx < kGrid; ++gx) {
-      const int c = gy * kGrid + gx;
-      std::vector<int> found;
-      const int lattice = 6;
-      for (int sy = 0; sy <= lattice; ++sy)
-        for (int sx = 0; sx <= lattice; ++sx) {
-          Eigen::Vector2f pc(-1 + (gx + float(sx) / lattice) * 2.0f / kGrid, -1 + (gy + float(sy) / lattice) * 2.0f / kGrid);
-          if (pc.norm() > 1) pc = pc.normalized();
-          Eigen::Vector3d w = directionFromParabolic(pc).cast<double>();
-          if (w.z() < 0) w.z() = 0;
-          w.normalize();
-          Eigen::Vector3d coords;
-          previous = walk(previous, w, coords);
-          if (std::find(found.begin(), found.end(), previous) == found.end()) found.push_back(previous);
-        }
-      startFace_[size_t(c)] = found.front();
-      cellFaces_.insert(cellFaces_.end(), found.begin(), found.end());
-      cellBegin_[size_t(c) + 1] = int(cellFaces_.size());
+      double cx = -1 + (gx + 0.5) * cell, cy = -1 + (gy + 0.5) * cell;
+      if (cx * cx + cy * cy > 1) continue;
+      ++inDisk;
+      covered += cell_[size_t(gy) * kGrid + size_t(gx)] >= 0;
     }
+  return inDisk ? double(covered) / double(inDisk) : 0.0;
 }
 
 int HemisphereTriangulation::walk(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
@@ -182,48 +257,61 @@ bool HemisphereTriangulation::inside(int face, const Eigen::Vector3d& w, Eigen::
 }
 
 int HemisphereTriangulation::locate(const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
-  Eigen::Vector2f pc = parabolicFromDirection(w.cast<float>());
-  int gx = std::clamp(int((pc.x() + 1) * 0.5f * kGrid), 0, kGrid - 1);
-  int gy = std::clamp(int((pc.y() + 1) * 0.5f * kGrid), 0, kGrid - 1);
-  const int c = gy * kGrid + gx;
-  // Candidates first (the same exact test as the walk), then the walk.
-  for (int i = cellBegin_[size_t(c)]; i < cellBegin_[size_t(c) + 1]; ++i) {
-    int f = cellFaces_[size_t(i)];
-    coords = inverse_[size_t(f)] * w;
-    if (coords.minCoeff() >= -1e-12) return f;
+  // Parabolic coordinates of w / |w| (w.z >= 0, so inside the unit disk).
+  const double r = 1 / (w.norm() + w.z()), px = w.x() * r, py = w.y() * r;
+  const int gx = std::clamp(int((px + 1) * (0.5 * kGrid)), 0, kGrid - 1);
+  const int gy = std::clamp(int((py + 1) * (0.5 * kGrid)), 0, kGrid - 1);
+  const int32_t entry = cell_[size_t(gy) * kGrid + size_t(gx)];
+  auto apply = [&](int f) {
+    const double* m = faceData_[size_t(f)].m;
+    coords = Eigen::Vector3d(m[0] * w.x() + m[1] * w.y() + m[2] * w.z(), m[3] * w.x() + m[4] * w.y() + m[5] * w.z(),
+                             m[6] * w.x() + m[7] * w.y() + m[8] * w.z());
+  };
+  if (entry >= 0) {  // one face holds every direction of the cell
+    apply(entry);
+    return entry;
   }
-  return walk(startFace_[size_t(c)], w, coords);
+  // Every face that can meet the cell is listed: the first that holds w is
+  // its face; if rounding puts w just outside all of them, the least outside.
+  int best = -1;
+  double bestMin = -1e300;
+  Eigen::Vector3d bestCoords;
+  for (const int32_t* f = &cellFaces_[size_t(-entry - 1)]; *f >= 0; ++f) {
+    apply(*f);
+    double m = coords.minCoeff();
+    if (m >= -1e-12 * w.norm()) return *f;
+    if (m > bestMin) bestMin = m, best = *f, bestCoords = coords;
+  }
+  if (best >= 0 && bestMin > -1e-9) {
+    coords = bestCoords;
+    return best;
+  }
+  return walk(best >= 0 ? best : 0, w, coords);
 }
 
 DirectionWeights HemisphereTriangulation::weights(const Eigen::Vector3f& direction) const {
-  Eigen::Vector3d w = direction.cast<double>();
-  if (w.z() < 0) w.z() = 0;
-  if (w.squaredNorm() == 0) w = Eigen::Vector3d::UnitZ();
-  w.normalize();
+  // Cone coordinates scale with |w| and the weights are normalised, so w
+  // need not be unit.
+  Eigen::Vector3d w(direction.x(), direction.y(), std::max(0.0f, direction.z()));
+  if (!(w.squaredNorm() > 0)) w = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d coords;
-  int face = locate(w, coords);
-  const int closure = int(points_.size()) - 1;
+  const FaceData& face = faceData_[size_t(locate(w, coords))];
+  coords = coords.cwiseMax(0.0);
+  if (face.closureSlot >= 0) coords[face.closureSlot] = 0;  // dropped: blend the boundary samples
+  const double sum = coords.sum();
   DirectionWeights out;
-  double sum = 0;
-  for (int k = 0; k < 3; ++k) {
-    double c = std::max(0.0, coords[k]);
-    if (faces_[size_t(face)][size_t(k)] == closure) c = 0;
-    coords[k] = c;
-    sum += c;
-  }
-  for (int k = 0; k < 3; ++k) {
-    int v = faces_[size_t(face)][size_t(k)];
-    out.index[size_t(k)] = v == closure ? 0 : v;
-    out.weight[size_t(k)] = sum > 0 ? float(coords[k] / sum) : (k == 0 ? 1.0f : 0.0f);
-  }
-  if (sum <= 0) {  // only the closure vertex: cannot happen above the horizon, keep a valid answer
+  if (!(sum > 0)) {  // only the closure vertex: cannot happen above the horizon, keep a valid answer
     for (int k = 0; k < 3; ++k)
-      if (faces_[size_t(face)][size_t(k)] != closure) {
-        out.weight = {0, 0, 0};
-        out.weight[size_t(k)] = 1;
-        out.index[size_t(k)] = faces_[size_t(face)][size_t(k)];
-        break;
+      if (k != face.closureSlot) {
+        out.index = {face.index[k], face.index[k], face.index[k]};
+        out.weight = {1, 0, 0};
+        return out;
       }
+  }
+  const double inv = 1 / sum;
+  for (int k = 0; k < 3; ++k) {
+    out.index[size_t(k)] = face.index[k];
+    out.weight[size_t(k)] = float(coords[k] * inv);
   }
   return out;
 }

@@ -4,9 +4,14 @@
 #include "dome/datasets/error.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <new>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -92,15 +97,27 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
         for (int c = 0; c < components_; ++c) dst[1 + c] = basis(d, c);
       }
   }
+  const size_t valueBytes = storage_ == Storage::Half ? sizeof(uint16_t) : sizeof(float), huge = size_t(2) << 20;
+  const size_t bytes = std::max<size_t>(64, total * valueBytes), align = bytes >= huge ? huge : 64;
+  const size_t allocated = (bytes + align - 1) / align * align;
+  void* memory = std::aligned_alloc(align, allocated);
+  if (!memory) throw std::bad_alloc();
+#ifdef __linux__
+  if (align == huge) madvise(memory, allocated, MADV_HUGEPAGE);  // advice only: ignore failure
+#endif
+  blocks_.reset(static_cast<unsigned char*>(memory));
   if (storage_ == Storage::Half) {
-    size_t bytes = (total * sizeof(uint16_t) + 63) / 64 * 64;
-    half_.reset(static_cast<uint16_t*>(std::aligned_alloc(64, std::max<size_t>(64, bytes))));
-    if (!half_) throw std::bad_alloc();
-    for (size_t i = 0; i < total; ++i) half_[i] = floatToHalf(packed[i]);
+    uint16_t* h = static_cast<uint16_t*>(memory);
+    for (size_t i = 0; i < total; ++i) h[i] = floatToHalf(packed[i]);
+    half_ = h;
   } else {
-    float_ = std::move(packed);
+    float* f = static_cast<float*>(memory);
+    std::copy(packed.begin(), packed.end(), f);
+    float_ = f;
   }
   simd_ = haveSimd();
+  static std::atomic<uint64_t> nextId{1};
+  id_ = nextId++;
   coeffs_.assign(n * c1, 0.f);
   cluster_.resize(n);
   for (size_t t = 0; t < n; ++t) {
@@ -141,9 +158,9 @@ void LpcaEvaluator::accumulate(const size_t* offset, const float* weight, int co
   alignas(32) float a[3 * (kMaxComponents + 1) + 8];
   if (storage_ == Storage::Half) {
     if (simd_)
-      blendHalfSimd(half_.get(), offset, weight, count, stride_, a);
+      blendHalfSimd(half_, offset, weight, count, stride_, a);
     else
-      blendHalf(half_.get(), offset, weight, count, stride_, a);
+      blendHalf(half_, offset, weight, count, stride_, a);
   } else {
     std::fill(a, a + stride_, 0.f);
     for (int e = 0; e < count; ++e) {
@@ -160,6 +177,22 @@ void LpcaEvaluator::accumulate(const size_t* offset, const float* weight, int co
   }
 }
 
+DirectionWeights LpcaEvaluator::viewWeights(const Eigen::Vector3f& view) const {
+  // A renderer evaluates one shading point's wo with several wi in a row
+  // (light sample, material sample): the last view lookup of this thread is
+  // kept and reused for the bit-identical direction (exact, per evaluator).
+  struct Last {
+    uint64_t owner = 0;  // an evaluator's id (not its address, which a later one may reuse)
+    Eigen::Vector3f view;
+    DirectionWeights weights;
+  };
+  thread_local Last last;
+  if (last.owner == id_ && last.view == view) return last.weights;
+  DirectionWeights w = views_.weights(view);
+  last.owner = id_, last.view = view, last.weights = w;
+  return w;
+}
+
 size_t LpcaEvaluator::texelAt(const Eigen::Vector2f& uv) const {
   int x = std::clamp(int(std::clamp(uv.x(), 0.f, 1.f) * float(width_)), 0, width_ - 1);
   int y = std::clamp(int(std::clamp(uv.y(), 0.f, 1.f) * float(height_)), 0, height_ - 1);
@@ -167,50 +200,66 @@ size_t LpcaEvaluator::texelAt(const Eigen::Vector2f& uv) const {
 }
 
 Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
-                                        const Eigen::Vector3f& view) const {
-  DirectionWeights l = lights_.weights(light), v = views_.weights(view);
+                                        const Eigen::Vector3f& view, TexelFilter filter) const {
   // Bilinear texel weights as BtfEvaluator (texel centres at (x + 0.5) / W).
   float fx = std::clamp(uv.x(), 0.f, 1.f) * float(width_) - 0.5f, fy = std::clamp(uv.y(), 0.f, 1.f) * float(height_) - 0.5f;
   int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
   float tx = fx - float(x0), ty = fy - float(y0);
   size_t texel[4];
   float weight[4];
+  int clusterOf[4];
   for (int k = 0; k < 4; ++k) {
     int dx = k & 1, dy = k >> 1;
     int x = std::clamp(x0 + dx, 0, width_ - 1), y = std::clamp(y0 + dy, 0, height_ - 1);
     texel[k] = size_t(y) * size_t(width_) + size_t(x);
     weight[k] = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
+    clusterOf[k] = cluster_[texel[k]];
   }
+  // Clusters to decode, each with the texels (a bit mask) whose coefficients it blends.
+  int chosen[4], members[4], distinct = 0;
+  float share[4] = {0, 0, 0, 0};
+  for (int k = 0; k < 4; ++k) {
+    if (weight[k] == 0) continue;
+    int d = 0;
+    while (d < distinct && chosen[d] != clusterOf[k]) ++d;
+    if (d == distinct) chosen[distinct] = clusterOf[k], members[distinct] = 0, ++distinct;
+    members[d] |= 1 << k;
+    share[d] += weight[k];
+  }
+  float scale[4] = {1, 1, 1, 1};
+  if (filter == TexelFilter::Dominant && distinct > 1) {
+    int best = 0;
+    for (int d = 1; d < distinct; ++d)
+      if (share[d] > share[best]) best = d;
+    chosen[0] = chosen[best], members[0] = members[best], scale[0] = 1 / share[best];
+    distinct = 1;
+  }
+  DirectionWeights l = lights_.weights(light), v = viewWeights(view);
   const size_t c1 = size_t(components_) + 1;
-  // Distinct clusters among the 4 texels, their blended coefficients and blocks.
-  int distinct = 0;
   float q[4][kMaxComponents + 1];
   size_t offset[4][9];
   float weightOf[4][9];
   int count[4];
-  bool done[4] = {false, false, false, false};
-  for (int k = 0; k < 4; ++k) {
-    if (done[k] || weight[k] == 0) continue;
-    int c = cluster_[texel[k]];
-    // Texels of one cluster share the model: blend their coefficients first.
-    float* qd = q[distinct];
-    std::fill(qd, qd + c1, 0.f);
-    for (int m = k; m < 4; ++m) {
-      if (done[m] || weight[m] == 0 || cluster_[texel[m]] != c) continue;
-      const float* src = &coeffs_[texel[m] * c1];
-      for (size_t i = 0; i < c1; ++i) qd[i] += weight[m] * src[i];
-      done[m] = true;
-    }
-    count[distinct] = blocks(c, l, v, offset[distinct], weightOf[distinct]);
-    ++distinct;
-  }
-  // Every block's cache lines requested before any is used.
-  const char* base = storage_ == Storage::Half ? reinterpret_cast<const char*>(half_.get())
-                                                : reinterpret_cast<const char*>(float_.data());
+  const char* base = storage_ == Storage::Half ? reinterpret_cast<const char*>(half_)
+                                                : reinterpret_cast<const char*>(float_);
   const size_t valueBytes = storage_ == Storage::Half ? sizeof(uint16_t) : sizeof(float), blockBytes = stride_ * valueBytes;
-  for (int d = 0; d < distinct; ++d)
+  for (int d = 0; d < distinct; ++d) {
+    count[d] = blocks(chosen[d], l, v, offset[d], weightOf[d]);
+    // Every block's cache lines requested before any is used.
     for (int e = 0; e < count[d]; ++e)
       for (size_t k = 0; k < blockBytes; k += 64) __builtin_prefetch(base + offset[d][e] * valueBytes + k);
+  }
+  // Texels of one cluster share the model: blend their coefficients first.
+  for (int d = 0; d < distinct; ++d) {
+    float* qd = q[d];
+    std::fill(qd, qd + c1, 0.f);
+    for (int k = 0; k < 4; ++k) {
+      if (!(members[d] >> k & 1)) continue;
+      const float* src = &coeffs_[texel[k] * c1];
+      const float w = weight[k] * scale[d];
+      for (size_t i = 0; i < c1; ++i) qd[i] += w * src[i];
+    }
+  }
   float out[3] = {0, 0, 0};
   for (int d = 0; d < distinct; ++d) accumulate(offset[d], weightOf[d], count[d], q[d], out);
   return {out[0], out[1], out[2]};

@@ -1,10 +1,14 @@
 #include "dome/btf/btf_material.h"
 
+#include "dome/btf/btf_file.h"
 #include "dome/btf/codec.h"
+#include "dome/btf/completion.h"
 #include "dome/btf/synthetic.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/random.h"
 #include "dome/render/sampling.h"
+#include "dome/render/scene_file.h"
+#include "support/temp_dir.h"
 #include "render/chi_square.h"
 
 #include <gtest/gtest.h>
@@ -169,4 +173,49 @@ TEST(BtfMaterial, RefusesBadOptions) {
   o = {};
   o.grid = 0;
   EXPECT_THROW(BtfMaterial(glossy().lpca, o), dome::InputError);
+}
+
+// A raw BTF with missing entries renders once completed (the header flag),
+// and is refused, naming the file, while it is not.
+TEST(BtfMaterial, LoadsCompletedRawBtfAndRefusesIncompleteOne) {
+  dome::test::TempDir dir;
+  DirectionLayout layout = bonnLayout(2);
+  Btf btf = analyticBtf(2, 2, layout, layout, [](size_t) {
+    AnalyticMaterial m;
+    m.kd = Eigen::Vector3f(0.4f, 0.3f, 0.2f);
+    return m;
+  });
+  btf.missing.assign(btf.texelCount() * btf.entriesPerTexel(), 0);
+  for (size_t t = 0; t < btf.texelCount(); ++t) btf.missing[btf.entryIndex(t, 1, 2)] = 1;
+  writeBtf(dir / "holes.btf", btf);
+  try {
+    loadBtfMaterial(dir / "holes.btf");
+    ADD_FAILURE() << "an incomplete raw BTF was accepted";
+  } catch (const dome::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "holes.btf").string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not completed"), std::string::npos) << e.what();
+  }
+  Btf filled = btf;
+  CompletionOptions o;
+  o.method = CompletionMethod::Mean;
+  completeBtf(filled, o);
+  writeBtf(dir / "filled.btf", filled);
+  BtfMaterialOptions cosine;
+  cosine.sampling = BtfSampling::Cosine;
+  auto m = loadBtfMaterial(dir / "filled.btf", cosine);
+  // At a texel centre and sample directions: the stored (present or completed) value.
+  ShadingPoint sp = at(0.25f, 0.25f);
+  for (size_t l : {size_t(0), size_t(2)}) {
+    Eigen::Vector3f want = filled.rgb(0, 1, l);
+    Eigen::Vector3f got = m->evaluate(sp, layout.directions[1], layout.directions[l]).matrix();
+    EXPECT_LT((got - want).cwiseAbs().maxCoeff(), 1e-3f) << l;
+  }
+  // And through the scene file's material type.
+  registerBtfMaterialType();
+  nlohmann::json j = {{"type", "btf"}, {"file", "filled.btf"}, {"texel_filter", "exact"}};
+  EXPECT_NE(dome::render::materialFromJson(j, dir.path(), "scene"), nullptr);
+  j["file"] = "holes.btf";
+  EXPECT_THROW(dome::render::materialFromJson(j, dir.path(), "scene"), dome::InputError);
+  j["texel_filter"] = "nearest";
+  EXPECT_THROW(dome::render::materialFromJson(j, dir.path(), "scene"), dome::InputError);
 }

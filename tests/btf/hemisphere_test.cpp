@@ -4,6 +4,7 @@
 #include "dome/btf/synthetic.h"
 #include "dome/datasets/random.h"
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -84,6 +85,58 @@ TEST(Hemisphere, InterpolationIsContinuous) {
       worst = std::max(worst, std::abs(interpolate(tri, layout, a) - interpolate(tri, layout, b)));
     }
     EXPECT_LT(worst, 5e-3f) << rings;  // a jump would show as O(0.1)
+  }
+}
+
+// The cell table finds the face without a walk: the weights equal those of a
+// brute-force search over every face (cone coordinates solved from scratch),
+// for random directions, directions on edges (midpoints of two samples) and
+// near the horizon, on layouts of 4, 7 and 10 rings.
+TEST(Hemisphere, CellTableEqualsBruteForce) {
+  for (int rings : {4, 7, 10}) {
+    DirectionLayout layout = bonnLayout(rings);
+    HemisphereTriangulation tri(layout.directions);
+    std::vector<Eigen::Vector3d> p;
+    for (const auto& d : layout.directions) p.push_back(d.cast<double>().normalized());
+    p.push_back(Eigen::Vector3d(0, 0, -1));
+    const int closure = int(layout.size());
+    // The value of a smooth function interpolated with the brute-force face.
+    auto reference = [&](Eigen::Vector3f wf) {
+      Eigen::Vector3d w = wf.cast<double>();
+      w.z() = std::max(0.0, w.z());
+      w.normalize();
+      double best = -1e300, value = 0;
+      for (const auto& f : tri.triangles()) {
+        Eigen::Matrix3d m;
+        for (int k = 0; k < 3; ++k) m.col(k) = p[size_t(f[size_t(k)])];
+        Eigen::Vector3d c = m.colPivHouseholderQr().solve(w);
+        if (c.minCoeff() <= best) continue;
+        best = c.minCoeff();
+        double sum = 0, v = 0;
+        for (int k = 0; k < 3; ++k)
+          if (f[size_t(k)] != closure) {
+            double ck = std::max(0.0, c[k]);
+            sum += ck;
+            v += ck * smooth(layout.directions[size_t(f[size_t(k)])]);
+          }
+        value = v / sum;
+      }
+      return float(value);
+    };
+    dome::Rng rng(21);
+    std::vector<Eigen::Vector3f> queries;
+    for (int i = 0; i < 3000; ++i) queries.push_back(randomDirection(rng, 1.5707f));
+    for (int i = 0; i < 500; ++i) {
+      size_t a = rng.uniformInt(uint32_t(layout.size())), b = rng.uniformInt(uint32_t(layout.size()));
+      queries.push_back((layout.directions[a] + layout.directions[b]).normalized());  // often on an edge
+      queries.push_back(Eigen::Vector3f(queries.back().x(), queries.back().y(), 1e-4f * rng.uniformFloat()).normalized());
+    }
+    float worst = 0;
+    for (const auto& q : queries) worst = std::max(worst, std::abs(interpolate(tri, layout, q) - reference(q)));
+    EXPECT_LT(worst, 1e-5f) << rings;
+    // Most cells need no inside test (measured 10 rings, 64 x 64: see README).
+    EXPECT_GT(tri.coveredCellFraction(), 0.3) << rings;
+    std::printf("%d rings: %.1f%% of the cells covered by one face\n", rings, 100 * tri.coveredCellFraction());
   }
 }
 

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 using namespace dome::btf;
 
 namespace {
@@ -105,4 +107,59 @@ TEST(LpcaEvaluator, RefusesOtherCodecsAndBadArrays) {
   CompressedBtf bad = f.compressed;
   bad.arrays.erase("lpca_coeffs");
   EXPECT_THROW(LpcaEvaluator{bad}, dome::InputError);
+}
+
+// The dominant-cluster texel filter (the material's default): equal to the
+// exact bilinear decode where the 4 texels share a cluster and at texel
+// centres; elsewhere within its stated bound, (1 - W) times the range of the
+// 4 texels' values, W the dominant cluster's share of the bilinear weight.
+TEST(LpcaEvaluator, DominantClusterFilterIsWithinItsBound) {
+  const Fixture& f = fixture();
+  LpcaEvaluator eval(f.compressed, LpcaEvaluator::Storage::Float);
+  const int w = f.btf.width, h = f.btf.height;
+  dome::Rng rng(12);
+  int mixed = 0, shared = 0;
+  double worstRatio = 0, meanDiff = 0, meanValue = 0;
+  for (int i = 0; i < 4000; ++i) {
+    Eigen::Vector2f uv(rng.uniformFloat(), rng.uniformFloat());
+    if (i < 30) uv = {(float(i % w) + 0.5f) / float(w), (float(i / w % h) + 0.5f) / float(h)};  // texel centres
+    Eigen::Vector3f l = randomDirection(rng), v = randomDirection(rng);
+    Eigen::Vector3f exact = eval.evaluate(uv, l, v, LpcaEvaluator::TexelFilter::Exact);
+    Eigen::Vector3f dominant = eval.evaluate(uv, l, v, LpcaEvaluator::TexelFilter::Dominant);
+    // The 4 bilinear texels, their weights and exact per-texel values.
+    float fx = uv.x() * float(w) - 0.5f, fy = uv.y() * float(h) - 0.5f;
+    int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+    float tx = fx - float(x0), ty = fy - float(y0);
+    std::map<int, float> share;
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+    for (int k = 0; k < 4; ++k) {
+      int dx = k & 1, dy = k >> 1;
+      float wk = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
+      if (wk == 0) continue;
+      size_t t = size_t(std::clamp(y0 + dy, 0, h - 1) * w + std::clamp(x0 + dx, 0, w - 1));
+      share[eval.cluster(t)] += wk;
+      Eigen::Vector3f value = eval.evaluateTexel(t, l, v);
+      lo = lo.cwiseMin(value), hi = hi.cwiseMax(value);
+    }
+    float best = 0;
+    for (const auto& [cluster, s] : share) best = std::max(best, s);
+    const float tolerance = 1e-5f * (1 + exact.cwiseAbs().maxCoeff());
+    if (share.size() == 1) {
+      ++shared;
+      ASSERT_LT((dominant - exact).cwiseAbs().maxCoeff(), tolerance) << i;
+      continue;
+    }
+    ++mixed;
+    for (int ch = 0; ch < 3; ++ch) {
+      float bound = (1 - best) * (hi[ch] - lo[ch]);
+      float diff = std::abs(dominant[ch] - exact[ch]);
+      ASSERT_LE(diff, bound + tolerance) << i;
+      if (bound > 1e-6f) worstRatio = std::max(worstRatio, double(diff / bound));
+      meanDiff += diff, meanValue += std::abs(exact[ch]);
+    }
+  }
+  EXPECT_GT(mixed, 200);  // the bound was exercised
+  EXPECT_GT(shared, 200);
+  std::printf("dominant filter: %d mixed / %d shared lookups, mixed: mean |diff| / mean |value| %.4f, worst diff / bound %.3f\n",
+              mixed, shared, meanDiff / std::max(1e-30, meanValue), worstRatio);
 }

@@ -1,20 +1,36 @@
-// BTF evaluation cost against an analytic GGX evaluation (the renderer's
-// budget: a BTF lookup at most 3x a GGX evaluation). Raw: 3 x 3 direction
-// samples, bilinear over 4 texels, half floats. LPCA: the same 36 entries
-// decoded from cluster mean + C coefficients.
+// BTF evaluation cost against a GGX evaluation (the renderer's budget: a BTF
+// lookup at most 3x a GGX evaluation). Every material is timed on the same
+// query sets (uv, wo, wi), in the same binary and run:
+//   random  uv, wo and wi uniformly random (4096 queries): the worst case for
+//           the caches;
+//   render  the queries a path tracer made, recorded once: the integrator of
+//           dome_render (next-event estimation + material sampling, MIS)
+//           rendering a 48 x 48 image of a UV sphere with the LPCA BTF under
+//           an HDR map, 4 samples per pixel in scanline order; each
+//           evaluate() and sample() of the material is logged in call order.
+// tests/bench/btf/decode_ratio.py runs this binary and prints each BTF
+// material's time over the GGX time on the same query set.
 #include "dome/btf/analytic_brdf.h"
 #include "dome/btf/btf_eval.h"
-#include "dome/btf/lpca.h"
 #include "dome/btf/synthetic.h"
 #include "dome/datasets/random.h"
 
 #ifdef DOME_BTF_BENCH_WITH_RENDER
 #include "dome/btf/btf_material.h"
 #include "dome/btf/codec.h"
+#include "dome/datasets/mesh.h"
+#include "dome/render/environment.h"
+#include "dome/render/integrator.h"
 #include "dome/render/materials.h"
+#include "dome/render/scene.h"
+
+#include <filesystem>
+#include <functional>
 #endif
 
 #include <benchmark/benchmark.h>
+
+#include <cmath>
 
 using namespace dome::btf;
 
@@ -30,7 +46,14 @@ std::vector<Eigen::Vector3f> directions(int n, uint64_t seed) {
   return out;
 }
 
-const Btf& benchBtf() {
+// Times f(i) for i = 0, 1, 2, ... (the caller wraps i into its query set).
+template <typename F>
+void loop(benchmark::State& state, F&& f) {
+  size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(f(i++));
+}
+
+const Btf& smallBtf() {  // 16 x 16 texels, 151 x 151 directions
   static const Btf btf = [] {
     SyntheticBtfSpec spec;
     spec.width = spec.height = 16;
@@ -42,213 +65,216 @@ const Btf& benchBtf() {
 void BM_GgxEvaluate(benchmark::State& state) {
   AnalyticMaterial m;
   m.ks = Eigen::Vector3f::Constant(0.3f);
-  auto l = directions(1024, 1), v = directions(1024, 2);
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(evaluateAnalytic(m, l[i & 1023], v[i & 1023]));
-    ++i;
-  }
+  static const auto l = directions(1024, 1), v = directions(1024, 2);
+  loop(state, [&](size_t i) { return evaluateAnalytic(m, l[i & 1023], v[i & 1023]); });
 }
 BENCHMARK(BM_GgxEvaluate);
 
 void BM_BtfEvaluateRaw(benchmark::State& state) {
-  BtfEvaluator eval(benchBtf());
-  auto l = directions(1024, 1), v = directions(1024, 2);
+  BtfEvaluator eval(smallBtf());
+  static const auto l = directions(1024, 1), v = directions(1024, 2);
   dome::Rng rng(3);
   std::vector<Eigen::Vector2f> uv;
   for (int i = 0; i < 1024; ++i) uv.push_back({rng.uniformFloat(), rng.uniformFloat()});
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(eval.evaluate(uv[i & 1023], l[i & 1023], v[i & 1023]));
-    ++i;
-  }
+  loop(state, [&](size_t i) { return eval.evaluate(uv[i & 1023], l[i & 1023], v[i & 1023]); });
 }
 BENCHMARK(BM_BtfEvaluateRaw);
 
 void BM_BtfDirectionLookup(benchmark::State& state) {
   HemisphereTriangulation tri(bonnLayout().directions);
-  auto l = directions(1024, 1);
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(tri.weights(l[i & 1023]));
-    ++i;
-  }
+  static const auto l = directions(1024, 1);
+  loop(state, [&](size_t i) { return tri.weights(l[i & 1023]); });
+  state.counters["covered_cells"] = tri.coveredCellFraction();
 }
 BENCHMARK(BM_BtfDirectionLookup);
 
-void BM_LpcaDecodeEntries(benchmark::State& state) {
-  // 36 entries (3 x 3 directions x 4 texels) of RGB from K = 16, C = 8.
-  const Btf& btf = benchBtf();
-  LpcaOptions options;
-  options.clusters = 16;
-  options.components = 8;
-  options.maxIterations = 3;
-  static const LpcaResult fit = fitLpca(texelMatrix(btf), options);
-  dome::Rng rng(4);
-  std::vector<int> entries;
-  for (int i = 0; i < 36 * 64; ++i) entries.push_back(int(rng.uniformInt(uint32_t(btf.entriesPerTexel()))));
-  size_t i = 0;
-  for (auto _ : state) {
-    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-    for (int k = 0; k < 36; ++k) {
-      size_t t = (i * 4 + size_t(k % 4)) % btf.texelCount();
-      int c = fit.assignment[t];
-      Eigen::Index e = 3 * entries[(i * 36 + size_t(k)) % entries.size()];
-      const Eigen::MatrixXf& b = fit.model.bases[size_t(c)];
-      for (int ch = 0; ch < 3; ++ch) sum[ch] += fit.model.means(c, e + ch) + b.row(e + ch).dot(fit.coefficients.row(Eigen::Index(t)));
-    }
-    benchmark::DoNotOptimize(sum);
-    ++i;
-  }
-}
-BENCHMARK(BM_LpcaDecodeEntries);
-
 #ifdef DOME_BTF_BENCH_WITH_RENDER
-// The renderer's budget: a BtfMaterial evaluation decoded from the LPCA form
-// (K = 16, C = 8, Bonn 151 x 151 directions, 3 x 3 direction interpolation,
-// bilinear over texels) against the renderer's GGX conductor evaluation.
-// Queries at random uv and directions (the BTF's tables do not stay in cache).
-struct Queries {
-  std::vector<dome::render::ShadingPoint> sp;
-  std::vector<Eigen::Vector3f> wo, wi;
+namespace render = dome::render;
+
+struct Query {
+  render::ShadingPoint sp;
+  render::Vec3 wo, wi;
 };
-const Queries& queries() {
-  static const Queries q = [] {
-    Queries q;
-    q.wi = directions(4096, 1);
-    q.wo = directions(4096, 2);
+using QuerySet = std::vector<Query>;
+
+std::shared_ptr<const CompressedBtf> lpcaBtf(int rings) {  // K 16, C 8, 32 x 32 texels
+  SyntheticBtfSpec spec;
+  spec.width = spec.height = 32;
+  spec.lights = spec.views = bonnLayout(rings);
+  return std::make_shared<const CompressedBtf>(
+      makeCodec("lpca", {{"clusters", 16}, {"components", 8}, {"max_iterations", 5}})->encode(syntheticBtf(spec)));
+}
+const std::shared_ptr<const CompressedBtf>& lpca151() {
+  static const auto c = lpcaBtf(10);  // 151 x 151 directions: 23 MB of half blocks
+  return c;
+}
+
+const QuerySet& randomQueries() {
+  static const QuerySet q = [] {
+    QuerySet q;
+    auto wi = directions(4096, 1), wo = directions(4096, 2);
     dome::Rng rng(5);
     for (int i = 0; i < 4096; ++i) {
-      dome::render::ShadingPoint sp;
-      sp.uv = {rng.uniformFloat(), rng.uniformFloat()};
-      q.sp.push_back(sp);
+      Query query;
+      query.sp.uv = {rng.uniformFloat(), rng.uniformFloat()};
+      query.wo = wo[size_t(i)], query.wi = wi[size_t(i)];
+      q.push_back(query);
     }
     return q;
   }();
   return q;
 }
 
-void BM_RenderGgxEvaluate(benchmark::State& state) {
-  dome::render::ConductorMaterial m(dome::render::GgxDistribution(0.2f, 0.3f),
-                                    dome::render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
-  const Queries& q = queries();
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
-    ++i;
+// Logs every evaluate() and sample() of the material it wraps (one thread).
+class RecordingMaterial final : public render::Material {
+ public:
+  RecordingMaterial(std::shared_ptr<const render::Material> inner, QuerySet* log) : inner_(std::move(inner)), log_(log) {}
+  render::RGB evaluate(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const override {
+    log_->push_back({sp, wo, wi});
+    return inner_->evaluate(sp, wo, wi);
   }
-}
-BENCHMARK(BM_RenderGgxEvaluate);
+  std::optional<render::BsdfSample> sample(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec2& u2,
+                                           float uc) const override {
+    auto s = inner_->sample(sp, wo, u2, uc);
+    if (s) log_->push_back({sp, wo, s->wi});  // sample() evaluates the BTF at its wi
+    return s;
+  }
+  float pdf(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const override {
+    return inner_->pdf(sp, wo, wi);
+  }
+  render::RGB albedo(const render::ShadingPoint& sp) const override { return inner_->albedo(sp); }
+  uint8_t flags() const override { return inner_->flags(); }
 
-const std::shared_ptr<const CompressedBtf>& benchLpca151() {
-  static const std::shared_ptr<const CompressedBtf> c = [] {
-    SyntheticBtfSpec spec;
-    spec.width = spec.height = 32;
-    return std::make_shared<const CompressedBtf>(
-        makeCodec("lpca", {{"clusters", 16}, {"components", 8}, {"max_iterations", 5}})->encode(syntheticBtf(spec)));
+ private:
+  std::shared_ptr<const render::Material> inner_;
+  QuerySet* log_;
+};
+
+dome::TriangleMesh uvSphere(int rings, int segments) {  // radius 1, u = phi / 2 pi, v = 1 - theta / pi
+  dome::TriangleMesh m;
+  for (int i = 0; i <= rings; ++i)
+    for (int j = 0; j <= segments; ++j) {
+      float theta = float(M_PI) * float(i) / float(rings), phi = 2 * float(M_PI) * float(j) / float(segments);
+      Eigen::Vector3f p(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
+      m.positions.push_back(p);
+      m.normals.push_back(p);
+      m.uvs.push_back({float(j) / float(segments), 1 - float(i) / float(rings)});
+    }
+  const int w = segments + 1;
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      int a = i * w + j, b = a + 1, c = (i + 1) * w + j + 1, d = (i + 1) * w + j;
+      if (i > 0) m.triangles.push_back({a, d, b});
+      if (i < rings - 1) m.triangles.push_back({b, d, c});
+    }
+  return m;
+}
+
+const QuerySet& renderQueries() {
+  static const QuerySet q = [] {
+    QuerySet log;
+    BtfMaterialOptions o;  // data sampling, as the renderer's default
+    auto btf = std::make_shared<const BtfMaterial>(lpca151(), o);
+    render::Scene scene;
+    scene.addMesh(uvSphere(48, 96), std::make_shared<const RecordingMaterial>(btf, &log));
+    const std::filesystem::path map = "/usr/share/blender/datafiles/studiolights/world/sunset.exr";
+    if (std::filesystem::exists(map))
+      scene.setEnvironment(render::ImageEnvironment::load(map));
+    else
+      scene.setEnvironment(std::make_shared<const render::ConstantEnvironment>(render::RGB(1, 1, 1)));
+    scene.commit();
+    render::RenderSettings settings;
+    settings.maxDepth = 3;
+    const int size = 48, spp = 4;
+    const render::Vec3 eye(0, -3.2f, 0.8f);
+    const render::Vec3 forward = (-eye).normalized(), right = forward.cross(render::Vec3::UnitZ()).normalized(),
+                       up = right.cross(forward);
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x)
+        for (int s = 0; s < spp; ++s) {
+          render::IndependentSampler sampler(7, uint64_t(y * size + x), uint64_t(s));
+          render::Vec2 jitter = sampler.get2D();
+          float px = (float(x) + jitter.x()) / size * 2 - 1, py = 1 - (float(y) + jitter.y()) / size * 2;
+          render::Vec3 dir = (forward + 0.42f * (px * right + py * up)).normalized();
+          render::pathRadiance(scene, eye, dir, sampler, settings);
+        }
+    return log;
   }();
-  return c;
+  return q;
 }
 
-void BM_BtfMaterialEvaluateLpca(benchmark::State& state) {
+using MaterialMaker = std::function<std::shared_ptr<const render::Material>()>;
+
+void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const QuerySet& (*set)()) {
+  const std::shared_ptr<const render::Material> m = make();
+  const QuerySet& q = set();
+  const size_t n = q.size();
+  loop(state, [&](size_t i) {
+    const Query& query = q[i % n];
+    return m->evaluate(query.sp, query.wo, query.wi);
+  });
+  state.counters["queries"] = double(n);
+}
+
+std::shared_ptr<const render::Material> ggx() {
+  return std::make_shared<const render::ConductorMaterial>(
+      render::GgxDistribution(0.2f, 0.3f), render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
+}
+std::shared_ptr<const render::Material> lpcaMaterial(const std::shared_ptr<const CompressedBtf>& c,
+                                                     LpcaEvaluator::TexelFilter filter) {
   BtfMaterialOptions o;
-  o.sampling = BtfSampling::Cosine;  // tables are not used by evaluate
-  BtfMaterial m(benchLpca151(), o);
-  const Queries& q = queries();
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
-    ++i;
-  }
+  o.sampling = BtfSampling::Cosine;  // evaluate() does not use the tables
+  o.texelFilter = filter;
+  return std::make_shared<const BtfMaterial>(c, o);
 }
-BENCHMARK(BM_BtfMaterialEvaluateLpca);
-
-// The same decode with a layout whose model fits in L2 (4 Bonn rings, 27 x 27
-// directions: 0.7 MB of half blocks): the compute and lookup cost without the
-// memory latency of the 151 x 151 model (23 MB).
-void BM_BtfMaterialEvaluateLpcaCached(benchmark::State& state) {
-  static const std::shared_ptr<const CompressedBtf> c = [] {
-    SyntheticBtfSpec spec;
-    spec.width = spec.height = 32;
-    spec.lights = spec.views = bonnLayout(4);
-    return std::make_shared<const CompressedBtf>(
-        makeCodec("lpca", {{"clusters", 16}, {"components", 8}, {"max_iterations", 5}})->encode(syntheticBtf(spec)));
-  }();
-  BtfMaterialOptions o;
-  o.sampling = BtfSampling::Cosine;
-  BtfMaterial m(c, o);
-  const Queries& q = queries();
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
-    ++i;
-  }
-}
-BENCHMARK(BM_BtfMaterialEvaluateLpcaCached);
-
-// As a path tracer queries it: camera rays of neighbouring pixels hit nearby
-// uv with nearly the same view, lights come from anywhere (env sampling):
-// uv and wo change every 64 queries (within a texel), wi every query.
-void BM_BtfMaterialEvaluateLpcaCoherent(benchmark::State& state) {
-  BtfMaterialOptions o;
-  o.sampling = BtfSampling::Cosine;
-  BtfMaterial m(benchLpca151(), o);
-  const Queries& q = queries();
-  size_t i = 0;
-  for (auto _ : state) {
-    size_t group = (i >> 6) & 4095;
-    dome::render::ShadingPoint sp = q.sp[group];
-    sp.uv += Eigen::Vector2f(float(i & 7), float((i >> 3) & 7)) * (1.f / 512);
-    benchmark::DoNotOptimize(m.evaluate(sp, q.wo[group], q.wi[i & 4095]));
-    ++i;
-  }
-}
-BENCHMARK(BM_BtfMaterialEvaluateLpcaCoherent);
-
-void BM_RenderGgxEvaluateCoherent(benchmark::State& state) {
-  dome::render::ConductorMaterial m(dome::render::GgxDistribution(0.2f, 0.3f),
-                                    dome::render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
-  const Queries& q = queries();
-  size_t i = 0;
-  for (auto _ : state) {
-    size_t group = (i >> 6) & 4095;
-    benchmark::DoNotOptimize(m.evaluate(q.sp[group], q.wo[group], q.wi[i & 4095]));
-    ++i;
-  }
-}
-BENCHMARK(BM_RenderGgxEvaluateCoherent);
-
-void BM_BtfMaterialEvaluateRaw(benchmark::State& state) {
-  BtfMaterialOptions o;
-  o.sampling = BtfSampling::Cosine;
-  BtfMaterial m(std::make_shared<const Btf>(benchBtf()), o);
-  const Queries& q = queries();
-  size_t i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(m.evaluate(q.sp[i & 4095], q.wo[i & 4095], q.wi[i & 4095]));
-    ++i;
-  }
-}
-BENCHMARK(BM_BtfMaterialEvaluateRaw);
 
 // Sampling cost (data-driven tables vs cosine), per sample() call.
 void BM_BtfMaterialSample(benchmark::State& state) {
   BtfMaterialOptions o;
   o.sampling = state.range(0) ? BtfSampling::Data : BtfSampling::Cosine;
-  BtfMaterial m(benchLpca151(), o);
-  const Queries& q = queries();
+  BtfMaterial m(lpca151(), o);
+  const QuerySet& q = randomQueries();
   dome::Rng rng(6);
   std::vector<Eigen::Vector3f> u;
   for (int i = 0; i < 4096; ++i) u.push_back({rng.uniformFloat(), rng.uniformFloat(), rng.uniformFloat()});
-  size_t i = 0;
-  for (auto _ : state) {
+  loop(state, [&](size_t i) {
     const Eigen::Vector3f& r = u[i & 4095];
-    benchmark::DoNotOptimize(m.sample(q.sp[i & 4095], q.wo[i & 4095], {r.x(), r.y()}, r.z()));
-    ++i;
-  }
+    return m.sample(q[i & 4095].sp, q[i & 4095].wo, {r.x(), r.y()}, r.z());
+  });
   state.SetLabel(state.range(0) ? "data" : "cosine");
 }
 BENCHMARK(BM_BtfMaterialSample)->Arg(0)->Arg(1);
+
+// BM_Evaluate/<queries>/<material>: every material on every query set.
+const bool registered = [] {
+  using F = LpcaEvaluator::TexelFilter;
+  const std::vector<std::pair<std::string, MaterialMaker>> materials = {
+      {"ggx", ggx},
+      {"lpca151_dominant", [] { return lpcaMaterial(lpca151(), F::Dominant); }},
+      {"lpca151_exact", [] { return lpcaMaterial(lpca151(), F::Exact); }},
+      // A model that fits in L2 (4 Bonn rings, 27 x 27 directions, 0.7 MB):
+      // the compute and lookup cost without the memory latency.
+      {"lpca27_dominant", [] { static const auto c = lpcaBtf(4); return lpcaMaterial(c, F::Dominant); }},
+      {"raw151", [] {
+         BtfMaterialOptions o;
+         o.sampling = BtfSampling::Cosine;
+         return std::make_shared<const BtfMaterial>(std::make_shared<const Btf>(smallBtf()), o);
+       }},
+  };
+  const std::vector<std::pair<std::string, const QuerySet& (*)()>> sets = {{"random", randomQueries},
+                                                                          {"render", renderQueries}};
+  for (const auto& [name, make] : materials) {
+    // Built once (the benchmark function runs several times per benchmark).
+    auto cache = std::make_shared<std::shared_ptr<const render::Material>>();
+    MaterialMaker once = [cache, make = make] {
+      if (!*cache) *cache = make();
+      return *cache;
+    };
+    for (const auto& [setName, set] : sets)
+      benchmark::RegisterBenchmark(("BM_Evaluate/" + setName + "/" + name).c_str(), BM_Evaluate, once, set);
+  }
+  return true;
+}();
 #endif
 
 }  // namespace

@@ -16,7 +16,8 @@
 //           direction reachable whatever the tables missed.
 //
 // Scene file: {"type": "btf", "file": "object.btf", "sampling": "data" |
-// "cosine", "sampling_grid": 16, "cosine_fraction": 0.2}. The file is a raw,
+// "cosine", "sampling_grid": 16, "cosine_fraction": 0.2, "texel_filter":
+// "dominant" | "exact"}. The file is a raw,
 // complete BTF, or a compressed one: "lpca" is evaluated compressed, the
 // other codecs are decoded at load.
 #pragma once
@@ -39,6 +40,9 @@ struct BtfMaterialOptions {
   int grid = 16;                // cells per side of the equal-area square (grid^2 cells)
   int subsamples = 2;           // per cell side, for the cell's tabulated value
   float cosineFraction = 0.2f;  // share of the cosine density in the data mixture
+  // LPCA: decode only the dominant cluster of the 4 bilinear texels (the
+  // bounded approximation of lpca_evaluator.h) or every one (exact bilinear).
+  LpcaEvaluator::TexelFilter texelFilter = LpcaEvaluator::TexelFilter::Dominant;
 };
 
 class BtfMaterial final : public render::Material {
@@ -71,6 +75,12 @@ class BtfMaterial final : public render::Material {
   HemisphereTriangulation views_;
   std::unique_ptr<LightSamplingTables> tables_;
 };
+
+// The material of a BTF file, as the scene files load it: a compressed file
+// ("lpca" evaluated compressed, other codecs decoded), or a raw one that is
+// complete or completed (`dome-btf complete`); a raw file with missing
+// entries that was not completed is refused (InputError naming the file).
+std::shared_ptr<const render::Material> loadBtfMaterial(const std::filesystem::path& path, BtfMaterialOptions options = {});
 
 // Make "btf" a material type of the renderer's scene files.
 void registerBtfMaterialType();

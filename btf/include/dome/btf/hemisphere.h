@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cstdint>
 #include <vector>
 
 namespace dome::btf {
@@ -38,21 +39,37 @@ class HemisphereTriangulation {
   size_t directionCount() const { return points_.size() - 1; }
   // Hull triangles (outward); index directionCount() is the closure vertex.
   const std::vector<std::array<int, 3>>& triangles() const { return faces_; }
+  // Fraction of the point-location cells inside the unit disk that one face
+  // covers (their lookups need no inside test).
+  double coveredCellFraction() const;
 
  private:
   int locate(const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
   int walk(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
+  void buildCells();
   bool inside(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const;
   std::vector<Eigen::Vector3d> points_;
   std::vector<std::array<int, 3>> faces_;
   std::vector<std::array<int, 3>> neighbours_;  // across the edge opposite each vertex
   std::vector<Eigen::Matrix3d> inverse_;        // cone coordinates of a ray per face
-  // Point location: a grid over the parabolic disk lists, per cell, the faces
-  // found at a 6 x 6 lattice of points in the cell (and its corners); a
-  // query tests those first and walks the triangulation only if none holds it.
-  static constexpr int kGrid = 48;
-  std::vector<int> startFace_;                  // walk start per grid cell
-  std::vector<int> cellBegin_, cellFaces_;      // candidate faces of cell c: [cellBegin_[c], cellBegin_[c + 1])
+  // What a lookup reads per face, in one place: the cone-coordinate matrix
+  // (row-major), the layout indices (closure vertex: index 0) and which slot,
+  // if any, is the closure vertex (its weight is dropped).
+  struct FaceData {
+    double m[9];
+    int32_t index[3];
+    int32_t closureSlot;  // 0..2, or -1
+  };
+  std::vector<FaceData> faceData_;
+  // Point location without a walk: a G x G grid over the parabolic square
+  // [-1, 1]^2 holds per cell either the one face that covers the whole cell
+  // (cell_ >= 0: no inside test needed) or, as -(1 + offset), a list in
+  // cellFaces_ (ended by -1) of every face that can meet the cell, from a
+  // conservative test on the face's three edge planes that is exact over a
+  // square (hemisphere.cpp). The walk remains only as a guard for rounding.
+  static constexpr int kGrid = 128;
+  std::vector<int32_t> cell_;
+  std::vector<int32_t> cellFaces_;
 };
 
 }  // namespace dome::btf

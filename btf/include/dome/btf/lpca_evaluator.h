@@ -18,6 +18,18 @@
 // prefetched before any is used, and the blend runs 8-wide (AVX2 + F16C, when
 // the CPU has them; the portable path gives the same values up to rounding
 // order). Float storage is kept as an option (exact decode, twice the memory).
+//
+// Texel filtering (TexelFilter):
+//   Exact     every distinct cluster among the 4 bilinear texels is decoded
+//             (up to 4 x 9 blocks): bilinear filtering of the decoded BTF.
+//   Dominant  only the cluster holding the largest share W of the bilinear
+//             weight is decoded (9 blocks), from its texels' coefficients
+//             blended with their weights renormalised. Equal to Exact where
+//             the 4 texels share a cluster (most lookups: clusters are
+//             spatially coherent) and at texel centres; elsewhere the
+//             difference is (1 - W) times (the dominant texels' weighted mean
+//             minus the others'), so at most (1 - W) times the range of the
+//             4 texels' values (tested).
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/btf_file.h"
@@ -35,6 +47,7 @@ class LpcaEvaluator {
   static constexpr int kMaxComponents = 127;
 
   enum class Storage { Half, Float };
+  enum class TexelFilter { Exact, Dominant };
   LpcaEvaluator(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients,
                 int width, int height, const DirectionLayout& lights, const DirectionLayout& views,
                 Storage storage = Storage::Half);
@@ -42,7 +55,8 @@ class LpcaEvaluator {
   explicit LpcaEvaluator(const CompressedBtf& lpca, Storage storage = Storage::Half);
 
   // uv in [0, 1]^2 (clamped), directions in the local frame.
-  Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
+  Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
+                           TexelFilter filter = TexelFilter::Exact) const;
   Eigen::Vector3f evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
   // The stored value of one sample entry (no interpolation).
   Eigen::Vector3f entry(size_t texel, size_t view, size_t light) const;
@@ -64,6 +78,7 @@ class LpcaEvaluator {
   void build(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients);
   // The 9 (view, light) blocks of a cluster and their weights; returns the count.
   int blocks(int cluster, const DirectionWeights& l, const DirectionWeights& v, size_t* offset, float* weight) const;
+  DirectionWeights viewWeights(const Eigen::Vector3f& view) const;
   // Adds the weight-blended blocks dotted with q to out.
   void accumulate(const size_t* offset, const float* weight, int count, const float* q, float* out) const;
 
@@ -73,12 +88,17 @@ class LpcaEvaluator {
   size_t stride_ = 0;  // block_ rounded up to 8
   Storage storage_ = Storage::Half;
   bool simd_ = false;
+  uint64_t id_ = 0;  // unique per evaluator (the view-lookup cache's key)
   HemisphereTriangulation lights_, views_;
   struct Aligned {
     void operator()(void* p) const;
   };
-  std::unique_ptr<uint16_t[], Aligned> half_;  // [cluster][view][light][channel][1 + C] + padding, 64-byte aligned
-  std::vector<float> float_;                   // the same, as floats (Storage::Float)
+  // [cluster][view][light][channel][1 + C] + padding, 64-byte aligned; over
+  // 2 MB: 2 MB aligned and advised as huge pages (a lookup reads 9 random
+  // blocks of a model of many MB: with 4 kB pages each would miss the TLB).
+  std::unique_ptr<unsigned char[], Aligned> blocks_;
+  const uint16_t* half_ = nullptr;  // blocks_ as half floats (Storage::Half)
+  const float* float_ = nullptr;    // or as floats (Storage::Float)
   std::vector<float> coeffs_;    // [texel][1 + C], leading 1
   std::vector<int32_t> cluster_;
   Eigen::MatrixXf means_;

@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""BTF decode time over GGX evaluation time, per query set, from one run.
+
+Runs btf_eval_bench (BM_Evaluate/<queries>/<material>: every material on the
+same queries, in one binary and run) and prints, per query set, each
+material's CPU time per evaluate() and its ratio to the GGX conductor's
+(the goal: LPCA decode at most 3x). Median of --repetitions runs.
+
+  tests/bench/btf/decode_ratio.py --bench build/tests/bench/btf/btf_eval_bench [--repetitions 5] [--json out.json]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bench", required=True, help="the btf_eval_bench binary")
+    ap.add_argument("--repetitions", type=int, default=5)
+    ap.add_argument("--min-time", default="0.3", help="--benchmark_min_time per repetition, seconds")
+    ap.add_argument("--json", help="also write the table here")
+    args = ap.parse_args()
+    load_before = os.getloadavg()
+    cmd = [args.bench, "--benchmark_filter=BM_Evaluate/", "--benchmark_format=json",
+           "--benchmark_repetitions=%d" % args.repetitions, "--benchmark_report_aggregates_only=true",
+           "--benchmark_min_time=%s" % args.min_time]
+    try:
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    except subprocess.CalledProcessError:
+        # Older Google Benchmark wants a plain number; newer ones accept "0.3s" too.
+        cmd[-1] = "--benchmark_min_time=%ss" % args.min_time
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    load_after = os.getloadavg()
+    rows = {}
+    for b in json.loads(out)["benchmarks"]:
+        if b.get("aggregate_name", "median") != "median":
+            continue
+        name = b["run_name"] if "run_name" in b else b["name"]
+        _, queries, material = name.split("/")[:3]
+        scale = {"ns": 1, "us": 1e3, "ms": 1e6}[b.get("time_unit", "ns")]
+        rows.setdefault(queries, {})[material] = b["cpu_time"] * scale
+    table = []
+    for queries, materials in rows.items():
+        ggx = materials.get("ggx")
+        for material, ns in materials.items():
+            table.append({"queries": queries, "material": material, "cpu_ns": ns, "ratio_to_ggx": ns / ggx if ggx else None})
+    print("load average before %.2f %.2f %.2f, after %.2f %.2f %.2f" % (load_before + load_after))
+    print("%-8s %-18s %10s %8s" % ("queries", "material", "CPU ns", "/ GGX"))
+    for r in table:
+        print("%-8s %-18s %10.1f %8.2f" % (r["queries"], r["material"], r["cpu_ns"], r["ratio_to_ggx"] or float("nan")))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"load_before": load_before, "load_after": load_after, "rows": table}, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
