@@ -29,11 +29,21 @@ target_link_libraries(dome_eval_tool PRIVATE OpenMP::OpenMP_CXX)
 set(DOME_EVAL_SYNTH_SOURCES
   src/ground_truth_material.cpp
   src/sensor_model.cpp
+  src/capture_shading.cpp
   src/synthetic_capture.cpp
   src/pipeline_step.cpp
   src/report.cpp
+  src/vertex_colors_material.cpp
 )
 target_sources(dome_eval PRIVATE ${DOME_EVAL_SYNTH_SOURCES})
 target_link_libraries(dome_eval PUBLIC dome_render)
+
+# Per-stage BTF error against the ground-truth BTF (reads the BTF stage's files and texel surface).
+if(TARGET dome_btf)
+  target_sources(dome_eval PRIVATE src/btf_error.cpp)
+  target_link_libraries(dome_eval PUBLIC dome_btf)
+  target_sources(dome_eval_tool PRIVATE tool/btf_command.cpp)
+  target_compile_definitions(dome_eval_tool PRIVATE DOME_EVAL_HAVE_BTF)
+endif()
 target_compile_definitions(dome_eval PRIVATE DOME_EVAL_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
 target_sources(dome_eval_tool PRIVATE tool/synth_command.cpp tool/report_command.cpp tool/demo_command.cpp)

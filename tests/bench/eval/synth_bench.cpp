@@ -8,6 +8,8 @@
 
 #include "dome/eval/synthetic_capture.h"
 
+#include <optional>
+
 using namespace dome;
 using namespace dome::eval;
 
@@ -37,6 +39,27 @@ std::vector<const Light*> allLights(const Rig& rig) {
   return lights;
 }
 
+// The camera ray through pixel (x, y) traced with rtcIntersect1: on a hit,
+// the point pushed 1e-5 off the surface toward the camera and the normal
+// faced that way (both raw loops start their shadow rays there).
+struct CameraHit {
+  Eigen::Vector3f point, normal;
+};
+std::optional<CameraHit> traceCameraRay(RTCScene scene, RTCIntersectContext& context, const Camera& camera, int x, int y) {
+  Ray r = worldRayFromPixel(camera, {double(x), double(y)});
+  RTCRayHit rh{};
+  rh.ray.org_x = float(r.origin.x()), rh.ray.org_y = float(r.origin.y()), rh.ray.org_z = float(r.origin.z());
+  rh.ray.dir_x = float(r.direction.x()), rh.ray.dir_y = float(r.direction.y()), rh.ray.dir_z = float(r.direction.z());
+  rh.ray.tnear = 0, rh.ray.tfar = 1e30f, rh.ray.mask = ~0u;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  Eigen::Vector3f n = Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalized();
+  Eigen::Vector3f d = r.direction.cast<float>();
+  if (n.dot(d) > 0) n = -n;
+  return CameraHit{r.origin.cast<float>() + rh.ray.tfar * d + 1e-5f * n, n};
+}
+
 void BM_CaptureCamera(benchmark::State& state) {
   Fixture& f = Fixture::get();
   CaptureRenderer renderer(*f.scene, f.spec);
@@ -64,19 +87,10 @@ void BM_RawEmbreeSameRays(benchmark::State& state) {
       RTCIntersectContext context;
       rtcInitIntersectContext(&context);
       for (int x = 0; x < camera.width; ++x) {
-        Ray r = worldRayFromPixel(camera, {double(x), double(y)});
-        RTCRayHit rh{};
-        rh.ray.org_x = float(r.origin.x()), rh.ray.org_y = float(r.origin.y()), rh.ray.org_z = float(r.origin.z());
-        rh.ray.dir_x = float(r.direction.x()), rh.ray.dir_y = float(r.direction.y()), rh.ray.dir_z = float(r.direction.z());
-        rh.ray.tnear = 0, rh.ray.tfar = 1e30f, rh.ray.mask = ~0u;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(scene, &context, &rh);
+        std::optional<CameraHit> hit = traceCameraRay(scene, context, camera, x, y);
         ++rays;
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-        Eigen::Vector3f n = Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalized();
-        Eigen::Vector3f d = r.direction.cast<float>();
-        if (n.dot(d) > 0) n = -n;
-        Eigen::Vector3f p = r.origin.cast<float>() + rh.ray.tfar * d + 1e-5f * n;
+        if (!hit) continue;
+        const Eigen::Vector3f &p = hit->point, &n = hit->normal;
         for (const Light& light : rig.lights) {
           Eigen::Vector3f toLight = light.position.cast<float>() - p;
           float dist = toLight.norm();
@@ -117,20 +131,11 @@ void BM_RawEmbreePackets(benchmark::State& state) {
       std::vector<Eigen::Vector3f> points(size_t(camera.width)), normals(size_t(camera.width));
       std::vector<char> hit(size_t(camera.width), 0);
       for (int x = 0; x < camera.width; ++x) {
-        Ray r = worldRayFromPixel(camera, {double(x), double(y)});
-        RTCRayHit rh{};
-        rh.ray.org_x = float(r.origin.x()), rh.ray.org_y = float(r.origin.y()), rh.ray.org_z = float(r.origin.z());
-        rh.ray.dir_x = float(r.direction.x()), rh.ray.dir_y = float(r.direction.y()), rh.ray.dir_z = float(r.direction.z());
-        rh.ray.tnear = 0, rh.ray.tfar = 1e30f, rh.ray.mask = ~0u;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(scene, &context, &rh);
+        std::optional<CameraHit> h = traceCameraRay(scene, context, camera, x, y);
         ++rays;
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-        Eigen::Vector3f n = Eigen::Vector3f(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z).normalized();
-        Eigen::Vector3f d = r.direction.cast<float>();
-        if (n.dot(d) > 0) n = -n;
-        points[size_t(x)] = r.origin.cast<float>() + rh.ray.tfar * d + 1e-5f * n;
-        normals[size_t(x)] = n;
+        if (!h) continue;
+        points[size_t(x)] = h->point;
+        normals[size_t(x)] = h->normal;
         hit[size_t(x)] = 1;
       }
       for (const Light& light : rig.lights) {
