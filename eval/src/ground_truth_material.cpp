@@ -1,5 +1,7 @@
 #include "dome/eval/ground_truth_material.h"
 
+#include "dome/eval/vertex_colors_material.h"
+
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
 #include "dome/render/scene_file.h"
@@ -41,6 +43,8 @@ void registerGroundTruthMaterialType() {
         }
         return std::make_shared<const GroundTruthMaterial>(mesoMaterialFromJson(material, path.string()));
       });
+  // The renderer's tool registers eval's materials through this one call.
+  registerVertexColorsMaterialType();
 }
 
 }  // namespace dome::eval

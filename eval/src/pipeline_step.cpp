@@ -55,6 +55,7 @@ StepResult runStep(const std::string& name, const std::filesystem::path& executa
     throw std::runtime_error("step '" + name + "' failed (exit " +
                              std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + "): " + command);
   }
+  result.text = out;
   result.output = nlohmann::json::parse(out, nullptr, false);
   if (result.output.is_discarded()) result.output = nullptr;
   return result;

@@ -100,32 +100,22 @@ void writeMaskMosaic(const fs::path& masks, const fs::path& png) {
   writePngSrgb(png, mosaic);
 }
 
-// The error-coloured hull seen from above at an angle, ray cast with its vertex colours.
-void writeColouredMeshView(const fs::path& ply, const fs::path& png) {
-  TriangleMesh mesh = readMesh(ply);
-  if (mesh.colors.size() != mesh.positions.size()) return;
-  RayCaster caster(mesh);
-  Eigen::AlignedBox3f box = boundingBox(mesh);
-  Eigen::Vector3f centre = box.center();
-  float radius = 0.5f * box.sizes().norm();
-  Eigen::Vector3f eye = centre + 2.6f * radius * Eigen::Vector3f(0.55f, -0.45f, 0.7f).normalized();
-  Eigen::Vector3f forward = (centre - eye).normalized(), right = forward.cross(Eigen::Vector3f::UnitZ()).normalized();
-  Eigen::Vector3f up = right.cross(forward);
-  const int w = 320, h = 240;
-  Image image(w, h, 1.f);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      float sx = (x + 0.5f) / w * 2 - 1, sy = 1 - (y + 0.5f) / h * 2;
-      Eigen::Vector3f d = (forward + 0.42f * (sx * right * float(w) / h + sy * up)).normalized();
-      RayHit hit = caster.intersect(eye, d);
-      if (!hit.valid()) continue;
-      const auto& t = mesh.triangles[hit.triangleId];
-      Eigen::Vector3f colour = (1 - hit.u - hit.v) * mesh.colors[size_t(t[0])] + hit.u * mesh.colors[size_t(t[1])] +
-                               hit.v * mesh.colors[size_t(t[2])];
-      float shade = 0.35f + 0.65f * std::abs(hit.geometricNormal.normalized().dot(d));
-      for (int c = 0; c < 3; ++c) image.at(x, y)[c] = linearFromSrgb(colour[c]) * shade;
-    }
-  writePngSrgb(png, image);
+// Debian's interpreter, which has python3-matplotlib (another python3 on PATH may not).
+std::string python() { return fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3"; }
+
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+// Runs a plot of eval/scripts; true when it wrote its image.
+bool plot(const std::string& script, const std::vector<std::string>& args, const fs::path& png) {
+  std::string command = python() + " " + quoted((fs::path(DOME_EVAL_SCRIPTS_DIR) / script).string());
+  for (const std::string& a : args) command += " " + quoted(a);
+  command += " " + quoted(png.string()) + " 2>/dev/null";
+  fs::remove(png);
+  return std::system(command.c_str()) == 0 && fs::exists(png);
 }
 
 std::string number(double v, int precision = 4) {
@@ -153,6 +143,15 @@ void printDemoSummary(const json& metrics, FILE* out) {
   std::fprintf(out, "%-44s %.4g\n", "LPCA completion fit RMSE", value(complete, {"lpca_rmse"}));
   std::fprintf(out, "%-44s %.4g (ratio %.1f)\n", "LPCA compression RMSE", value(compress, {"rmse"}),
                value(compress, {"ratio"}));
+  if (const json* e = stepOutput(metrics, "btf-error")) {
+    for (auto [key, label] : std::vector<std::pair<const char*, const char*>>{
+             {"measured_vs_truth", "BTF measured vs truth (present)"},
+             {"completed_vs_truth_missing", "BTF completed vs truth (hidden entries)"},
+             {"compressed_vs_measured", "BTF compressed vs measured (present)"}})
+      if (e->contains(key))
+        std::fprintf(out, "%-44s rel. %.3f, %.1f dB (RMSE %.3g)\n", label, value(e, {key, "relative_error"}),
+                     value(e, {key, "psnr"}), value(e, {key, "rmse"}));
+  }
   for (const json& env : metrics["environments"]) {
     const json* image = stepOutput(metrics, "image-" + env.get<std::string>());
     std::string e = env.get<std::string>();
@@ -164,7 +163,21 @@ void printDemoSummary(const json& metrics, FILE* out) {
   std::fprintf(out, "%-44s %.1f s, peak %.0f MB\n", "total time", total, peak);
 }
 
-fs::path writeReport(const fs::path& folder) {
+void checkCsvColumns(const fs::path& csv, const std::vector<std::string>& columns) {
+  std::string text = readFile(csv);
+  std::string header = text.substr(0, text.find('\n'));
+  if (!header.empty() && header.back() == '\r') header.pop_back();
+  std::vector<std::string> names;
+  std::stringstream ss(header);
+  for (std::string name; std::getline(ss, name, ',');) names.push_back(name);
+  for (const std::string& c : columns)
+    if (std::find(names.begin(), names.end(), c) == names.end())
+      throw InputError(csv.string() + ": no column '" + c + "' in its header");
+  if (text.find('\n') == std::string::npos || text.find_first_not_of("\r\n", text.find('\n')) == std::string::npos)
+    throw InputError(csv.string() + ": no rows");
+}
+
+fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
   fs::path metricsPath = folder / "metrics.json";
   json metrics;
   try {
@@ -177,18 +190,28 @@ fs::path writeReport(const fs::path& folder) {
   fs::create_directories(assets);
   if (fs::exists(folder / "capture" / "rig.json")) writeCaptureMosaic(folder / "capture", assets / "capture.png");
   writeMaskMosaic(folder / "recon" / "masks", assets / "masks.png");
-  if (fs::exists(folder / "recon" / "hull_error.ply")) writeColouredMeshView(folder / "recon" / "hull_error.ply", assets / "hull_error.png");
-  // Plots by matplotlib, when Debian's python3-matplotlib is there.
-  // Debian's interpreter, which has python3-matplotlib (another python3 on PATH may not).
-  std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  std::string plot = python + " '" + (fs::path(DOME_EVAL_SCRIPTS_DIR) / "plot_stages.py").string() + "' '" +
-                     metricsPath.string() + "' '" + (assets / "stages.png").string() + "' 2>/dev/null";
-  bool plotted = std::system(plot.c_str()) == 0;
+  // Plots by matplotlib (Debian's python3-matplotlib).
+  bool plotted = plot("plot_stages.py", {metricsPath.string()}, assets / "stages.png");
+  fs::path rd = options.rateDistortion, completion = options.completion;
+  if (rd.empty() && fs::exists(folder / "bench" / "rate_distortion.csv")) rd = folder / "bench" / "rate_distortion.csv";
+  if (completion.empty() && fs::exists(folder / "bench" / "completion.csv")) completion = folder / "bench" / "completion.csv";
+  if (!rd.empty()) checkCsvColumns(rd, {"codec", "ratio", "psnr"});
+  if (!completion.empty()) checkCsvColumns(completion, {"pattern", "fraction", "method", "relative_rmse_hidden"});
+  bool rdPlotted = !rd.empty() && plot("plot_benchmarks.py", {"rd", rd.string()}, assets / "rate_distortion.png");
+  bool completionPlotted =
+      !completion.empty() && plot("plot_benchmarks.py", {"completion", completion.string()}, assets / "completion.png");
 
   const json* geom = stepOutput(metrics, "geometry");
   const json* fit = stepOutput(metrics, "btf-fit");
   const json* complete = stepOutput(metrics, "btf-complete");
   const json* compress = stepOutput(metrics, "btf-compress");
+  const json* btfError = stepOutput(metrics, "btf-error");
+  // The colour bar of the error-coloured hull's render: the range geom coloured with (metres).
+  double colourMax = std::nan("");
+  if (geom && geom->contains("colored_reconstruction")) colourMax = (*geom)["colored_reconstruction"]["range"][1].get<double>();
+  bool colourBar = std::isfinite(colourMax) &&
+                   plot("plot_benchmarks.py", {"colorbar", "0", std::to_string(1e3 * colourMax), "distance to the ground truth (mm)"},
+                        assets / "hull_error_colorbar.png");
   std::ostringstream h;
   h << "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>Dome report</title><style>"
        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse}"
@@ -197,7 +220,11 @@ fs::path writeReport(const fs::path& folder) {
   h << "<h1>Dome: pipeline report</h1><p>Run folder: <code>" << folder.string() << "</code></p>";
   h << "<h2>Capture</h2>" << embed(assets / "capture.png", "rows: lights, columns: cameras (exposure +1 stop)");
   h << "<h2>Silhouettes</h2>" << embed(assets / "masks.png", "masks of the cameras under their own flash");
-  h << "<h2>Geometry: hull against ground truth</h2>" << embed(assets / "hull_error.png", "hull coloured by distance to the ground truth (viridis, 0 to tau)");
+  h << "<h2>Geometry: hull against ground truth</h2>"
+    << embed(folder / "renders" / "hull_error.png",
+             "the hull coloured by its distance to the ground truth (viridis, 0 to " + number(1e3 * colourMax) +
+                 " mm), path traced under the built-in sky");
+  if (colourBar) h << embed(assets / "hull_error_colorbar.png", "colour scale");
   h << "<table><tr><th>metric</th><th>value</th></tr>";
   for (auto [name, path, scale, unit] : std::vector<std::tuple<const char*, std::vector<const char*>, double, const char*>>{
            {"accuracy mean (hull to truth)", {"accuracy", "mean"}, 1e3, "mm"},
@@ -224,6 +251,37 @@ fs::path writeReport(const fs::path& folder) {
   h << "<tr><td>LPCA completion: fit RMSE on complete texels</td><td>" << number(value(complete, {"lpca_rmse"})) << "</td></tr>";
   h << "<tr><td>LPCA compression: RMSE / PSNR / ratio</td><td>" << number(value(compress, {"rmse"})) << " / "
     << number(value(compress, {"psnr"})) << " dB / " << number(value(compress, {"ratio"})) << "</td></tr></table>";
+  if (btfError) {
+    h << "<h3>Where the BTF's error comes from</h3><p>Against the ground-truth BTF: the ground-truth material "
+         "evaluated at the closest ground-truth point of every hull texel, for every (light, view) pair of the "
+         "layout in the texel's frame (stored as f cos theta_l, with the ground truth's own shadowing and masking); "
+         "over interior and edge texels ("
+      << number(value(btfError, {"truth", "evaluated_texels"}), 8) << "), the hull "
+      << number(1e3 * value(btfError, {"truth", "surface_distance_mean"})) << " mm from the truth on average.</p>";
+    h << "<table><tr><th>stage</th><th>entries</th><th>RMSE</th><th>relative error</th><th>PSNR (dB)</th>"
+         "<th>mean truth / test</th></tr>";
+    for (auto [key, label] : std::vector<std::pair<const char*, const char*>>{
+             {"measured_vs_truth", "measured vs truth (present entries)"},
+             {"completed_vs_truth_missing", "completed vs truth (entries occlusion hid)"},
+             {"completed_vs_truth", "completed vs truth (all entries)"},
+             {"compressed_vs_measured", "compressed (LPCA decoded) vs measured (present entries)"},
+             {"compressed_vs_truth", "compressed vs truth (all entries)"}}) {
+      if (!btfError->contains(key)) continue;
+      h << "<tr><td>" << label << "</td><td>" << number(value(btfError, {key, "entries"}), 10) << "</td><td>"
+        << number(value(btfError, {key, "rmse"})) << "</td><td>" << number(value(btfError, {key, "relative_error"}))
+        << "</td><td>" << number(value(btfError, {key, "psnr"})) << "</td><td>"
+        << number(value(btfError, {key, "mean_reference"})) << " / " << number(value(btfError, {key, "mean_test"}))
+        << "</td></tr>";
+    }
+    h << "</table>";
+  }
+  if (rdPlotted || completionPlotted) h << "<h3>Benchmarks</h3>";
+  if (rdPlotted)
+    h << embed(assets / "rate_distortion.png", "rate-distortion of the codecs (" + rd.filename().string() + ")");
+  if (completionPlotted)
+    h << embed(assets / "completion.png",
+               "completion: known entries of complete texels hidden, completed per method, error on the hidden "
+               "entries (" + completion.filename().string() + ")");
   h << "<h2>Renders from a camera not in the rig</h2>";
   for (const json& env : metrics["environments"]) {
     std::string e = env.get<std::string>();

@@ -2,8 +2,10 @@
 // stage, each run as its own process exactly as from the shell: synthetic
 // capture, silhouettes and visual hull, atlas and BTF measurement, LPCA
 // completion and compression, renders of reconstruction and ground truth
-// under the built-in sky from a camera not in the rig, geometric and
-// appearance error, and the report. Prints a summary table and the report's path.
+// under the built-in sky from a camera not in the rig, geometric error (and a
+// render of the error-coloured hull), per-stage BTF error against the
+// ground-truth BTF, image error, optionally a completion benchmark on the
+// measured complete texels, and the report. Prints a summary table and the report's path.
 #include "dome/cli/tool.h"
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/capture.h"
@@ -35,6 +37,7 @@ struct DemoArgs {
   int clusters = 16, components = 8;
   int renderWidth = 256, renderHeight = 192, spp = 32;
   std::string environment;  // empty: the built-in sky (a blender-data map when present is used as a second one)
+  bool completionBench = false;
 };
 
 // A novel view: between the rig's cameras, looking at the object.
@@ -117,6 +120,14 @@ void runDemoPipeline(const DemoArgs& a) {
                           "--masks-out", (recon / "masks").string(), "--json"}));
   step("geometry", withQuiet({"eval", "geom", (recon / "hull.ply").string(), (capture / "groundtruth" / "surface.ply").string(),
                     "--rig", capture.string(), "--colored-out", (recon / "hull_error.ply").string(), "--json"}));
+  json camera = novelCamera(a);
+  // The error-coloured hull, path traced under the sky: Lambert with its
+  // colours as albedo, emitting a little of them so the map reads in shadow too.
+  writeScene(renders / "hull_error.json", recon / "hull_error.ply",
+             {{"type", "vertex_colors"}, {"file", (recon / "hull_error.ply").string()}, {"glow", 0.25}}, camera,
+             environmentJson(a.environment), a.spp, a.common.seed, true);
+  step("render-hull-error", withQuiet({"render", (renders / "hull_error.json").string(), "-o",
+                                       (renders / "hull_error.exr").string(), "--png", (renders / "hull_error.png").string()}));
   step("btf-fit", withQuiet({"btf", "fit", capture.string(), (recon / "hull.ply").string(), "-o",
                              (btfDir / "measured.btf").string(), "--uv-mesh", (btfDir / "hull_uv.ply").string(),
                              "--atlas", std::to_string(a.atlas), "--rings", std::to_string(a.layoutRings), "--json"}));
@@ -127,10 +138,33 @@ void runDemoPipeline(const DemoArgs& a) {
                         "--codec", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
                         "--json"}));
   step("btf-decode", {"btf", "decompress", (btfDir / "lpca.btf").string(), (btfDir / "lpca_decoded.btf").string()});
+  // Per-stage BTF error against the ground-truth BTF (written too, for the codec benchmarks).
+  std::vector<std::string> btfError = {"eval", "btf", "--capture", capture.string(), "--uv-mesh",
+                                       (btfDir / "hull_uv.ply").string(), "--measured", (btfDir / "measured.btf").string(),
+                                       "--completed", (btfDir / "completed.btf").string(), "--compressed",
+                                       (btfDir / "lpca_decoded.btf").string(), "--truth-out", (btfDir / "truth.btf").string(),
+                                       "--json"};
+  if (a.completionBench) btfError.insert(btfError.end(), {"--complete-texels-out", (btfDir / "complete_texels.btf").string()});
+  const json& errors = step("btf-error", withQuiet(btfError));
+  if (a.completionBench) {
+    // Known entries of the measured complete texels hidden (randomly and in
+    // cones, in half of them) and completed by each method; LPCA fits on the
+    // other half, so k (c + 1) must fit in it.
+    size_t complete = errors.contains("complete_texels") ? errors["complete_texels"]["count"].get<size_t>() : 0;
+    int c = std::max(1, std::min(a.components, int(complete / 2) - 1));
+    int k = std::max(1, std::min(a.clusters, int(complete / 2) / (c + 1)));
+    if (complete < 8) {
+      std::fprintf(stderr, "dome demo: only %zu complete texels: no completion benchmark\n", complete);
+    } else {
+      fs::create_directories(out / "bench");
+      step("completion-bench", {"btf", "bench", "--what", "completion", "--input", (btfDir / "complete_texels.btf").string(),
+                                "-k", std::to_string(k), "-c", std::to_string(c), "--seed", seed, "-q"});
+      writeFileAtomically(out / "bench" / "completion.csv", steps.back().text);
+    }
+  }
 
   // Renders from a camera not in the rig, under the built-in sky (and a
   // blender-data map when one is installed).
-  json camera = novelCamera(a);
   std::vector<std::pair<std::string, json>> environments = {{"sky", environmentJson(a.environment)}};
   fs::path extra = "/usr/share/blender/datafiles/studiolights/world/courtyard.exr";
   if (a.environment.empty() && fs::exists(extra)) environments.push_back({"courtyard", environmentJson(extra.string())});
@@ -198,6 +232,9 @@ int runDemo(int argc, char** argv) {
   app.add_option("--render-height", a->renderHeight, "Render height");
   app.add_option("--spp", a->spp, "Render samples per pixel");
   app.add_option("--env", a->environment, "Environment map for the renders (default: the built-in sky)");
+  app.add_flag("--completion-bench", a->completionBench,
+               "Also benchmark completion on the measured complete texels (known entries hidden, every method; "
+               "bench/completion.csv, plotted in the report)");
   cli::addSeedOption(app, a->common);
   cli::addQuietOption(app, a->common);
   app.callback([a] { eval::runDemoPipeline(*a); });

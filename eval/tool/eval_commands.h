@@ -9,5 +9,6 @@ void addGeomCommand(CLI::App& app);   // geom_command.cpp: mesh against ground-t
 void addImageCommand(CLI::App& app);  // image_command.cpp: image against reference image
 void addSynthCommand(CLI::App& app);  // synth_command.cpp: synthetic dome capture with ground truth
 void addReportCommand(CLI::App& app); // report_command.cpp: HTML report of a run folder
+void addBtfCommand(CLI::App& app);    // btf_command.cpp: per-stage BTF error against the ground-truth BTF
 
 }  // namespace dome::eval

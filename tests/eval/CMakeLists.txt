@@ -7,7 +7,9 @@ dome_add_test_suite(dome_eval_tests
     image_error_test.cpp
     observability_test.cpp
     point_mesh_distance_test.cpp
+    report_test.cpp
     surface_sampling_test.cpp
+    vertex_colors_material_test.cpp
     volume_iou_test.cpp
   LIBS dome_eval OpenMP::OpenMP_CXX)
 # The tool tests run the dome-eval executable.
@@ -38,4 +40,9 @@ if(TARGET dome)
     LIBS dome_render dome_datasets nlohmann_json::nlohmann_json LABELS no-sanitizer)
   add_dependencies(dome_end_to_end_tests dome)
   target_compile_definitions(dome_end_to_end_tests PRIVATE DOME_EXE="$<TARGET_FILE:dome>")
+endif()
+
+# Per-stage BTF error against the ground-truth BTF.
+if(TARGET dome_btf)
+  dome_add_test_suite(dome_eval_btf_tests SOURCES btf_error_test.cpp LIBS dome_eval dome_btf)
 endif()

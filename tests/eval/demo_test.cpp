@@ -52,6 +52,29 @@ TEST(Demo, TinyPipelineRunsEveryStageWithinBounds) {
   EXPECT_LT(missing, 0.99);
   EXPECT_GT((*fit)["measurement"]["complete_texels"].get<double>(), 10);
 
+  // Per-stage BTF error against the ground-truth BTF (eval btf). Completion
+  // never changes a present entry, so the completed BTF's error on them is the
+  // measured one exactly, and the present and missing entries partition all.
+  const nlohmann::json* e = step(metrics, "btf-error");
+  ASSERT_TRUE(e && e->is_object());
+  const auto& measured = (*e)["measured_vs_truth"];
+  EXPECT_EQ((*e)["completed_vs_truth_present"]["rmse"].get<double>(), measured["rmse"].get<double>());
+  EXPECT_EQ(measured["entries"].get<size_t>() + (*e)["completed_vs_truth_missing"]["entries"].get<size_t>(),
+            (*e)["completed_vs_truth"]["entries"].get<size_t>());
+  EXPECT_GT((*e)["completed_vs_truth_missing"]["entries"].get<size_t>(), 0u);
+  // A measurement unrelated to the truth (or none: zeros) has relative error
+  // about 1 or more; the hull lies ~1.3 mm off the truth at this size (the
+  // leather's grain cells are 1.6 mm, so parallax mixes neighbouring cells)
+  // and its texel normals are a 64^3 hull's: measured 0.35, bound 0.6. The
+  // mean must be kept (no lost or invented energy): within 25% (measured 3%).
+  EXPECT_LT(measured["relative_error"].get<double>(), 0.6);
+  EXPECT_NEAR(measured["mean_test"].get<double>() / measured["mean_reference"].get<double>(), 1.0, 0.25);
+  // LPCA with 2 clusters of 4 components against what it compressed: measured 0.20.
+  EXPECT_LT((*e)["compressed_vs_measured"]["relative_error"].get<double>(), 0.4);
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "btf" / "truth.btf" / "header.json"));
+  // The error-coloured hull, path traced.
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "renders" / "hull_error.png"));
+
   // Renders of the reconstruction against the ground truth from a novel view:
   // the hull's shape differs from the object's, so only a loose agreement is
   // guaranteed, but it must be far better than an unrelated image (whose

@@ -41,7 +41,8 @@ class GroundTruthMaterial final : public render::Material {
 };
 
 // Make "groundtruth" a material type of the renderer's scene files:
-// {"type": "groundtruth", "file": "groundtruth/material.json"}.
+// {"type": "groundtruth", "file": "groundtruth/material.json"}; registers
+// eval's other material type, "vertex_colors" (vertex_colors_material.h), too.
 void registerGroundTruthMaterialType();
 
 }  // namespace dome::eval

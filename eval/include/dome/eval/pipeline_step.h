@@ -13,6 +13,7 @@ struct StepResult {
   std::string name;
   std::vector<std::string> arguments;
   nlohmann::json output;   // the step's stdout parsed as JSON (null if it printed none)
+  std::string text;        // the step's stdout as printed (for steps that print CSV)
   double seconds = 0;      // wall clock
   double cpuSeconds = 0;   // user + system
   double peakMemoryMb = 0; // maximum resident set size
