@@ -7,9 +7,11 @@
 // oriented by construction. The case table is derived from that face rule.
 //
 // Vertices sit on the edges between an inside and an outside voxel centre.
-// With silhouettes given, each is moved by bisection to where the edge leaves
-// the hull (the first point a view, or k+1 views with tolerance k, rejects),
-// so vertices lie on the hull's surface instead of at edge midpoints.
+// With silhouettes given, each is moved to where the edge leaves the hull
+// (the first point a view, or k+1 views with tolerance k, rejects): exactly,
+// by a pixel walk along the projected edge, in undistorted views; by
+// bisection in distorted ones. Vertices then lie on the hull's surface
+// instead of at edge midpoints. The output does not depend on the thread count.
 #pragma once
 #include "dome/datasets/mesh.h"
 #include "dome/datasets/progress.h"
@@ -20,7 +22,7 @@
 namespace dome::recon {
 
 struct MarchingCubesOptions {
-  int refineSteps = 10;  // bisection steps per vertex (edge length / 2^steps); 0: midpoints
+  int refineSteps = 10;  // bisection steps per vertex in distorted views (edge length / 2^steps); 0: midpoints
 };
 
 struct MarchingCubesStats {

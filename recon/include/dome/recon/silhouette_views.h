@@ -111,9 +111,10 @@ class SilhouetteViews {
     if (!p.pixelIndex(X, ix, iy)) return false;
     return maskBit(v, ix, iy);
   }
-  // inside() for up to 64 points (X, Y, Z: 64 entries each, all finite):
-  // bit n is point n's verdict, for the points whose bit is set in `lanes`
-  // (the others' bits are 0).
+  // inside() for up to 64 points (X, Y, Z: 64 entries each, all finite;
+  // only those up to the highest lane asked for, rounded up to a multiple of
+  // 8, are read): bit n is point n's verdict, for the points whose bit is set
+  // in `lanes` (the others' bits are 0).
   uint64_t insideBatch(size_t v, const double* X, const double* Y, const double* Z, uint64_t lanes) const;
   // The mask at a pixel index (false outside the frame), from the bit-packed
   // copy over the inside bounds (outside them the mask is 0).
