@@ -6,6 +6,8 @@ add_library(dome_recon
   src/voxel_grid.cpp
   src/carve.cpp
   src/marching_cubes.cpp
+  src/marching_cubes_table.cpp
+  src/edge_exit.cpp
   src/mesh_ops.cpp
   src/carve_gl.cpp
 )
@@ -16,7 +18,7 @@ target_include_directories(dome_recon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_compile_options(dome_recon PUBLIC $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
 # Lets the compiler if-convert the comparisons in the batched point tests
 # (vectorisation); it changes no value, only what may be assumed of FP traps.
-set_source_files_properties(src/silhouette_views.cpp src/marching_cubes.cpp PROPERTIES COMPILE_OPTIONS
+set_source_files_properties(src/silhouette_views.cpp src/marching_cubes.cpp src/edge_exit.cpp PROPERTIES COMPILE_OPTIONS
   $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-trapping-math>)
 target_link_libraries(dome_recon PUBLIC dome_datasets OpenMP::OpenMP_CXX PRIVATE OpenGL::EGL OpenGL::OpenGL)
 

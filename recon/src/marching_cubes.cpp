@@ -1,5 +1,8 @@
 #include "dome/recon/marching_cubes.h"
 
+#include "edge_exit.h"
+#include "marching_cubes_table.h"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -14,139 +17,9 @@
 
 namespace dome::recon {
 
+using namespace mc;
+
 namespace {
-// Cube corners c = x | y << 1 | z << 2; edges by axis, then by the other two
-// coordinates (the first of them in the low bit).
-constexpr int kEdgeCorners[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
-                                     {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-// Faces: corners in cyclic order, outward normal.
-constexpr int kFaceCorners[6][4] = {{0, 2, 6, 4}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 5, 7, 6}};
-constexpr int kFaceNormal[6][3] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
-
-struct Case {
-  // Triangles of local vertex ids: 0-11 edges, 12 + n the centroid of centroid loop n.
-  std::vector<std::array<uint8_t, 3>> triangles;
-  std::vector<std::vector<uint8_t>> centroidLoops;  // edges averaged into each centroid vertex
-  // The same, flat for the cell pass: the crossing edges, and the triangles
-  // (at most 12: a loop of n edges gives n - 2 or n triangles, over <= 12 edges).
-  uint8_t crossingCount = 0, crossing[12] = {};
-  uint8_t triangleCount = 0, flat[12][3] = {};
-};
-
-Eigen::Vector3d cornerPosition(int c) { return {double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)}; }
-Eigen::Vector3d edgeMidpoint(int e) {
-  return 0.5 * (cornerPosition(kEdgeCorners[e][0]) + cornerPosition(kEdgeCorners[e][1]));
-}
-
-int edgeOf(int a, int b) {
-  for (int e = 0; e < 12; ++e)
-    if ((kEdgeCorners[e][0] == a && kEdgeCorners[e][1] == b) || (kEdgeCorners[e][0] == b && kEdgeCorners[e][1] == a))
-      return e;
-  throw std::logic_error("marching cubes: corners are not an edge");
-}
-
-Case buildCase(int config) {
-  auto inside = [&](int c) { return (config >> c) & 1; };
-  int next[12];
-  std::fill(next, next + 12, -1);
-  int faceMaskOfEdge[12] = {};
-  for (int f = 0; f < 6; ++f) {
-    const int* q = kFaceCorners[f];
-    Eigen::Vector3d n(kFaceNormal[f][0], kFaceNormal[f][1], kFaceNormal[f][2]);
-    int edges[4];
-    for (int i = 0; i < 4; ++i) {
-      edges[i] = edgeOf(q[i], q[(i + 1) % 4]);
-      faceMaskOfEdge[edges[i]] |= 1 << f;
-    }
-    // Segments of this face: pairs of crossing edges, each with the in-face
-    // direction g from its inside side to its outside side.
-    std::vector<std::array<int, 2>> segments;
-    std::vector<Eigen::Vector3d> gs;
-    std::vector<int> crossing;
-    for (int i = 0; i < 4; ++i)
-      if (inside(q[i]) != inside(q[(i + 1) % 4])) crossing.push_back(i);
-    if (crossing.size() == 2) {
-      Eigen::Vector3d in = Eigen::Vector3d::Zero(), out = Eigen::Vector3d::Zero();
-      int nIn = 0, nOut = 0;
-      for (int i = 0; i < 4; ++i) {
-        if (inside(q[i])) in += cornerPosition(q[i]), ++nIn;
-        else out += cornerPosition(q[i]), ++nOut;
-      }
-      segments.push_back({edges[crossing[0]], edges[crossing[1]]});
-      gs.push_back(out / nOut - in / nIn);
-    } else if (crossing.size() == 4) {
-      // The ambiguous face: cut off each inside corner on its own.
-      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-      for (int i = 0; i < 4; ++i) centre += 0.25 * cornerPosition(q[i]);
-      for (int i = 0; i < 4; ++i)
-        if (inside(q[i])) {
-          segments.push_back({edges[(i + 3) % 4], edges[i]});
-          gs.push_back(centre - cornerPosition(q[i]));
-        }
-    }
-    for (size_t s = 0; s < segments.size(); ++s) {
-      int a = segments[s][0], b = segments[s][1];
-      // The loop runs counter-clockwise seen from outside the object: along
-      // g x n on a face whose outward normal is n.
-      Eigen::Vector3d d = gs[s].cross(n);
-      if ((edgeMidpoint(b) - edgeMidpoint(a)).dot(d) < 0) std::swap(a, b);
-      if (next[a] != -1) throw std::logic_error("marching cubes: an edge leaves twice");
-      next[a] = b;
-    }
-  }
-  Case result;
-  bool visited[12] = {};
-  for (int start = 0; start < 12; ++start) {
-    if (next[start] == -1 || visited[start]) continue;
-    std::vector<uint8_t> loop;
-    for (int e = start; !visited[e]; e = next[e]) {
-      if (e == -1 || next[e] == -1) throw std::logic_error("marching cubes: open loop");
-      visited[e] = true;
-      loop.push_back(uint8_t(e));
-    }
-    if (loop.front() != start || loop.size() < 3) throw std::logic_error("marching cubes: bad loop");
-    const int n = int(loop.size());
-    // Fan from a vertex whose diagonals all cross the cube's interior: a
-    // diagonal along a face could be made by the neighbour too (an edge with
-    // four triangles). When no vertex qualifies, fan around a centroid.
-    int fan = -1;
-    for (int s = 0; s < n && fan < 0; ++s) {
-      bool ok = true;
-      for (int i = 2; i <= n - 2; ++i)
-        if (faceMaskOfEdge[loop[s]] & faceMaskOfEdge[loop[(s + i) % n]]) ok = false;
-      if (ok) fan = s;
-    }
-    if (fan >= 0) {
-      for (int i = 1; i + 1 < n; ++i)
-        result.triangles.push_back({loop[fan], loop[(fan + i) % n], loop[(fan + i + 1) % n]});
-    } else {
-      uint8_t centroid = uint8_t(12 + result.centroidLoops.size());
-      result.centroidLoops.push_back(loop);
-      for (int i = 0; i < n; ++i) result.triangles.push_back({centroid, loop[i], loop[(i + 1) % n]});
-    }
-  }
-  for (int e = 0; e < 12; ++e) {
-    bool crossingEdge = inside(kEdgeCorners[e][0]) != inside(kEdgeCorners[e][1]);
-    if (crossingEdge != visited[e]) throw std::logic_error("marching cubes: crossing edge not on a loop");
-    if (crossingEdge) result.crossing[result.crossingCount++] = uint8_t(e);
-  }
-  if (result.triangles.size() > 12) throw std::logic_error("marching cubes: more than 12 triangles in a cube");
-  for (const auto& t : result.triangles) {
-    for (int n = 0; n < 3; ++n) result.flat[result.triangleCount][n] = t[n];
-    ++result.triangleCount;
-  }
-  return result;
-}
-
-const std::vector<Case>& caseTable() {
-  static const std::vector<Case> table = [] {
-    std::vector<Case> t;
-    for (int c = 0; c < 256; ++c) t.push_back(buildCase(c));
-    return t;
-  }();
-  return table;
-}
-
 // Vertices are refined in bricks of kBrick^3 lower samples: each brick
 // classifies the views once (larger: fewer classifications, more candidate views).
 constexpr int kBrick = 8;
@@ -267,95 +140,6 @@ class Extractor {
   BitVolume vol_;
   int stride_;
 };
-
-// The pixel walk of exitAlong from the ends' projections (u0, v0), (u1, v1)
-// and depths z0, z1 > 0 in an undistorted view: the fraction of the 3D
-// segment where it first leaves the silhouette, in `t`; false when rounding
-// at a pixel corner leaves it undecided (then bisect).
-inline bool walkExit(const SilhouetteViews& views, size_t v, double u0, double v0, double u1, double v1, double z0,
-                     double z1, double& t) {
-  int cx = ViewProjection::indexOfPixel(u0), cy = ViewProjection::indexOfPixel(v0);
-  const int ex = ViewProjection::indexOfPixel(u1), ey = ViewProjection::indexOfPixel(v1);
-  if (!views.maskBit(v, cx, cy)) {
-    t = 0.0;
-    return true;
-  }
-  const double du = u1 - u0, dv = v1 - v0;
-  const int sx = du > 0 ? 1 : -1, sy = dv > 0 ? 1 : -1;
-  const double inf = std::numeric_limits<double>::infinity();
-  const double stepX = du != 0 ? 1 / std::abs(du) : inf, stepY = dv != 0 ? 1 / std::abs(dv) : inf;
-  double nextX = du != 0 ? (cx + 0.5 * sx - u0) * sx * stepX : inf, nextY = dv != 0 ? (cy + 0.5 * sy - v0) * sy * stepY : inf;
-  for (int guard = std::abs(ex - cx) + std::abs(ey - cy) + 2; guard > 0 && (cx != ex || cy != ey); --guard) {
-    double s;
-    if (nextX < nextY) s = nextX, cx += sx, nextX += stepX;
-    else s = nextY, cy += sy, nextY += stepY;
-    if (!(s <= 1)) break;
-    if (!views.maskBit(v, cx, cy)) {
-      s = std::clamp(s, 0.0, 1.0);
-      t = s * z0 / ((1 - s) * z1 + s * z0);
-      return true;
-    }
-  }
-  return false;
-}
-
-double bisectExit(const SilhouetteViews& views, size_t v, const Eigen::Vector3d& pin, const Eigen::Vector3d& pout,
-                  int steps) {
-  double a = 0, z = 1;
-  for (int s = 0; s < std::max(steps, 1); ++s) {
-    double mid = 0.5 * (a + z);
-    if (views.inside(v, pin + mid * (pout - pin))) a = mid;
-    else z = mid;
-  }
-  return 0.5 * (a + z);
-}
-
-// Where the segment from `pin` (inside view v) to `pout` (outside it) first
-// leaves the silhouette, as a fraction of the segment. Undistorted, with
-// both ends in front of the camera, the segment projects to a straight
-// segment: walk the pixels it crosses (pixel k spans [k - 1/2, k + 1/2)) to
-// the first outside one, and map the crossing back to 3D exactly
-// (perspective: t = s z0 / ((1 - s) z1 + s z0) for image fraction s). Else
-// bisect `steps` times.
-double exitAlong(const SilhouetteViews& views, size_t v, const Eigen::Vector3d& pin, const Eigen::Vector3d& pout,
-                 int steps) {
-  const ViewProjection& p = views.projection(v);
-  const double z0 = p.depth(pin), z1 = p.depth(pout);
-  if (!p.distorted && z0 > 0 && z1 > 0) {
-    const double* P = p.P;
-    // Reciprocals: the walk needs the crossing, not the definition's exact pixel.
-    const double r0 = 1 / z0, r1 = 1 / z1;
-    const double u0 = (P[0] * pin.x() + P[1] * pin.y() + P[2] * pin.z() + P[3]) * r0;
-    const double v0 = (P[4] * pin.x() + P[5] * pin.y() + P[6] * pin.z() + P[7]) * r0;
-    const double u1 = (P[0] * pout.x() + P[1] * pout.y() + P[2] * pout.z() + P[3]) * r1;
-    const double v1 = (P[4] * pout.x() + P[5] * pout.y() + P[6] * pout.z() + P[7]) * r1;
-    double t;
-    if (walkExit(views, v, u0, v0, u1, v1, z0, z1, t)) return t;
-  }
-  return bisectExit(views, v, pin, pout, steps);
-}
-
-// exitAlong's projections for n segments of one view at once (the same
-// expressions, over arrays, so that they vectorise with the same bits).
-// e[0..5]: the ends' x, y, z (inside end, then outside end); out[0..5]:
-// z0, z1, u0, v0, u1, v1.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("avx512f", "avx2", "default")))
-#endif
-void projectSegments(const double* P, int n, const double* __restrict x0, const double* __restrict y0,
-                     const double* __restrict w0, const double* __restrict x1, const double* __restrict y1,
-                     const double* __restrict w1, double* __restrict z0, double* __restrict z1,
-                     double* __restrict u0, double* __restrict v0, double* __restrict u1, double* __restrict v1) {
-  for (int k = 0; k < n; ++k) {
-    z0[k] = P[8] * x0[k] + P[9] * y0[k] + P[10] * w0[k] + P[11];
-    z1[k] = P[8] * x1[k] + P[9] * y1[k] + P[10] * w1[k] + P[11];
-    const double r0 = 1 / z0[k], r1 = 1 / z1[k];
-    u0[k] = (P[0] * x0[k] + P[1] * y0[k] + P[2] * w0[k] + P[3]) * r0;
-    v0[k] = (P[4] * x0[k] + P[5] * y0[k] + P[6] * w0[k] + P[7]) * r0;
-    u1[k] = (P[0] * x1[k] + P[1] * y1[k] + P[2] * w1[k] + P[3]) * r1;
-    v1[k] = (P[4] * x1[k] + P[5] * y1[k] + P[6] * w1[k] + P[7]) * r1;
-  }
-}
 
 // computeVertexNormals (area-weighted sums of face normals, in triangle
 // order, normalised), in parallel: each thread owns a range of vertices and
