@@ -155,10 +155,10 @@ void registerBtfMaterialType() {
           throw InputError(where + ": key 'sampling': '" + sampling + "' is neither 'data' nor 'cosine'");
         options.grid = optionalKey<int>(j, "sampling_grid", options.grid, where);
         options.cosineFraction = optionalKey<float>(j, "cosine_fraction", options.cosineFraction, where);
-        std::string filter = optionalKey<std::string>(j, "texel_filter", "dominant", where);
-        if (filter == "exact")
-          options.texelFilter = LpcaEvaluator::TexelFilter::Exact;
-        else if (filter != "dominant")
+        std::string filter = optionalKey<std::string>(j, "texel_filter", "exact", where);
+        if (filter == "dominant")
+          options.texelFilter = LpcaEvaluator::TexelFilter::Dominant;
+        else if (filter != "exact")
           throw InputError(where + ": key 'texel_filter': '" + filter + "' is neither 'dominant' nor 'exact'");
         try {
           checkOptions(options);

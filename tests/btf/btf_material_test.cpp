@@ -212,7 +212,7 @@ TEST(BtfMaterial, LoadsCompletedRawBtfAndRefusesIncompleteOne) {
   }
   // And through the scene file's material type.
   registerBtfMaterialType();
-  nlohmann::json j = {{"type", "btf"}, {"file", "filled.btf"}, {"texel_filter", "exact"}};
+  nlohmann::json j = {{"type", "btf"}, {"file", "filled.btf"}, {"texel_filter", "dominant"}};
   EXPECT_NE(dome::render::materialFromJson(j, dir.path(), "scene"), nullptr);
   j["file"] = "holes.btf";
   EXPECT_THROW(dome::render::materialFromJson(j, dir.path(), "scene"), dome::InputError);

@@ -109,7 +109,8 @@ TEST(LpcaEvaluator, RefusesOtherCodecsAndBadArrays) {
   EXPECT_THROW(LpcaEvaluator{bad}, dome::InputError);
 }
 
-// The dominant-cluster texel filter (the material's default): equal to the
+// The dominant-cluster texel filter (the material's "texel_filter":
+// "dominant"; exact is the default): equal to the
 // exact bilinear decode where the 4 texels share a cluster and at texel
 // centres; elsewhere within its stated bound, (1 - W) times the range of the
 // 4 texels' values, W the dominant cluster's share of the bilinear weight.

@@ -245,6 +245,28 @@ void BM_BtfMaterialSample(benchmark::State& state) {
 }
 BENCHMARK(BM_BtfMaterialSample)->Arg(0)->Arg(1);
 
+// Not a timing: what the dominant-cluster texel filter changes on each query
+// set (LPCA 151, half storage): relative RMS difference to the exact
+// bilinear decode, and the share of queries whose 4 texels span clusters.
+void BM_DominantFilterError(benchmark::State& state, const QuerySet& (*set)()) {
+  const QuerySet& q = set();
+  LpcaEvaluator eval(*lpca151());
+  double diff = 0, ref = 0;
+  size_t mixed = 0;
+  for (const Query& query : q) {
+    Eigen::Vector3f exact = eval.evaluate(query.sp.uv, query.wi, query.wo, LpcaEvaluator::TexelFilter::Exact);
+    Eigen::Vector3f dominant = eval.evaluate(query.sp.uv, query.wi, query.wo, LpcaEvaluator::TexelFilter::Dominant);
+    diff += double((dominant - exact).squaredNorm());
+    ref += double(exact.squaredNorm());
+    mixed += dominant != exact;
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(diff);
+  state.counters["relative_rms_difference"] = std::sqrt(diff / std::max(1e-30, ref));
+  state.counters["differing_share"] = double(mixed) / double(q.size());
+}
+BENCHMARK_CAPTURE(BM_DominantFilterError, random, randomQueries)->Iterations(1);
+BENCHMARK_CAPTURE(BM_DominantFilterError, render, renderQueries)->Iterations(1);
+
 // BM_Evaluate/<queries>/<material>: every material on every query set.
 const bool registered = [] {
   using F = LpcaEvaluator::TexelFilter;

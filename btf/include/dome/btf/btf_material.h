@@ -17,7 +17,7 @@
 //
 // Scene file: {"type": "btf", "file": "object.btf", "sampling": "data" |
 // "cosine", "sampling_grid": 16, "cosine_fraction": 0.2, "texel_filter":
-// "dominant" | "exact"}. The file is a raw,
+// "exact" | "dominant"}. The file is a raw,
 // complete BTF, or a compressed one: "lpca" is evaluated compressed, the
 // other codecs are decoded at load.
 #pragma once
@@ -40,9 +40,11 @@ struct BtfMaterialOptions {
   int grid = 16;                // cells per side of the equal-area square (grid^2 cells)
   int subsamples = 2;           // per cell side, for the cell's tabulated value
   float cosineFraction = 0.2f;  // share of the cosine density in the data mixture
-  // LPCA: decode only the dominant cluster of the 4 bilinear texels (the
-  // bounded approximation of lpca_evaluator.h) or every one (exact bilinear).
-  LpcaEvaluator::TexelFilter texelFilter = LpcaEvaluator::TexelFilter::Dominant;
+  // LPCA: decode every cluster among the 4 bilinear texels (exact bilinear,
+  // the default) or only the dominant one (the bounded approximation of
+  // lpca_evaluator.h: faster, but 10% RMS off on the benchmark's BTF, whose
+  // clusters are not spatially coherent; see btf/README.md).
+  LpcaEvaluator::TexelFilter texelFilter = LpcaEvaluator::TexelFilter::Exact;
 };
 
 class BtfMaterial final : public render::Material {
