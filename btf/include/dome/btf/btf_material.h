@@ -17,9 +17,9 @@
 //
 // Scene file: {"type": "btf", "file": "object.btf", "sampling": "data" |
 // "cosine", "sampling_grid": 16, "cosine_fraction": 0.2, "texel_filter":
-// "exact" | "dominant"}. The file is a raw,
-// complete BTF, or a compressed one: "lpca" is evaluated compressed, the
-// other codecs are decoded at load.
+// "exact" | "dominant"}. The file is a raw BTF that is complete or
+// completed (header "completed", see btf/README.md), or a compressed one:
+// "lpca" is evaluated compressed, the other codecs are decoded at load.
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/btf_eval.h"
