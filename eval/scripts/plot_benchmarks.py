@@ -91,10 +91,10 @@ def completion(csv_path, out):
 
 
 def colorbar(lo, hi, label, out):
-    fig, ax = plt.subplots(figsize=(4.5, 0.75))
+    fig = plt.figure(figsize=(4.5, 1.0))
+    ax = fig.add_axes([0.05, 0.55, 0.9, 0.3])  # room below for the ticks and the label
     norm = matplotlib.colors.Normalize(vmin=lo, vmax=hi)
     fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap="viridis"), cax=ax, orientation="horizontal", label=label)
-    fig.tight_layout()
     fig.savefig(out, dpi=110)
 
 
