@@ -45,4 +45,6 @@ endif()
 # Per-stage BTF error against the ground-truth BTF.
 if(TARGET dome_btf)
   dome_add_test_suite(dome_eval_btf_tests SOURCES btf_error_test.cpp LIBS dome_eval dome_btf)
+  add_dependencies(dome_eval_btf_tests dome-eval)
+  target_compile_definitions(dome_eval_btf_tests PRIVATE DOME_EVAL_TOOL="$<TARGET_FILE:dome-eval>")
 endif()

@@ -14,6 +14,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sys/wait.h>
 
 namespace dome::eval {
 namespace {
@@ -237,6 +240,48 @@ TEST(BtfError, MismatchedAtlasNamesTheFile) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("small.btf"), std::string::npos) << e.what();
   }
+}
+
+// The command on a capture folder's ground truth: JSON figures, the truth
+// file, atomic outputs, exit code 2 naming a file that does not fit. (The uv
+// mesh carries no atlas size: the measured BTF's is used.)
+TEST(BtfError, ToolWritesFiguresAndTruth) {
+  test::TempDir dir;
+  const btf::AtlasParameterisation& atlas = hullAtlas();
+  std::filesystem::create_directories(dir / "capture" / "groundtruth");
+  writePly(dir / "capture" / "groundtruth" / "surface.ply", groundTruthSphere());
+  writeFileAtomically(dir / "capture" / "groundtruth" / "material.json", jsonFromMesoMaterial(lambert()).dump());
+  btf::writeUvMesh(dir / "hull_uv.ply", atlas);
+  btf::DirectionLayout layout = btf::bonnLayout(2);
+  GroundTruthBtf truth(groundTruthSphere(), lambert(), {});
+  btf::Btf t = truth.atlas(atlas.texels, layout, layout);
+  btf::writeBtf(dir / "measured.btf", t);
+  auto run = [&](const std::string& args, std::string* out) {
+    std::string command = std::string(DOME_EVAL_TOOL) + " btf -q --capture " + (dir / "capture").string() +
+                          " --uv-mesh " + (dir / "hull_uv.ply").string() + " " + args + " 2>" + (dir / "err.txt").string();
+    FILE* pipe = popen(command.c_str(), "r");
+    char buffer[4096];
+    size_t n;
+    while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out->append(buffer, n);
+    int status = pclose(pipe);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  std::string out;
+  ASSERT_EQ(run("--measured " + (dir / "measured.btf").string() + " --truth-out " + (dir / "truth.btf").string() +
+                    " --report " + (dir / "figures.json").string() + " --json",
+                &out),
+            0);
+  nlohmann::json j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["measured_vs_truth"]["rmse"].get<double>(), 0);  // the ground truth read back from the folder is the same
+  EXPECT_EQ(nlohmann::json::parse(readFile(dir / "figures.json"))["measured_vs_truth"], j["measured_vs_truth"]);
+  EXPECT_EQ(btf::readBtf(dir / "truth.btf").values, t.values);
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+
+  btf::writeBtf(dir / "small.btf", btf::makeBtf(8, 8, layout, layout));
+  out.clear();
+  EXPECT_EQ(run("--measured " + (dir / "measured.btf").string() + " --completed " + (dir / "small.btf").string(), &out), 2);
+  EXPECT_NE(readFile(dir / "err.txt").find("small.btf"), std::string::npos) << readFile(dir / "err.txt");
 }
 
 }  // namespace
