@@ -75,7 +75,7 @@ Eigen::Vector3f BtfEvaluator::bilinear(int level, const Eigen::Vector2f& uv, con
 
 Eigen::Vector3f BtfEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
                                        float footprint) const {
-  DirectionWeights l = lights_.weights(light), v = views_.weights(view);
+  DirectionWeights l = lights_.lightWeights(light), v = views_.weights(view);
   float texels = footprint * float(std::max(btf_->width, btf_->height));
   float level = texels > 1 ? std::log2(texels) : 0.0f;
   level = std::min(level, float(levelCount() - 1));
@@ -87,7 +87,7 @@ Eigen::Vector3f BtfEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::V
 }
 
 Eigen::Vector3f BtfEvaluator::evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const {
-  return texelValue(btf_->values.data() + texel * btf_->dimension(), lights_.weights(light), views_.weights(view));
+  return texelValue(btf_->values.data() + texel * btf_->dimension(), lights_.lightWeights(light), views_.weights(view));
 }
 
 }  // namespace dome::btf

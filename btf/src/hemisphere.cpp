@@ -316,4 +316,16 @@ DirectionWeights HemisphereTriangulation::weights(const Eigen::Vector3f& directi
   return out;
 }
 
+DirectionWeights HemisphereTriangulation::lightWeights(const Eigen::Vector3f& direction) const {
+  DirectionWeights out = weights(direction);
+  const float norm = direction.norm();
+  const float cosTheta = norm > 0 ? std::max(0.0f, direction.z()) / norm : 1.0f;
+  for (int k = 0; k < 3; ++k) {
+    // Samples within 3 degrees of the horizon carry no usable 1 / cos: blended as stored.
+    const double z = points_[size_t(out.index[size_t(k)])].z();
+    if (z > 0.05) out.weight[size_t(k)] *= float(cosTheta / z);
+  }
+  return out;
+}
+
 }  // namespace dome::btf

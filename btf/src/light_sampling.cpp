@@ -63,7 +63,7 @@ LightSamplingTables::LightSamplingTables(const Eigen::MatrixXf& prototypes, cons
       for (int p = 0; p < points; ++p) {
         Eigen::Vector2f u((float(ix) + (float(p % s) + 0.5f) / float(s)) / float(g),
                           (float(iy) + (float(p / s) + 0.5f) / float(s)) / float(g));
-        weights[(size_t(iy) * size_t(g) + size_t(ix)) * size_t(points) + size_t(p)] = tri.weights(hemisphereFromSquare(u));
+        weights[(size_t(iy) * size_t(g) + size_t(ix)) * size_t(points) + size_t(p)] = tri.lightWeights(hemisphereFromSquare(u));
       }
   tables_.resize(size_t(prototypes_) * size_t(views_));
   const Eigen::Vector3f lum(0.2126f, 0.7152f, 0.0722f);

@@ -234,7 +234,7 @@ Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::
     chosen[0] = chosen[best], members[0] = members[best], scale[0] = 1 / share[best];
     distinct = 1;
   }
-  DirectionWeights l = lights_.weights(light), v = viewWeights(view);
+  DirectionWeights l = lights_.lightWeights(light), v = viewWeights(view);
   const size_t c1 = size_t(components_) + 1;
   float q[4][kMaxComponents + 1];
   size_t offset[4][9];
@@ -268,7 +268,7 @@ Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::
 Eigen::Vector3f LpcaEvaluator::evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const {
   size_t offset[9];
   float weight[9];
-  int count = blocks(cluster_[texel], lights_.weights(light), views_.weights(view), offset, weight);
+  int count = blocks(cluster_[texel], lights_.lightWeights(light), views_.weights(view), offset, weight);
   float out[3] = {0, 0, 0};
   accumulate(offset, weight, count, &coeffs_[texel * (size_t(components_) + 1)], out);
   return {out[0], out[1], out[2]};

@@ -148,6 +148,54 @@ TEST(Hemisphere, BelowHorizonClampsOntoIt) {
   EXPECT_NEAR(interpolate(tri, layout, below), interpolate(tri, layout, horizon), 1e-6f);
 }
 
+// Light weights interpolate f_r = rho / cos(theta_l): a Lambert surface
+// (rho = cos theta_l at every sample) is exact at any light direction, also
+// between the last ring and the horizon, where it falls to zero; plain
+// weights are short of it between samples (cos is concave) and stay at the
+// last ring's value towards the horizon.
+TEST(Hemisphere, LightWeightsMakeLambertExactDownToTheHorizon) {
+  for (int rings : {4, 7, 10}) {
+    DirectionLayout layout = bonnLayout(rings);
+    HemisphereTriangulation tri(layout.directions);
+    auto lambert = [&](const DirectionWeights& w) {
+      float sum = 0;
+      for (int k = 0; k < 3; ++k) sum += w.weight[size_t(k)] * layout.directions[size_t(w.index[size_t(k)])].z();
+      return sum;
+    };
+    dome::Rng rng(17);
+    float worstLight = 0, worstPlain = 0;
+    for (int i = 0; i < 5000; ++i) {
+      Eigen::Vector3f w = randomDirection(rng, 1.5707f);
+      worstLight = std::max(worstLight, std::abs(lambert(tri.lightWeights(w)) - w.z()));
+      worstPlain = std::max(worstPlain, std::abs(lambert(tri.weights(w)) - w.z()));
+    }
+    EXPECT_LT(worstLight, 1e-5f) << rings;
+    EXPECT_GT(worstPlain, 0.05f) << rings;  // what it mends: the constant band below the last ring
+    EXPECT_NEAR(lambert(tri.lightWeights(Eigen::Vector3f(0.6f, 0.8f, 0))), 0.0f, 1e-6f);
+    for (size_t i = 0; i < layout.size(); ++i)  // exact at the samples, as the plain weights
+      EXPECT_NEAR(lambert(tri.lightWeights(layout.directions[i])), layout.directions[i].z(), 1e-6f);
+  }
+}
+
+TEST(Hemisphere, LightWeightsAreContinuous) {
+  DirectionLayout layout = bonnLayout(10);
+  HemisphereTriangulation tri(layout.directions);
+  auto value = [&](const Eigen::Vector3f& w) {
+    DirectionWeights dw = tri.lightWeights(w);
+    float sum = 0;
+    for (int k = 0; k < 3; ++k) sum += dw.weight[size_t(k)] * smooth(layout.directions[size_t(dw.index[size_t(k)])]);
+    return sum;
+  };
+  dome::Rng rng(19);
+  float worst = 0;
+  for (int i = 0; i < 20000; ++i) {
+    Eigen::Vector3f a = randomDirection(rng, 1.5707f);
+    Eigen::Vector3f b = (a + 1e-4f * randomDirection(rng, 3.14159f)).normalized();
+    worst = std::max(worst, std::abs(value(a) - value(b)));
+  }
+  EXPECT_LT(worst, 5e-3f);
+}
+
 TEST(Hemisphere, RejectsBadLayouts) {
   std::vector<Eigen::Vector3f> cap = {Eigen::Vector3f(0, 0, 1), Eigen::Vector3f(0.1f, 0, 1).normalized(),
                                       Eigen::Vector3f(0, 0.1f, 1).normalized()};

@@ -8,6 +8,15 @@
 // dropped and the rest renormalised, so below the last ring the values of
 // the two nearest boundary samples are blended (constant towards the
 // horizon). Directions below the horizon are clamped onto it.
+//
+// Light directions use lightWeights(): the stored quantity carries
+// cos(theta_l) (btf.h), which a blend of samples up to 15 degrees apart
+// underestimates (cos is concave) and which the constant continuation below
+// the last ring keeps far from zero at the horizon (3x too bright at 85
+// degrees under the Bonn layout's 75-degree ring). So f_r = rho / cos is
+// interpolated and the query's cosine applied: each weight is scaled by
+// cos(theta) / cos(theta_sample). A Lambert surface is then exact at every
+// light direction, and values fall to zero at the horizon.
 #pragma once
 #include <Eigen/Core>
 
@@ -26,7 +35,7 @@ Eigen::Vector3f directionFromParabolic(const Eigen::Vector2f& p);
 
 struct DirectionWeights {
   std::array<int, 3> index{0, 0, 0};       // into the layout
-  std::array<float, 3> weight{1, 0, 0};    // non-negative, sum 1
+  std::array<float, 3> weight{1, 0, 0};    // non-negative, sum 1 (lightWeights: see there)
 };
 
 class HemisphereTriangulation {
@@ -36,6 +45,9 @@ class HemisphereTriangulation {
   // horizon or do not surround the normal (the hull must contain the origin).
   explicit HemisphereTriangulation(const std::vector<Eigen::Vector3f>& directions);
   DirectionWeights weights(const Eigen::Vector3f& direction) const;
+  // Weights for a light direction of f_r cos(theta_l) (see above); they sum
+  // to cos(theta) times the blend of 1 / cos(theta_sample), not to 1.
+  DirectionWeights lightWeights(const Eigen::Vector3f& direction) const;
   size_t directionCount() const { return points_.size() - 1; }
   // Hull triangles (outward); index directionCount() is the closure vertex.
   const std::vector<std::array<int, 3>>& triangles() const { return faces_; }
