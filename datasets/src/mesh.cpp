@@ -164,6 +164,22 @@ std::vector<Eigen::Vector3f> computeVertexNormals(const TriangleMesh& mesh) {
   return normals;
 }
 
+std::vector<Eigen::Vector3f> computeTriangleTangents(const TriangleMesh& mesh) {
+  std::vector<Eigen::Vector3f> tangents(mesh.triangles.size(), Eigen::Vector3f::Zero());
+  if (mesh.uvs.size() != mesh.positions.size()) return tangents;
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const auto& tri = mesh.triangles[i];
+    // Solve [p02 p12] = dp/du d02.x + dp/dv d02.y (and so for d12) for dp/du.
+    Eigen::Vector2f d02 = mesh.uvs[size_t(tri[0])] - mesh.uvs[size_t(tri[2])];
+    Eigen::Vector2f d12 = mesh.uvs[size_t(tri[1])] - mesh.uvs[size_t(tri[2])];
+    Eigen::Vector3f p02 = mesh.positions[size_t(tri[0])] - mesh.positions[size_t(tri[2])];
+    Eigen::Vector3f p12 = mesh.positions[size_t(tri[1])] - mesh.positions[size_t(tri[2])];
+    float det = d02.x() * d12.y() - d02.y() * d12.x();
+    if (std::abs(det) > 1e-12f) tangents[i] = (d12.y() * p02 - d02.y() * p12) / det;
+  }
+  return tangents;
+}
+
 Eigen::AlignedBox3f boundingBox(const TriangleMesh& mesh) {
   Eigen::AlignedBox3f box;
   for (const auto& p : mesh.positions) box.extend(p);

@@ -62,17 +62,7 @@ struct GroundTruthBtf::Impl {
       float len = n.norm();
       n = len > 0 ? Eigen::Vector3f(n / len) : Eigen::Vector3f::UnitZ();
     }
-    tangents.assign(mesh.triangles.size(), Eigen::Vector3f::Zero());
-    if (mesh.uvs.size() == mesh.positions.size())
-      for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-        const auto& tri = mesh.triangles[i];
-        Eigen::Vector2f d02 = mesh.uvs[size_t(tri[0])] - mesh.uvs[size_t(tri[2])];
-        Eigen::Vector2f d12 = mesh.uvs[size_t(tri[1])] - mesh.uvs[size_t(tri[2])];
-        Eigen::Vector3f p02 = mesh.positions[size_t(tri[0])] - mesh.positions[size_t(tri[2])];
-        Eigen::Vector3f p12 = mesh.positions[size_t(tri[1])] - mesh.positions[size_t(tri[2])];
-        float det = d02.x() * d12.y() - d02.y() * d12.x();
-        if (std::abs(det) > 1e-12f) tangents[i] = (d12.y() * p02 - d02.y() * p12) / det;
-      }
+    tangents = computeTriangleTangents(mesh);
   }
 
   // The truth of one texel into `out` ([view][light][rgb] floats).

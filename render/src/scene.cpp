@@ -45,17 +45,7 @@ unsigned Scene::addMesh(const TriangleMesh& mesh, std::shared_ptr<const Material
     n = len > 0 ? Vec3(n / len) : Vec3::UnitZ();
   }
   if (e.mesh.uvs.size() != e.mesh.positions.size()) e.mesh.uvs.clear();
-  e.tangents.assign(e.mesh.triangles.size(), Vec3::Zero());
-  if (!e.mesh.uvs.empty()) {
-    for (size_t i = 0; i < e.mesh.triangles.size(); ++i) {
-      const auto& tri = e.mesh.triangles[i];
-      Vec2 d02 = e.mesh.uvs[tri[0]] - e.mesh.uvs[tri[2]], d12 = e.mesh.uvs[tri[1]] - e.mesh.uvs[tri[2]];
-      Vec3 p02 = e.mesh.positions[tri[0]] - e.mesh.positions[tri[2]];
-      Vec3 p12 = e.mesh.positions[tri[1]] - e.mesh.positions[tri[2]];
-      float det = d02.x() * d12.y() - d02.y() * d12.x();
-      if (std::abs(det) > 1e-12f) e.tangents[i] = (d12.y() * p02 - d02.y() * p12) / det;
-    }
-  }
+  e.tangents = computeTriangleTangents(e.mesh);
 
   RTCGeometry g = rtcNewGeometry(embree_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,

@@ -124,3 +124,17 @@ TEST(MeshIo, VertexNormalsAndArea) {
   auto box = boundingBox(makeBox({-1, -2, -3}, {1, 2, 3}));
   EXPECT_EQ(box.min(), Eigen::Vector3f(-1, -2, -3));
 }
+
+TEST(Mesh, TriangleTangentsAreDpDu) {
+  // A tilted triangle (z = x / 2) whose uv map is u = 2 x, v = y: dp/du = (1/2, 0, 1/4).
+  dome::TriangleMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0.5f}, {0, 1, 0}};
+  m.uvs = {{0, 0}, {2, 0}, {0, 1}};
+  m.triangles = {{0, 1, 2}, {0, 1, 1}};  // the second is degenerate in uv
+  auto t = dome::computeTriangleTangents(m);
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_LT((t[0] - Eigen::Vector3f(0.5f, 0, 0.25f)).norm(), 1e-6f);
+  EXPECT_EQ(t[1], Eigen::Vector3f::Zero());
+  m.uvs.clear();  // no uvs: no tangents
+  for (const auto& v : dome::computeTriangleTangents(m)) EXPECT_EQ(v, Eigen::Vector3f::Zero());
+}

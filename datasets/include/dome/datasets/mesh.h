@@ -27,6 +27,11 @@ void writePly(const std::filesystem::path& path, const TriangleMesh& mesh);
 
 // Area-weighted vertex normals from the faces.
 std::vector<Eigen::Vector3f> computeVertexNormals(const TriangleMesh& mesh);
+// Per triangle dp/du of the uv map (not normalised): the tangent a shading
+// frame follows, so every stage that rebuilds the renderer's frame gets the
+// same bits. Zero per triangle where the uvs are degenerate, all zero when the
+// mesh has no uv per vertex.
+std::vector<Eigen::Vector3f> computeTriangleTangents(const TriangleMesh& mesh);
 Eigen::AlignedBox3f boundingBox(const TriangleMesh& mesh);
 double surfaceArea(const TriangleMesh& mesh);
 
