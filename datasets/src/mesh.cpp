@@ -11,6 +11,7 @@
 #include <cstring>
 #include <algorithm>
 #include <cmath>
+#include <omp.h>
 #include <fstream>
 #include <string_view>
 #include <unordered_map>
@@ -150,16 +151,30 @@ void writePly(const fs::path& path, const TriangleMesh& mesh) {
 }
 
 std::vector<Eigen::Vector3f> computeVertexNormals(const TriangleMesh& mesh) {
-  std::vector<Eigen::Vector3f> normals(mesh.positions.size(), Eigen::Vector3f::Zero());
-  for (const auto& t : mesh.triangles) {
-    // The cross product's length is twice the area: area weighting for free.
-    Eigen::Vector3f n = (mesh.positions[size_t(t[1])] - mesh.positions[size_t(t[0])])
-                            .cross(mesh.positions[size_t(t[2])] - mesh.positions[size_t(t[0])]);
-    for (int k = 0; k < 3; ++k) normals[size_t(t[k])] += n;
-  }
-  for (auto& n : normals) {
-    float length = n.norm();
-    n = length > 0 ? Eigen::Vector3f(n / length) : Eigen::Vector3f::UnitZ();
+  // In parallel with the bits of a serial loop: each thread owns a range of
+  // vertices and adds, in triangle order, the triangles touching it, so every
+  // vertex sums the same terms in the same order whatever the thread count.
+  // The cross product's length is twice the area: area weighting for free.
+  std::vector<Eigen::Vector3f> normals(mesh.positions.size());
+  const size_t vertices = mesh.positions.size();
+#pragma omp parallel
+  {
+    const size_t threads = size_t(omp_get_num_threads()), t = size_t(omp_get_thread_num());
+    const size_t lo = vertices * t / threads, hi = vertices * (t + 1) / threads;
+    for (size_t v = lo; v < hi; ++v) normals[v].setZero();
+    for (const Eigen::Vector3i& tri : mesh.triangles) {
+      const size_t a = size_t(tri[0]), b = size_t(tri[1]), c = size_t(tri[2]);
+      const bool ina = a - lo < hi - lo, inb = b - lo < hi - lo, inc = c - lo < hi - lo;
+      if (!(ina | inb | inc)) continue;
+      const Eigen::Vector3f n = (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+      if (ina) normals[a] += n;
+      if (inb) normals[b] += n;
+      if (inc) normals[c] += n;
+    }
+    for (size_t v = lo; v < hi; ++v) {
+      const float length = normals[v].norm();
+      normals[v] = length > 0 ? Eigen::Vector3f(normals[v] / length) : Eigen::Vector3f::UnitZ();
+    }
   }
   return normals;
 }

@@ -3,7 +3,6 @@
 #include "edge_exit.h"
 #include "marching_cubes_table.h"
 
-#include <omp.h>
 
 #include <algorithm>
 #include <array>
@@ -140,35 +139,6 @@ class Extractor {
   BitVolume vol_;
   int stride_;
 };
-
-// computeVertexNormals (area-weighted sums of face normals, in triangle
-// order, normalised), in parallel: each thread owns a range of vertices and
-// adds, in triangle order, the triangles touching it. Every vertex sums the
-// same terms in the same order whatever the thread count: the same bits.
-std::vector<Eigen::Vector3f> vertexNormals(const TriangleMesh& mesh) {
-  std::vector<Eigen::Vector3f> normals(mesh.positions.size());
-  const size_t vertices = mesh.positions.size();
-#pragma omp parallel
-  {
-    const size_t threads = size_t(omp_get_num_threads()), t = size_t(omp_get_thread_num());
-    const size_t lo = vertices * t / threads, hi = vertices * (t + 1) / threads;
-    for (size_t v = lo; v < hi; ++v) normals[v].setZero();
-    for (const Eigen::Vector3i& tri : mesh.triangles) {
-      const size_t a = size_t(tri[0]), b = size_t(tri[1]), c = size_t(tri[2]);
-      const bool ina = a - lo < hi - lo, inb = b - lo < hi - lo, inc = c - lo < hi - lo;
-      if (!(ina | inb | inc)) continue;
-      const Eigen::Vector3f n = (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
-      if (ina) normals[a] += n;
-      if (inb) normals[b] += n;
-      if (inc) normals[c] += n;
-    }
-    for (size_t v = lo; v < hi; ++v) {
-      const float length = normals[v].norm();
-      normals[v] = length > 0 ? Eigen::Vector3f(normals[v] / length) : Eigen::Vector3f::UnitZ();
-    }
-  }
-  return normals;
-}
 
 }  // namespace
 
@@ -531,7 +501,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     }
   }
   endPhase(3);
-  mesh.normals = vertexNormals(mesh);
+  mesh.normals = computeVertexNormals(mesh);
   endPhase(4);
   if (stats) {
     stats->extractSeconds = phase[0], stats->groupSeconds = phase[1], stats->refineSeconds = phase[2];
