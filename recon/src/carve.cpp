@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <stdexcept>
 
 namespace dome::recon {
 
@@ -46,7 +47,7 @@ void checkGrid(const SilhouetteViews& views, const VoxelGrid& grid) {
 constexpr int kTopSize = 32;  // top-level octree nodes
 constexpr int kLeafSize = 4;  // nodes this small (at most 64 voxels) test their voxels directly
 constexpr int kLevels = 4;    // 32, 16, 8, 4
-constexpr size_t kChunk = 512;  // nodes per unit of parallel work
+constexpr size_t kChunk = 512;  // nodes per unit of parallel work (at most; fewer on small levels)
 
 // The octree is carved level by level over the whole grid and, within a
 // chunk of a level's nodes, view by view: the chunk's nodes are classified
@@ -55,8 +56,11 @@ constexpr size_t kChunk = 512;  // nodes per unit of parallel work
 // and the look-ups missed the caches). Each node carries the set of views
 // still mixed for it (a bitset) and the number that reject it; only mixed
 // views reach its children, and leaves test their voxels only against those.
+// Nodes are aligned cubes of `size` voxels (32, 16, 8, 4) clipped to the
+// grid, so that every node settles whole 4^3 cells (see CarveViewSets).
 struct Node {
   int lo[3], hi[3];
+  int size;
   int rejected;
   bool alive;
   double c[3], s[3];  // centre and half extents of the box of voxel centres
@@ -97,9 +101,13 @@ struct Carver {
   Occupancy& out;
   const int words;  // of a view bitset
   const std::vector<uint16_t> order;  // spreadViewOrder
+  // With the side output: a node carved away keeps the bit of the view that
+  // carved it (tolerance 0: the first view that rejects it), so that its bits
+  // hold every view that may reject one of its voxel centres.
+  const bool keepKiller;
 
-  Node makeNode(const int lo[3], const int hi[3], int rejected) const {
-    Node n{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}, rejected, true, {}, {}};
+  Node makeNode(const int lo[3], const int hi[3], int size, int rejected) const {
+    Node n{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}, size, rejected, true, {}, {}};
     boxCenterAndHalfExtent(Eigen::AlignedBox3d(grid.center(lo[0], lo[1], lo[2]),
                                                grid.center(hi[0] - 1, hi[1] - 1, hi[2] - 1)), n.c, n.s);
     return n;
@@ -135,8 +143,11 @@ struct Carver {
         }
         ++tests;
         if (c == Coverage::Mixed) continue;
+        if (c == Coverage::Outside && ++node.rejected > options.tolerance) {
+          node.alive = false;
+          if (keepKiller) continue;
+        }
         word &= ~bit;
-        if (c == Coverage::Outside && ++node.rejected > options.tolerance) node.alive = false;
       }
     }
     return tests;
@@ -224,7 +235,8 @@ struct Carver {
 Occupancy carvePerVoxel(const SilhouetteViews& views, const VoxelGrid& grid, const CarveOptions& options,
                         ProgressBar* progress) {
   checkGrid(views, grid);
-  Occupancy out{grid, std::vector<uint8_t>(grid.count(), 0)};
+  Occupancy out{grid, {}};
+  out.inside.resize(grid.count());  // not zeroed: every voxel is written below
   const int rows = grid.dims.y() * grid.dims.z();
 #pragma omp parallel for schedule(dynamic, 16)
   for (int row = 0; row < rows; ++row) {
@@ -237,87 +249,133 @@ Occupancy carvePerVoxel(const SilhouetteViews& views, const VoxelGrid& grid, con
 }
 
 Occupancy carveHierarchical(const SilhouetteViews& views, const VoxelGrid& grid, const CarveOptions& options,
-                            ProgressBar* progress, CarveStats* stats) {
+                            ProgressBar* progress, CarveStats* stats, CarveViewSets* viewSets) {
   auto start = std::chrono::steady_clock::now();
   checkGrid(views, grid);
-  Occupancy out{grid, std::vector<uint8_t>(grid.count(), 0)};
+  Occupancy out{grid, {}};
+  out.inside.resize(grid.count());  // not zeroed: every voxel is written below
   const int words = int((views.size() + 63) / 64);
-  const Carver carver{views, grid, options, out, words, spreadViewOrder(views)};
-  // Level 0: the top blocks, every view mixed.
-  std::vector<Node> nodes;
-  std::vector<uint64_t> bits;
+  const bool sideOutput = viewSets && options.tolerance == 0;
+  const Carver carver{views, grid, options, out, words, spreadViewOrder(views), sideOutput};
+  if (viewSets) *viewSets = CarveViewSets{};
+  constexpr int C = CarveViewSets::kCell;
+  if (sideOutput) {
+    viewSets->dims = grid.dims;
+    viewSets->cells = (grid.dims.array() + (C - 1)) / C;
+    viewSets->views = views.size();
+    viewSets->words = words;
+    // Every cell is written once, by the node that settles it.
+    viewSets->cellSet.resize(size_t(viewSets->cells.prod()));
+  }
+  // The cells of a settled node get its set id or kNone.
+  auto markCells = [&](const Node& node, uint32_t id) {
+    const Eigen::Vector3i& cells = viewSets->cells;
+    for (int ck = node.lo[2] / C; ck <= (node.hi[2] - 1) / C; ++ck)
+      for (int cj = node.lo[1] / C; cj <= (node.hi[1] - 1) / C; ++cj) {
+        uint32_t* row = &viewSets->cellSet[(size_t(ck) * cells.y() + cj) * cells.x()];
+        std::fill(row + node.lo[0] / C, row + (node.hi[0] - 1) / C + 1, id);
+      }
+  };
+  // A level's nodes lie in blocks of at most 4096 (the children of one work
+  // item of the level above, or 512 top blocks), so no level is copied
+  // into one array (a serial pass and one more fork-join per level); a set
+  // id is (block number over all levels) << 12 | index in the block.
+  std::vector<std::vector<Node>> blockNodes(1);
+  std::vector<std::vector<uint64_t>> blockBits(1);
   std::vector<uint64_t> all(words, 0);
   for (size_t v = 0; v < views.size(); ++v) all[v >> 6] |= uint64_t(1) << (v & 63);
   for (int k = 0; k < grid.dims.z(); k += kTopSize)
     for (int j = 0; j < grid.dims.y(); j += kTopSize)
       for (int i = 0; i < grid.dims.x(); i += kTopSize) {
+        if (blockNodes.back().size() == kChunk) blockNodes.emplace_back(), blockBits.emplace_back();
         int lo[3] = {i, j, k}, hi[3];
         for (int a = 0; a < 3; ++a) hi[a] = std::min(lo[a] + kTopSize, grid.dims[a]);
-        nodes.push_back(carver.makeNode(lo, hi, 0));
-        bits.insert(bits.end(), all.begin(), all.end());
+        blockNodes.back().push_back(carver.makeNode(lo, hi, kTopSize, 0));
+        blockBits.back().insert(blockBits.back().end(), all.begin(), all.end());
       }
   size_t nodeTests = 0, voxelTests = 0;
+  const size_t threads = size_t(std::max(1, omp_get_max_threads()));
+  size_t blocksBefore = 0;  // blocks of the levels above
   int level = 0;
-  while (!nodes.empty()) {
-    const size_t chunks = (nodes.size() + kChunk - 1) / kChunk;
-    std::vector<std::vector<Node>> nextNodes(chunks);
-    std::vector<std::vector<uint64_t>> nextBits(chunks);
+  struct Item {
+    uint32_t block, begin, count;
+  };
+  for (;;) {
+    size_t total = 0;
+    for (const auto& b : blockNodes) total += b.size();
+    if (total == 0) break;
+    if (sideOutput && blocksBefore + blockNodes.size() >= (size_t(1) << 20))
+      throw std::logic_error("carveHierarchical: too many octree blocks for the view sets");
+    // Work items small enough that every thread gets several on small
+    // levels (the top level of a 256^3 grid has 512 nodes), at most kChunk.
+    const size_t chunk = std::clamp(total / (8 * threads), size_t(32), kChunk);
+    std::vector<Item> items;
+    for (size_t b = 0; b < blockNodes.size(); ++b)
+      for (size_t at = 0; at < blockNodes[b].size(); at += chunk)
+        items.push_back({uint32_t(b), uint32_t(at), uint32_t(std::min(chunk, blockNodes[b].size() - at))});
+    std::vector<std::vector<Node>> nextNodes(items.size());
+    std::vector<std::vector<uint64_t>> nextBits(items.size());
 #pragma omp parallel reduction(+ : nodeTests, voxelTests)
     {
       Carver::LeafScratch scratch;
       std::vector<Node> leaves;
       std::vector<uint64_t> leafBits;
 #pragma omp for schedule(dynamic, 1)
-      for (size_t ch = 0; ch < chunks; ++ch) {
-        const size_t begin = ch * kChunk, count = std::min(kChunk, nodes.size() - begin);
-        Node* chunk = &nodes[begin];
-        uint64_t* chunkBits = &bits[begin * words];
-        nodeTests += carver.classify(chunk, chunkBits, count);
+      for (size_t it = 0; it < items.size(); ++it) {
+        const Item item = items[it];
+        const size_t count = item.count;
+        Node* chunkNodes = &blockNodes[item.block][item.begin];
+        uint64_t* chunkBits = &blockBits[item.block][size_t(item.begin) * words];
+        nodeTests += carver.classify(chunkNodes, chunkBits, count);
         // Settle decided nodes; split the others, collect the leaves.
         leaves.clear();
         leafBits.clear();
         for (size_t n = 0; n < count; ++n) {
-          const Node& node = chunk[n];
+          const Node& node = chunkNodes[n];
           const uint64_t* b = &chunkBits[n * words];
+          const uint32_t id = uint32_t((blocksBefore + item.block) << 12) | uint32_t(item.begin + n);
           bool mixed = false;
           for (int w = 0; w < words; ++w) mixed |= b[w] != 0;
           if (!node.alive || !mixed) {
             carver.fill(node.lo, node.hi, node.alive ? 1 : 0);
+            if (sideOutput) markCells(node, node.alive ? CarveViewSets::kNone : id);
             continue;
           }
           int extent = std::max({node.hi[0] - node.lo[0], node.hi[1] - node.lo[1], node.hi[2] - node.lo[2]});
           if (extent <= kLeafSize) {
+            if (sideOutput) markCells(node, id);
             leaves.push_back(node);
             leafBits.insert(leafBits.end(), b, b + words);
             continue;
           }
-          int mid[3];
-          for (int a = 0; a < 3; ++a)
-            mid[a] = node.hi[a] - node.lo[a] > 1 ? node.lo[a] + (node.hi[a] - node.lo[a] + 1) / 2 : node.hi[a];
+          // Split at the aligned middle; a node that fits in one half (at the
+          // grid's far faces) skips to the size it fits.
+          int half = node.size / 2;
+          while (half > kLeafSize && extent <= half) half /= 2;
           for (int c = 0; c < 8; ++c) {
             int clo[3], chi[3];
             bool empty = false;
             for (int a = 0; a < 3; ++a) {
-              bool upper = (c >> a) & 1;
-              clo[a] = upper ? mid[a] : node.lo[a];
-              chi[a] = upper ? node.hi[a] : mid[a];
+              const int mid = node.lo[a] + half;
+              const bool upper = (c >> a) & 1;
+              clo[a] = upper ? mid : node.lo[a];
+              chi[a] = upper ? node.hi[a] : std::min(mid, node.hi[a]);
               empty |= clo[a] >= chi[a];
             }
             if (empty) continue;
-            nextNodes[ch].push_back(carver.makeNode(clo, chi, node.rejected));
-            nextBits[ch].insert(nextBits[ch].end(), b, b + words);
+            nextNodes[it].push_back(carver.makeNode(clo, chi, half, node.rejected));
+            nextBits[it].insert(nextBits[it].end(), b, b + words);
           }
         }
         if (!leaves.empty()) voxelTests += carver.carveLeaves(leaves.data(), leafBits.data(), leaves.size(), scratch);
       }
     }
-    // The next level, in chunk order (deterministic).
-    nodes.clear();
-    bits.clear();
-    for (size_t ch = 0; ch < chunks; ++ch) {
-      nodes.insert(nodes.end(), nextNodes[ch].begin(), nextNodes[ch].end());
-      bits.insert(bits.end(), nextBits[ch].begin(), nextBits[ch].end());
-    }
+    // The next level: one block per work item (deterministic order).
+    blocksBefore += blockBits.size();
+    if (sideOutput)
+      for (auto& b : blockBits) viewSets->blocks.push_back(std::move(b));
+    blockNodes = std::move(nextNodes);
+    blockBits = std::move(nextBits);
     if (level++ < kLevels) advance(progress);
   }
   for (; level < kLevels; ++level) advance(progress);

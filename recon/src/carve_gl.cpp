@@ -385,7 +385,8 @@ Occupancy GlCarver::carve(const SilhouetteViews& views, const VoxelGrid& grid, c
   glBindVertexArray(s.vao);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
 
-  Occupancy out{grid, std::vector<uint8_t>(grid.count(), 0)};
+  Occupancy out{grid, {}};
+  out.inside.assign(grid.count(), 0);
   for (int k = 0; k < nz; ++k) {
     glUniform1i(sliceAt, k);
     glDrawArrays(GL_TRIANGLES, 0, 3);

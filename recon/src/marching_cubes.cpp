@@ -148,7 +148,8 @@ CaseInfo marchingCubesCase(int configuration) {
 }
 
 TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, const CarveOptions& carve,
-                           const MarchingCubesOptions& options, MarchingCubesStats* stats, ProgressBar* progress) {
+                           const MarchingCubesOptions& options, MarchingCubesStats* stats, ProgressBar* progress,
+                           const CarveViewSets* viewSets) {
   const std::vector<Case>& table = caseTable();
   const VoxelGrid& grid = occ.grid;
   using Clock = std::chrono::steady_clock;
@@ -311,17 +312,24 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
 
   endPhase(1);
   const bool refine = views && views->size() > 0 && options.refineSteps > 0;
+  // The carver's view sets, when they belong to this grid and these views
+  // (tolerance 0 only; the fast path below is for tolerance 0).
+  const bool fromSets = refine && viewSets && !viewSets->empty() && carve.tolerance == 0 &&
+                        viewSets->dims == grid.dims && viewSets->views == views->size() &&
+                        viewSets->words == int((views->size() + 63) / 64);
   const Eigen::AlignedBox3d gridBox = grid.box();
-  size_t refined = 0;
-#pragma omp parallel reduction(+ : refined)
+  size_t refined = 0, refinedBricks = 0, derivedBricks = 0, candidateViews = 0;
+#pragma omp parallel reduction(+ : refined, refinedBricks, derivedBricks, candidateViews)
   {
     std::vector<uint16_t> candidates;
     std::vector<double> exits;
     std::vector<int> slot(size_t(B + 1) * (B + 1) * (B + 1));
     std::vector<double> px, py, pz;
-    std::vector<uint64_t> rejected;
+    std::vector<uint64_t> rejected, candidateLanes, setLanes, unionBits;
     std::vector<uint32_t> vertexPoint(maxBrickVertices), pointEdgeStart, fillAt;
     std::vector<uint32_t> pointEdges(maxBrickVertices), list(maxBrickVertices);
+    std::vector<uint32_t> setIds;  // distinct view sets of the brick's outside ends
+    std::vector<uint8_t> pointSet;  // per point: its set's place in setIds
     std::vector<double> ends[6], seg[6], proj[6], best(maxBrickVertices);
     for (int d = 0; d < 6; ++d)
       ends[d].resize(maxBrickVertices), seg[d].resize(maxBrickVertices), proj[d].resize(maxBrickVertices);
@@ -330,6 +338,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     // per brick, each level testing only the views mixed for the one above.
     std::vector<uint16_t> groupViews, halfViews;
     int groupRejected = 0, halfRejected = 0;
+    size_t groupDone = ~size_t(0), halfDone = ~size_t(0);  // which group / half the lists are for
     auto classify = [&](int i0, int j0, int k0, int size, const std::vector<uint16_t>* parent,
                         std::vector<uint16_t>& mixed, int& rejected) {
       mixed.clear();
@@ -351,20 +360,31 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
       const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
       candidates.clear();
       int preRejected = 0;
-      if (refine) {
-        if (n == groupStart[gn]) classify(bi & ~3, bj & ~3, bk & ~3, 4, nullptr, groupViews, groupRejected);
-        if (n == groupStart[gn] || halfOf(busyBricks[n - 1]) != halfOf(b))
+      // The brick's candidate views, classified from the groups down.
+      auto derive = [&] {
+        ++derivedBricks;
+        if (groupDone != groupOf(b)) {
+          classify(bi & ~3, bj & ~3, bk & ~3, 4, nullptr, groupViews, groupRejected);
+          groupDone = groupOf(b), halfDone = ~size_t(0);
+        }
+        if (halfDone != halfOf(b)) {
           classify(bi & ~1, bj & ~1, bk & ~1, 2, &groupViews, halfViews, halfRejected);
+          halfDone = halfOf(b);
+        }
         classify(bi, bj, bk, 1, &halfViews, candidates, preRejected);
         preRejected += groupRejected + halfRejected;
-      }
+      };
+      if (refine && carve.tolerance != 0) derive();
       // Fast path (no tolerance): the outside ends of the brick's edges, each
       // tested once against every candidate view in batches of 64 (an
       // outside voxel ends up to six edges); per end, the views rejecting it.
-      const bool fast = refine && carve.tolerance == 0 && preRejected == 0;
+      bool fast = refine && carve.tolerance == 0;
+      size_t points = 0, groups = 0;
+      bool sets = fromSets;  // candidates from the carver's sets (every outside end in the grid)
       if (fast) {
         std::fill(slot.begin(), slot.end(), -1);
         px.clear(), py.clear(), pz.clear();
+        setIds.clear(), pointSet.clear();
         for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
           const EdgeVertex& ev = edgeVertices[order[o]];
           const int oi = ev.i + (ev.insideLow && ev.axis == 0), oj = ev.j + (ev.insideLow && ev.axis == 1),
@@ -374,17 +394,66 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
             slot[at] = int(px.size());
             const Eigen::Vector3d c = grid.center(oi, oj, ok);
             px.push_back(c.x()), py.push_back(c.y()), pz.push_back(c.z());
+            if (sets) {
+              if (oi < 0 || oj < 0 || ok < 0 || oi >= grid.dims.x() || oj >= grid.dims.y() || ok >= grid.dims.z()) {
+                sets = false;  // an end in the padding: no cell, derive the brick's views
+              } else {
+                const uint32_t id = viewSets->setOfVoxel(oi, oj, ok);
+                size_t q = 0;
+                while (q < setIds.size() && setIds[q] != id) ++q;
+                if (q == setIds.size()) setIds.push_back(id);
+                pointSet.push_back(uint8_t(q));
+              }
+            }
           }
           vertexPoint[o - brickStart[b]] = uint32_t(slot[at]);
         }
-        const size_t points = px.size(), groups = (points + 63) / 64;
+        points = px.size(), groups = (points + 63) / 64;
         px.resize(groups * 64, 0.0), py.resize(groups * 64, 0.0), pz.resize(groups * 64, 0.0);
+        // (at most 27 cells, so at most 27 distinct sets)
+        if (sets) {
+          // Candidates: the union of the ends' sets; each view is asked only
+          // about the ends whose set holds it (the others it accepts).
+          const int words = viewSets->words;
+          const size_t S = setIds.size();
+          setLanes.assign(S * groups, 0);
+          for (size_t q = 0; q < points; ++q) setLanes[pointSet[q] * groups + q / 64] |= uint64_t(1) << (q % 64);
+          unionBits.assign(words, 0);
+          for (size_t q = 0; q < S; ++q)
+            if (setIds[q] != CarveViewSets::kNone) {
+              const uint64_t* bits = viewSets->set(setIds[q]);
+              for (int w = 0; w < words; ++w) unionBits[w] |= bits[w];
+            }
+          candidateLanes.clear();
+          for (int w = 0; w < words; ++w)
+            for (uint64_t m = unionBits[w]; m; m &= m - 1) {
+              const int v = 64 * w + __builtin_ctzll(m);
+              candidates.push_back(uint16_t(v));
+              for (size_t g = 0; g < groups; ++g) candidateLanes.push_back(0);
+              uint64_t* lanes = &candidateLanes[candidateLanes.size() - groups];
+              for (size_t q = 0; q < S; ++q)
+                if (setIds[q] != CarveViewSets::kNone && ((viewSets->set(setIds[q])[w] >> (v & 63)) & 1))
+                  for (size_t g = 0; g < groups; ++g) lanes[g] |= setLanes[q * groups + g];
+            }
+        } else {
+          derive();
+          fast = preRejected == 0;
+        }
+      }
+      if (refine) ++refinedBricks, candidateViews += candidates.size();
+      if (fast) {
         const size_t C = candidates.size();
         rejected.assign(groups * C, 0);
         for (size_t c = 0; c < C; ++c)
           for (size_t g = 0; g < groups; ++g) {
-            const int count = int(std::min<size_t>(64, points - 64 * g));
-            const uint64_t valid = count == 64 ? ~uint64_t(0) : (uint64_t(1) << count) - 1;
+            uint64_t valid;
+            if (sets) {
+              valid = candidateLanes[c * groups + g];
+              if (!valid) continue;
+            } else {
+              const int count = int(std::min<size_t>(64, points - 64 * g));
+              valid = count == 64 ? ~uint64_t(0) : (uint64_t(1) << count) - 1;
+            }
             rejected[g * C + c] =
                 ~views->insideBatch(candidates[c], &px[64 * g], &py[64 * g], &pz[64 * g], valid) & valid;
           }
@@ -511,6 +580,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     stats->edgeVertices = edgeVertexCount;
     stats->centroidVertices = centroidTotal;
     stats->refinedVertices = refined;
+    stats->refinedBricks = refinedBricks, stats->derivedBricks = derivedBricks, stats->candidateViews = candidateViews;
   }
   return mesh;
 }

@@ -89,7 +89,9 @@ Silhouettes loadSilhouettes(Settings& s, Capture& capture) {
   return sil;
 }
 
-Occupancy carveHull(const Settings& s, const SilhouetteViews& views, nlohmann::json& report) {
+// `viewSets`: also the CPU carver's side output, for the mesher (hull).
+Occupancy carveHull(const Settings& s, const SilhouetteViews& views, nlohmann::json& report,
+                    CarveViewSets* viewSets = nullptr) {
   Eigen::AlignedBox3d box;
   if (!s.box.empty()) {
     box = Eigen::AlignedBox3d(Eigen::Vector3d(s.box[0], s.box[1], s.box[2]), Eigen::Vector3d(s.box[3], s.box[4], s.box[5]));
@@ -108,7 +110,7 @@ Occupancy carveHull(const Settings& s, const SilhouetteViews& views, nlohmann::j
     report["glDevice"] = gl.description();
   } else {
     ProgressBar bar("carve", hierarchicalCarveSteps(), s.common.quiet);
-    occ = carveHierarchical(views, grid, s.carve, &bar);
+    occ = carveHierarchical(views, grid, s.carve, &bar, nullptr, viewSets);
     bar.finish();
   }
   report["carveSeconds"] = secondsSince(start);
@@ -120,11 +122,12 @@ Occupancy carveHull(const Settings& s, const SilhouetteViews& views, nlohmann::j
   return occ;
 }
 
-void meshHull(const Settings& s, const Occupancy& occ, const SilhouetteViews* views, nlohmann::json& report) {
+void meshHull(const Settings& s, const Occupancy& occ, const SilhouetteViews* views, nlohmann::json& report,
+              const CarveViewSets* viewSets = nullptr) {
   auto start = std::chrono::steady_clock::now();
   ProgressBar bar("mesh", size_t(occ.grid.dims.z() + 1), s.common.quiet);
   MarchingCubesStats stats;
-  TriangleMesh mesh = marchingCubes(occ, views, s.carve, s.mc, &stats, &bar);
+  TriangleMesh mesh = marchingCubes(occ, views, s.carve, s.mc, &stats, &bar, viewSets);
   bar.finish();
   if (s.smooth > 0) taubinSmooth(mesh, s.smooth);
   if (s.faces > 0 && mesh.triangleCount() > s.faces) mesh = decimate(mesh, s.faces);
@@ -226,9 +229,12 @@ int runReconTool(int argc, char** argv) {
     Silhouettes result = loadSilhouettes(s, capture);
     SilhouetteViews views(result.cameras, result.masks);
     nlohmann::json report = {{"cameras", result.cameras.size()}, {"skipped", result.skipped}};
-    Occupancy occ = carveHull(s, views, report);
+    // The carver's view sets spare the mesher classifying them again (the
+    // same mesh; `mesh` on an occupancy file classifies them itself).
+    CarveViewSets viewSets;
+    Occupancy occ = carveHull(s, views, report, &viewSets);
     if (!s.occupancyOut.empty()) writeOccupancy(s.occupancyOut, occ);
-    meshHull(s, occ, &views, report);
+    meshHull(s, occ, &views, report, &viewSets);
     printReport(s, report);
   });
 

@@ -180,6 +180,69 @@ TEST(Carve, HierarchicalEqualsPerVoxelWithDistortionConservativeAndTolerance) {
     }
 }
 
+TEST(Carve, ViewSetsHoldEveryViewThatRejectsAVoxelCentre) {
+  // Brute force over every voxel and view: a view rejecting the centre is in
+  // the set of the voxel's 4^3 cell; a cell marked kNone has only centres
+  // every view accepts. Odd grid sizes (cells and octree nodes clipped at the
+  // far faces), with distortion, and in conservative mode (the sets are about
+  // the point test, which the mesher's refinement uses).
+  for (bool distort : {false, true}) {
+    Scene s = sphereScene(4, 0.12, distort);
+    VoxelGrid grid =
+        gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.19, -0.17, 0), Eigen::Vector3d(0.2, 0.16, 0.27)), 45);
+    ASSERT_NE(grid.dims.y() % 4, 0);
+    for (bool conservative : {false, true}) {
+      const CarveOptions o{conservative, 0};
+      CarveViewSets sets;
+      Occupancy occ = carveHierarchical(s.views, grid, o, nullptr, nullptr, &sets);
+      EXPECT_EQ(test::differingVoxels(occ, carveHierarchical(s.views, grid, o)), 0u);
+      ASSERT_FALSE(sets.empty());
+      ASSERT_EQ(sets.cells, Eigen::Vector3i((grid.dims.array() + 3) / 4));
+      size_t rejections = 0;
+      for (int k = 0; k < grid.dims.z(); ++k)
+        for (int j = 0; j < grid.dims.y(); ++j)
+          for (int i = 0; i < grid.dims.x(); ++i) {
+            const uint32_t id = sets.setOfVoxel(i, j, k);
+            const Eigen::Vector3d c = grid.center(i, j, k);
+            for (size_t v = 0; v < s.views.size(); ++v) {
+              if (s.views.inside(v, c)) continue;
+              ++rejections;
+              ASSERT_NE(id, CarveViewSets::kNone) << "voxel " << i << " " << j << " " << k << ", view " << v;
+              ASSERT_TRUE((sets.set(id)[v >> 6] >> (v & 63)) & 1)
+                  << "voxel " << i << " " << j << " " << k << ", view " << v << ", distort " << distort
+                  << ", conservative " << conservative;
+            }
+          }
+      // Cells holding inside and outside voxels (the surface, where the
+      // mesher looks) do not hold every view: those whose rim crosses the
+      // 4^3 leaf (measured: ~55% here, coarse 96 x 72 views; ~20% of the
+      // benchmark's 151 views at 512^3).
+      size_t surfaceCells = 0, inSets = 0;
+      for (int ck = 0; ck < sets.cells.z(); ++ck)
+        for (int cj = 0; cj < sets.cells.y(); ++cj)
+          for (int ci = 0; ci < sets.cells.x(); ++ci) {
+            int in = 0, out = 0;
+            for (int k = 4 * ck; k < std::min(4 * ck + 4, grid.dims.z()); ++k)
+              for (int j = 4 * cj; j < std::min(4 * cj + 4, grid.dims.y()); ++j)
+                for (int i = 4 * ci; i < std::min(4 * ci + 4, grid.dims.x()); ++i) (occ.at(i, j, k) ? in : out)++;
+            if (!in || !out) continue;
+            ++surfaceCells;
+            const uint64_t* set = sets.set(sets.setOfVoxel(4 * ci, 4 * cj, 4 * ck));
+            for (size_t v = 0; v < s.views.size(); ++v) inSets += (set[v >> 6] >> (v & 63)) & 1;
+          }
+      EXPECT_GT(surfaceCells, 50u);
+      EXPECT_LT(inSets, surfaceCells * s.views.size() * 3 / 4);
+      EXPECT_GT(rejections, 0u);
+    }
+  }
+  // With tolerance the carver gives no sets (the mesher then classifies).
+  Scene s = sphereScene(3, 0.12);
+  CarveViewSets sets;
+  carveHierarchical(s.views, gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)), 24),
+                    {false, 1}, nullptr, nullptr, &sets);
+  EXPECT_TRUE(sets.empty());
+}
+
 TEST(Carve, ConservativeAndToleranceOnlyAddVoxels) {
   Scene s = sphereScene(4, 0.12);
   VoxelGrid grid = gridForBox(Eigen::AlignedBox3d(Eigen::Vector3d(-0.2, -0.2, 0), Eigen::Vector3d(0.2, 0.2, 0.3)), 40);

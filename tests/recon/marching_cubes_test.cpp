@@ -182,5 +182,54 @@ TEST(MarchingCubes, RefinedOutputDoesNotDependOnThreadCount) {
   }
 }
 
+
+TEST(MarchingCubes, CarverViewSetsGiveTheSameMesh) {
+  // The refinement's candidate views taken from the carver's side output
+  // (CarveViewSets) or classified by the mesher itself: the same mesh bit for
+  // bit (two blobs, one camera distorted; plain and conservative carving; a
+  // grid whose sides are not multiples of 4 or 8; 1 and 2 threads). Sets of
+  // another grid are ignored.
+  Rig rig = test::smallDomeRig(3, 96, 72, 110);
+  rig.cameras[2].distortion = {-0.1, 0.04, 0.001, -0.002, 0.01};
+  TriangleMesh shape = mergeMeshes({makeIcosphere(0.12, 3, Eigen::Vector3d(0, 0, 0.1)),
+                                    makeIcosphere(0.07, 3, Eigen::Vector3d(0.12, 0.03, 0.15))});
+  SilhouetteViews views(rig.cameras, test::renderMasks(shape, rig));
+  const int before = omp_get_max_threads();
+  for (bool conservative : {false, true}) {
+    const CarveOptions carve{conservative, 0};
+    const VoxelGrid grid = gridForBox(hullBounds(views, carve), 43);
+    CarveViewSets sets, otherSets;
+    Occupancy occ = carveHierarchical(views, grid, carve, nullptr, nullptr, &sets);
+    carveHierarchical(views, gridForBox(hullBounds(views, carve), 30), carve, nullptr, nullptr, &otherSets);
+    ASSERT_FALSE(sets.empty());
+    omp_set_num_threads(1);
+    MarchingCubesStats derivedStats;
+    const TriangleMesh derived = marchingCubes(occ, &views, carve, {}, &derivedStats);
+    EXPECT_EQ(derivedStats.derivedBricks, derivedStats.refinedBricks);
+    EXPECT_GT(derivedStats.refinedVertices, derivedStats.edgeVertices / 2);
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      for (const CarveViewSets* given : {&sets, &otherSets}) {
+        MarchingCubesStats stats;
+        const TriangleMesh mesh = marchingCubes(occ, &views, carve, {}, &stats, nullptr, given);
+        if (given == &sets) {
+          // Only bricks with an edge into the padding classify their views.
+          EXPECT_LT(stats.derivedBricks, stats.refinedBricks / 2);
+        } else {
+          EXPECT_EQ(stats.derivedBricks, stats.refinedBricks);
+        }
+        ASSERT_EQ(mesh.positions.size(), derived.positions.size());
+        ASSERT_EQ(mesh.triangles.size(), derived.triangles.size());
+        for (size_t i = 0; i < mesh.positions.size(); ++i) {
+          ASSERT_EQ(mesh.positions[i], derived.positions[i]) << "conservative " << conservative << ", vertex " << i;
+          ASSERT_EQ(mesh.normals[i], derived.normals[i]) << "conservative " << conservative << ", vertex " << i;
+        }
+        for (size_t i = 0; i < mesh.triangles.size(); ++i) ASSERT_EQ(mesh.triangles[i], derived.triangles[i]);
+      }
+    }
+  }
+  omp_set_num_threads(before);
+}
+
 }  // namespace
 }  // namespace dome::recon

@@ -1,4 +1,5 @@
 #include "dome/recon/carve_gl.h"
+#include "dome/datasets/atomic_file.h"
 #include "dome/datasets/mesh_check.h"
 #include "dome/recon/voxel_grid.h"
 #include "recon/synthetic.h"
@@ -55,6 +56,9 @@ TEST_F(ReconTool, CarveThenMeshEqualsHull) {
   TriangleMesh a = readMesh(dir_ / "a.ply"), b = readMesh(dir_ / "b.ply");
   EXPECT_EQ(a.triangleCount(), b.triangleCount());
   EXPECT_EQ(a.vertexCount(), b.vertexCount());
+  // `hull` refines with the carver's view sets, `mesh` classifies the views
+  // itself: the same file, byte for byte.
+  EXPECT_EQ(readFile(dir_ / "a.ply"), readFile(dir_ / "b.ply"));
 }
 
 TEST_F(ReconTool, GlCarverGivesTheSameOccupancy) {

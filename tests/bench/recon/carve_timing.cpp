@@ -1,6 +1,9 @@
 // Times the CPU carvers on the benchmark scene, phase by phase, with wall and
 // process CPU seconds (all threads), and checks that the hierarchical carver
-// equals the per-voxel definition. JSON on stdout.
+// equals the per-voxel definition. JSON on stdout. "seconds" is the carving
+// alone (with the mask pyramids); "viewSetsSeconds" the same with the side
+// output the mesher's refinement takes (CarveViewSets), which is what
+// `dome-recon hull` runs.
 // Usage: dome_recon_carve_timing <resolution> [repeats=3] [--per-voxel]
 #include "dome/recon/carve.h"
 #include "recon/bench_scene.h"
@@ -40,7 +43,7 @@ int main(int argc, char** argv) {
   }();
   // Best wall time (and its phase split) and, separately, the least process
   // CPU time over the repeats: on a loaded machine the latter is the steadier.
-  double bestWall = 1e30, bestCpu = 1e30, satWall = 0, satCpu = 1e30;
+  double bestWall = 1e30, bestCpu = 1e30, satWall = 0, satCpu = 1e30, setsWall = 1e30, setsCpu = 1e30;
   CarveStats stats;
   Occupancy occ;
   for (int r = 0; r < repeats; ++r) {
@@ -57,11 +60,22 @@ int main(int argc, char** argv) {
       bestWall = w2 - w0, satWall = w1 - w0, stats = s;
       occ = std::move(o);
     }
+    // Again with the view sets (the same pyramids' cost, w1 - w0, added).
+    CarveViewSets sets;
+    double w3 = wallNow(), c3 = cpuNow();
+    Occupancy withSets = carveHierarchical(views, grid, {}, nullptr, nullptr, &sets);
+    double w4 = wallNow(), c4 = cpuNow();
+    setsWall = std::min(setsWall, w4 - w3 + w1 - w0), setsCpu = std::min(setsCpu, c4 - c3 + c1 - c0);
+    if (withSets.inside != occ.inside) {
+      std::fprintf(stderr, "the side output changed the occupancy\n");
+      return 1;
+    }
   }
   std::printf("{\"dims\": [%d, %d, %d], \"inside\": %zu, \"seconds\": %.4f, \"cpuSeconds\": %.4f, "
-              "\"viewsSeconds\": %.4f, \"viewsCpuSeconds\": %.4f, \"nodeViewTests\": %zu, \"voxelViewTests\": %zu",
+              "\"viewsSeconds\": %.4f, \"viewsCpuSeconds\": %.4f, \"viewSetsSeconds\": %.4f, \"viewSetsCpuSeconds\": %.4f, "
+              "\"nodeViewTests\": %zu, \"voxelViewTests\": %zu",
               grid.dims.x(), grid.dims.y(), grid.dims.z(), occ.insideCount(), bestWall, bestCpu, satWall, satCpu,
-              stats.nodeViewTests, stats.voxelViewTests);
+              setsWall, setsCpu, stats.nodeViewTests, stats.voxelViewTests);
   if (perVoxel) {
     SilhouetteViews views(scene.rig.cameras, scene.masks);
     double w0 = wallNow(), c0 = cpuNow();
@@ -70,8 +84,8 @@ int main(int argc, char** argv) {
     size_t differing = 0;
     for (size_t i = 0; i < ref.inside.size(); ++i) differing += ref.inside[i] != occ.inside[i];
     std::printf(", \"perVoxelSeconds\": %.4f, \"perVoxelCpuSeconds\": %.4f, \"differing\": %zu, \"speedup\": %.2f, "
-                "\"speedupCpu\": %.2f",
-                w1 - w0, c1 - c0, differing, (w1 - w0) / bestWall, (c1 - c0) / bestCpu);
+                "\"speedupCpu\": %.2f, \"speedupViewSets\": %.2f",
+                w1 - w0, c1 - c0, differing, (w1 - w0) / bestWall, (c1 - c0) / bestCpu, (w1 - w0) / setsWall);
   }
   std::printf("}\n");
   return 0;

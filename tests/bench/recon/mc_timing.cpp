@@ -1,7 +1,12 @@
 // Times marching cubes (with and without refinement) on the carved benchmark
 // blob and writes the occupancy, so compare_skimage.py can run scikit-image
 // on the very same volume. Usage: dome_recon_mc_timing <resolution> <out.occ> [repeats] [--reuse]
-// (--reuse: read <out.occ> from an earlier run instead of carving; for profiling).
+// (--reuse: do not write <out.occ>; for profiling). The occupancy is carved
+// with the carver's side output (its view sets, whose cost is part of
+// dome_recon_carve_timing's figures); the refined mesh is timed with them
+// ("refinedSeconds", what `dome-recon hull` does) and without them (the
+// mesher classifies the views itself, as `dome-recon mesh` on an .occ file
+// does: "refinedDeriveSeconds"). Both must give the same mesh (hashes).
 #include "dome/recon/carve.h"
 #include "dome/recon/marching_cubes.h"
 #include "recon/bench_scene.h"
@@ -23,7 +28,8 @@ int main(int argc, char** argv) {
   SilhouetteViews views(scene.rig.cameras, std::move(scene.masks));
   VoxelGrid grid = gridForBox(hullBounds(views), resolution);
   const bool reuse = argc > 4 && std::string(argv[4]) == "--reuse";
-  Occupancy occ = reuse ? readOccupancy(argv[2]) : carveHierarchical(views, grid);
+  CarveViewSets viewSets;
+  Occupancy occ = carveHierarchical(views, grid, {}, nullptr, nullptr, &viewSets);
   if (!reuse) writeOccupancy(argv[2], occ);
   // Best wall time of the repeats, and the least process CPU time (all threads).
   MarchingCubesStats phases;
@@ -33,6 +39,7 @@ int main(int argc, char** argv) {
   auto hashBytes = [&](const void* data, size_t bytes) {
     for (size_t n = 0; n < bytes; ++n) refinedHash = (refinedHash ^ static_cast<const uint8_t*>(data)[n]) * 1099511628211ull;
   };
+  const CarveViewSets* sets = nullptr;
   auto best = [&](const SilhouetteViews* v, int steps, size_t& triangles, double& cpu) {
     double b = 1e30;
     for (int r = 0; r < repeats; ++r) {
@@ -41,7 +48,7 @@ int main(int argc, char** argv) {
       MarchingCubesOptions o;
       o.refineSteps = steps;
       MarchingCubesStats stats;
-      dome::TriangleMesh mesh = marchingCubes(occ, v, {}, o, &stats);
+      dome::TriangleMesh mesh = marchingCubes(occ, v, {}, o, &stats, nullptr, sets);
       triangles = mesh.triangleCount();
       if (v && r == 0) {
         hashBytes(mesh.positions.data(), mesh.positions.size() * sizeof(mesh.positions[0]));
@@ -57,17 +64,31 @@ int main(int argc, char** argv) {
   };
   size_t trianglesRefined = 0, trianglesPlain = 0;
   double cpuRefined = 0, cpuPlain = 0;
+  sets = &viewSets;
   double refined = best(&views, 10, trianglesRefined, cpuRefined);
   const MarchingCubesStats refinedPhases = phases;
+  const uint64_t hashWithSets = refinedHash;
+  refinedHash = 1469598103934665603ull;
+  sets = nullptr;
+  double cpuDerive = 0;
+  double derive = best(&views, 10, trianglesRefined, cpuDerive);
+  const MarchingCubesStats derivePhases = phases;
+  const uint64_t hashDerive = refinedHash;
   double plain = best(nullptr, 0, trianglesPlain, cpuPlain);
   // The phase split of the best refined run, on stderr (stdout is the JSON).
-  std::fprintf(stderr, "refined phases (wall s): extract %.4f, group %.4f, refine %.4f, finish %.4f, normals %.4f\n",
-               refinedPhases.extractSeconds, refinedPhases.groupSeconds, refinedPhases.refineSeconds,
-               refinedPhases.finishSeconds, refinedPhases.normalSeconds);
+  for (const MarchingCubesStats* p : {&refinedPhases, &derivePhases})
+    std::fprintf(stderr,
+                 "refined phases%s (wall s): extract %.4f, group %.4f, refine %.4f, finish %.4f, normals %.4f; "
+                 "%zu bricks (%zu classified here), %zu candidate views\n",
+                 p == &refinedPhases ? " with view sets" : ", views classified", p->extractSeconds, p->groupSeconds,
+                 p->refineSeconds, p->finishSeconds, p->normalSeconds, p->refinedBricks, p->derivedBricks,
+                 p->candidateViews);
   std::printf("{\"dims\": [%d, %d, %d], \"inside\": %zu, \"triangles\": %zu, \"refinedSeconds\": %.4f, "
-              "\"refinedCpuSeconds\": %.4f, \"midpointSeconds\": %.4f, \"midpointCpuSeconds\": %.4f, "
-              "\"refinedHash\": \"%016llx\"}\n",
+              "\"refinedCpuSeconds\": %.4f, \"refinedDeriveSeconds\": %.4f, \"refinedDeriveCpuSeconds\": %.4f, "
+              "\"midpointSeconds\": %.4f, \"midpointCpuSeconds\": %.4f, "
+              "\"refinedHash\": \"%016llx\", \"refinedDeriveHash\": \"%016llx\"}\n",
               grid.dims.x(), grid.dims.y(), grid.dims.z(), occ.insideCount(), trianglesRefined, refined, cpuRefined,
-              plain, cpuPlain, static_cast<unsigned long long>(refinedHash));
-  return 0;
+              derive, cpuDerive, plain, cpuPlain, static_cast<unsigned long long>(hashWithSets),
+              static_cast<unsigned long long>(hashDerive));
+  return hashWithSets == hashDerive ? 0 : 1;
 }

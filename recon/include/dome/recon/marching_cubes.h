@@ -29,6 +29,8 @@ struct MarchingCubesStats {
   size_t activeCells = 0;
   size_t edgeVertices = 0, centroidVertices = 0;
   size_t refinedVertices = 0;  // vertices some view moved off the midpoint
+  size_t refinedBricks = 0, derivedBricks = 0;  // 8^3 bricks refined; of them, candidate views classified here
+  size_t candidateViews = 0;                    // summed over the bricks
   // Wall seconds per phase: bit packing and cells, grouping edges into
   // bricks, refinement, centroids and triangles, normals.
   double extractSeconds = 0, groupSeconds = 0, refineSeconds = 0, finishSeconds = 0, normalSeconds = 0;
@@ -36,9 +38,13 @@ struct MarchingCubesStats {
 
 // `views` may be null: vertices stay at edge midpoints. `carve` must be the
 // options the occupancy was carved with (the tolerance picks the k+1-th exit).
+// `viewSets`, when given, must be carveHierarchical's side output for this
+// occupancy and these views: refinement then takes each brick's candidate
+// views from it instead of classifying them (same mesh, bit for bit; it is
+// ignored when it does not fit the grid, the views or the tolerance).
 TriangleMesh marchingCubes(const Occupancy& occupancy, const SilhouetteViews* views, const CarveOptions& carve = {},
                            const MarchingCubesOptions& options = {}, MarchingCubesStats* stats = nullptr,
-                           ProgressBar* progress = nullptr);
+                           ProgressBar* progress = nullptr, const CarveViewSets* viewSets = nullptr);
 
 // For tests: the number of triangles and centroid vertices the case table
 // gives a configuration of the 8 corners (bit c: corner (c & 1, c >> 1 & 1, c >> 2 & 1)).

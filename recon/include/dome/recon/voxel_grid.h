@@ -4,6 +4,8 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <utility>
 #include <vector>
 
 namespace dome::recon {
@@ -26,9 +28,32 @@ struct VoxelGrid {
 // (the other sides are rounded up, so the grid covers the whole box).
 VoxelGrid gridForBox(const Eigen::AlignedBox3d& box, int resolution);
 
+// An allocator whose resize() leaves new elements uninitialised: the
+// carvers write every voxel themselves, in parallel, so zeroing the grid
+// first would be a serial pass over it (and its page faults on one thread).
+template <typename T>
+struct UninitializedAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() = default;
+  template <typename U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
 struct Occupancy {
   VoxelGrid grid;
-  std::vector<uint8_t> inside;  // 1 inside the hull, indexed by grid.index
+  // 1 inside the hull, indexed by grid.index; resize() does not zero it.
+  std::vector<uint8_t, UninitializedAllocator<uint8_t>> inside;
   size_t insideCount() const;
   bool at(int i, int j, int k) const { return inside[grid.index(i, j, k)] != 0; }
 };
