@@ -14,6 +14,7 @@ add_library(dome_btf
   src/linalg.cpp
   src/lpca.cpp
   src/lpca_evaluator.cpp
+  src/lpca_decode.cpp
   src/lpca_stream.cpp
   src/synthetic.cpp
   src/ubo2014.cpp

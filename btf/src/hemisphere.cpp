@@ -132,60 +132,79 @@ HemisphereTriangulation::HemisphereTriangulation(const std::vector<Eigen::Vector
 }
 
 namespace {
-// Range over [a, b] of h(t) = -nz t^2 + 2 nx t (one coordinate's part of the
-// edge function below): a quadratic's extremes lie at the ends or its vertex.
-void quadraticRange(double nx, double nz, double a, double b, double& lo, double& hi) {
-  auto h = [&](double t) { return -nz * t * t + 2 * nx * t; };
-  lo = std::min(h(a), h(b));
-  hi = std::max(h(a), h(b));
-  if (nz != 0) {
-    double t = nx / nz;
-    if (t > a && t < b) lo = std::min(lo, h(t)), hi = std::max(hi, h(t));
+// The octahedral lookup square: (u, v) = (x + y, x - y) / (|x| + |y| + z)
+// fills [-1, 1]^2 with the upper hemisphere, and w(u, v) = (px, py, 1 - |px|
+// - |py|) with px = (u + v) / 2, py = (u - v) / 2 is a direction along it (not
+// unit: cone coordinates keep their signs).
+Eigen::Vector3d directionFromSquare(double u, double v) {
+  const double px = (u + v) / 2, py = (u - v) / 2;
+  return {px, py, 1 - std::abs(px) - std::abs(py)};
+}
+
+// Range of n . w(u, v) over a box: w is linear in (u, v) on each piece the
+// diagonals v = u and v = -u (px = 0, py = 0) cut the box into, so the range
+// is that over the box's corners, the diagonals' crossings of its edges and
+// the origin if inside (every piece's vertices are among them): exact.
+void boxRange(const Eigen::Vector3d& n, double u0, double u1, double v0, double v1, double& lo, double& hi) {
+  lo = 1e300, hi = -1e300;
+  auto at = [&](double u, double v) {
+    const double g = n.dot(directionFromSquare(u, v));
+    lo = std::min(lo, g), hi = std::max(hi, g);
+  };
+  at(u0, v0), at(u0, v1), at(u1, v0), at(u1, v1);
+  for (double sign : {1.0, -1.0}) {  // v = sign u
+    for (double u : {u0, u1})
+      if (sign * u >= v0 && sign * u <= v1) at(u, sign * u);
+    for (double v : {v0, v1})
+      if (sign * v >= u0 && sign * v <= u1) at(sign * v, v);
   }
+  if (u0 <= 0 && u1 >= 0 && v0 <= 0 && v1 >= 0) at(0, 0);
 }
 }  // namespace
 
 void HemisphereTriangulation::buildCells() {
   const int closure = int(points_.size()) - 1;
-  faceData_.resize(faces_.size());
+  if (faces_.size() > 0x7fff) throw std::invalid_argument("direction layout has too many directions for the lookup table");
+  auto tables = std::make_shared<Tables>();
+  tables->faces.resize(faces_.size());
   for (size_t f = 0; f < faces_.size(); ++f) {
-    FaceData& d = faceData_[f];
+    FaceRecord& d = tables->faces[f];
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) d.m[3 * r + c] = inverse_[f](r, c);
-    d.closureSlot = -1;
+      for (int c = 0; c < 3; ++c) d.m[3 * r + c] = float(inverse_[f](r, c));
+    d.unused = 0;
     for (int k = 0; k < 3; ++k) {
-      d.index[k] = faces_[f][size_t(k)] == closure ? 0 : faces_[f][size_t(k)];
-      if (faces_[f][size_t(k)] == closure) d.closureSlot = k;
+      const int v = faces_[f][size_t(k)];
+      d.index[k] = v == closure ? -1 : v;
+      // Samples within 3 degrees of the horizon carry no usable 1 / cos: blended as stored.
+      const double z = points_[size_t(v)].z();
+      d.scale[k] = v == closure ? 1.0f : z > 0.05 ? float(1 / z) : -1.0f;
     }
   }
-  // A direction w(p) at parabolic p has w = (2 px, 2 py, 1 - |p|^2) / (1 + |p|^2),
-  // so its cone coordinate k on face f, row_k(inverse_f) . w, has the sign of
-  // g(p) = 2 nx px + 2 ny py + nz (1 - px^2 - py^2) with n = row_k: separable,
-  // so its exact range over a box is the sum of two 1D ranges. A face can
-  // meet the box only if every g_k reaches >= 0 there; it covers the box if
-  // every g_k stays > 0. Boxes are widened a little so a query rounded into
-  // a neighbouring cell still finds its face. Two levels: faces that can meet
-  // a block of 8 x 8 cells, then per cell only those.
+  // A face can meet a box of the lookup square only if each of its three
+  // cone coordinates reaches >= 0 there, and it covers the box if all three
+  // stay > 0 (boxRange: exact). Boxes are widened a little so a query
+  // rounded into a neighbouring cell still finds its face. Two levels: faces
+  // that can meet a block of 8 x 8 cells, then per cell only those.
   auto test = [&](int f, double x0, double x1, double y0, double y1, bool& covers) {
     double low = 1e300, high = 1e300;
     for (int k = 0; k < 3; ++k) {
-      Eigen::Vector3d n = inverse_[size_t(f)].row(k).transpose();
-      double lx, hx, ly, hy;
-      quadraticRange(n.x(), n.z(), x0, x1, lx, hx);
-      quadraticRange(n.y(), n.z(), y0, y1, ly, hy);
-      double scale = n.norm();
-      low = std::min(low, (lx + ly + n.z()) / scale);
-      high = std::min(high, (hx + hy + n.z()) / scale);
+      const Eigen::Vector3d n = inverse_[size_t(f)].row(k).transpose();
+      double lo, hi;
+      boxRange(n, x0, x1, y0, y1, lo, hi);
+      const double scale = n.norm();
+      low = std::min(low, lo / scale);
+      high = std::min(high, hi / scale);
     }
     covers = low > 1e-9;
     return high >= -1e-9;  // may meet the box
   };
-  const int block = 8, blocks = kGrid / block;
+  const int block = 8, blocks = kGrid / block, sub = 6;
   const double cell = 2.0 / kGrid, pad = 1e-4;
-  cell_.assign(size_t(kGrid) * kGrid, 0);
-  cellFaces_.clear();
-  std::vector<int> near;
-  std::vector<std::pair<double, int>> found;
+  tables->cell.assign(size_t(kGrid) * kGrid, 0);
+  tables->listStart.assign(size_t(kGrid) * kGrid, -1);
+  std::vector<int> near, found, hits;
+  double firstSum = 0;
+  size_t covered = 0;
   for (int by = 0; by < blocks; ++by)
     for (int bx = 0; bx < blocks; ++bx) {
       near.clear();
@@ -202,32 +221,46 @@ void HemisphereTriangulation::buildCells() {
           for (int f : near) {
             if (!test(f, x0, x1, y0, y1, covers)) continue;
             if (covers) covering = f;
-            found.push_back({0, f});
+            found.push_back(f);
           }
-          int32_t& entry = cell_[size_t(gy) * kGrid + size_t(gx)];
-          if (covering >= 0 || found.size() == 1) {
-            entry = covering >= 0 ? covering : found[0].second;
+          const size_t index = size_t(gy) * kGrid + size_t(gx);
+          if (covering >= 0 || found.size() == 1) {  // one face holds every direction of the cell
+            tables->cell[index] = uint16_t((covering >= 0 ? covering : found[0]) | 0x8000);
+            ++covered;
+            firstSum += 1;
             continue;
           }
-          entry = -(1 + int32_t(cellFaces_.size()));
-          for (const auto& [key, f] : found) cellFaces_.push_back(f);
-          cellFaces_.push_back(-1);
+          // First face: the one most of a sub x sub grid of the cell's
+          // directions fall in (the others are tested only when it fails).
+          hits.assign(found.size(), 0);
+          int points = 0;
+          for (int sy = 0; sy < sub; ++sy)
+            for (int sx = 0; sx < sub; ++sx) {
+              const Eigen::Vector3d w = directionFromSquare(-1 + (gx + (sx + 0.5) / sub) * cell,
+                                                            -1 + (gy + (sy + 0.5) / sub) * cell);
+              ++points;
+              for (size_t i = 0; i < found.size(); ++i)
+                if ((inverse_[size_t(found[i])] * w).minCoeff() >= -1e-12) {
+                  ++hits[i];
+                  break;
+                }
+            }
+          const size_t first = found.empty() ? 0 : size_t(std::max_element(hits.begin(), hits.end()) - hits.begin());
+          tables->cell[index] = uint16_t(found.empty() ? 0 : found[first]);
+          if (points > 0) firstSum += double(hits[first]) / points;
+          tables->listStart[index] = int32_t(tables->list.size());
+          for (int f : found) tables->list.push_back(f);
+          tables->list.push_back(-1);
         }
     }
+  const double cells = double(kGrid) * kGrid;  // the square is all hemisphere
+  coveredFraction_ = double(covered) / cells;
+  firstFaceFraction_ = firstSum / cells;
+  tables_ = std::move(tables);
 }
 
-double HemisphereTriangulation::coveredCellFraction() const {
-  const double cell = 2.0 / kGrid;
-  size_t inDisk = 0, covered = 0;
-  for (int gy = 0; gy < kGrid; ++gy)
-    for (int gx = 0; gx < kGrid; ++gx) {
-      double cx = -1 + (gx + 0.5) * cell, cy = -1 + (gy + 0.5) * cell;
-      if (cx * cx + cy * cy > 1) continue;
-      ++inDisk;
-      covered += cell_[size_t(gy) * kGrid + size_t(gx)] >= 0;
-    }
-  return inDisk ? double(covered) / double(inDisk) : 0.0;
-}
+double HemisphereTriangulation::coveredCellFraction() const { return coveredFraction_; }
+double HemisphereTriangulation::firstFaceFraction() const { return firstFaceFraction_; }
 
 int HemisphereTriangulation::walk(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
   // Visibility walk: cross the edge opposite the most negative coordinate.
@@ -239,8 +272,10 @@ int HemisphereTriangulation::walk(int face, const Eigen::Vector3d& w, Eigen::Vec
     if (next < 0) break;
     face = next;
   }
-  for (size_t f = 0; f < faces_.size(); ++f)  // fallback, should not happen
-    if (inside(int(f), w, coords)) return int(f);
+  for (size_t f = 0; f < faces_.size(); ++f) {  // fallback, should not happen
+    coords = inverse_[f] * w;
+    if (coords.minCoeff() >= -1e-12) return int(f);
+  }
   // Numerically on an edge of every candidate: take the least negative.
   int bestFace = 0;
   double best = -1e300;
@@ -251,81 +286,35 @@ int HemisphereTriangulation::walk(int face, const Eigen::Vector3d& w, Eigen::Vec
   return bestFace;
 }
 
-bool HemisphereTriangulation::inside(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
-  coords = inverse_[size_t(face)] * w;
-  return coords.minCoeff() >= -1e-12;
-}
-
-int HemisphereTriangulation::locate(const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
-  // Parabolic coordinates of w / |w| (w.z >= 0, so inside the unit disk).
-  const double r = 1 / (w.norm() + w.z()), px = w.x() * r, py = w.y() * r;
-  const int gx = std::clamp(int((px + 1) * (0.5 * kGrid)), 0, kGrid - 1);
-  const int gy = std::clamp(int((py + 1) * (0.5 * kGrid)), 0, kGrid - 1);
-  const int32_t entry = cell_[size_t(gy) * kGrid + size_t(gx)];
-  auto apply = [&](int f) {
-    const double* m = faceData_[size_t(f)].m;
-    coords = Eigen::Vector3d(m[0] * w.x() + m[1] * w.y() + m[2] * w.z(), m[3] * w.x() + m[4] * w.y() + m[5] * w.z(),
-                             m[6] * w.x() + m[7] * w.y() + m[8] * w.z());
-  };
-  if (entry >= 0) {  // one face holds every direction of the cell
-    apply(entry);
-    return entry;
-  }
-  // Every face that can meet the cell is listed: the first that holds w is
-  // its face; if rounding puts w just outside all of them, the least outside.
+int HemisphereTriangulation::locateSlow(const Eigen::Vector3f& w, float length, int cellIndex, float coords[3]) const {
+  const Tables& t = *tables_;
+  const int32_t start = t.listStart[size_t(cellIndex)];
   int best = -1;
-  double bestMin = -1e300;
-  Eigen::Vector3d bestCoords;
-  for (const int32_t* f = &cellFaces_[size_t(-entry - 1)]; *f >= 0; ++f) {
-    apply(*f);
-    double m = coords.minCoeff();
-    if (m >= -1e-12 * w.norm()) return *f;
-    if (m > bestMin) bestMin = m, best = *f, bestCoords = coords;
-  }
-  if (best >= 0 && bestMin > -1e-9) {
-    coords = bestCoords;
-    return best;
-  }
-  return walk(best >= 0 ? best : 0, w, coords);
-}
-
-DirectionWeights HemisphereTriangulation::weights(const Eigen::Vector3f& direction) const {
-  // Cone coordinates scale with |w| and the weights are normalised, so w
-  // need not be unit.
-  Eigen::Vector3d w(direction.x(), direction.y(), std::max(0.0f, direction.z()));
-  if (!(w.squaredNorm() > 0)) w = Eigen::Vector3d::UnitZ();
-  Eigen::Vector3d coords;
-  const FaceData& face = faceData_[size_t(locate(w, coords))];
-  coords = coords.cwiseMax(0.0);
-  if (face.closureSlot >= 0) coords[face.closureSlot] = 0;  // dropped: blend the boundary samples
-  const double sum = coords.sum();
-  DirectionWeights out;
-  if (!(sum > 0)) {  // only the closure vertex: cannot happen above the horizon, keep a valid answer
-    for (int k = 0; k < 3; ++k)
-      if (k != face.closureSlot) {
-        out.index = {face.index[k], face.index[k], face.index[k]};
-        out.weight = {1, 0, 0};
-        return out;
+  float bestMin = -1e30f, bestCoords[3] = {0, 0, 0};
+  if (start >= 0) {
+    // Every face that can meet the cell is listed: the first that holds w is
+    // its face; if rounding puts w just outside all of them, the least outside.
+    for (const int32_t* f = &t.list[size_t(start)]; *f >= 0; ++f) {
+      const float* m = t.faces[size_t(*f)].m;
+      float c[3];
+      for (int k = 0; k < 3; ++k) c[k] = m[3 * k] * w.x() + m[3 * k + 1] * w.y() + m[3 * k + 2] * w.z();
+      const float lowest = std::min(c[0], std::min(c[1], c[2]));
+      if (lowest >= -1e-6f * length) {
+        std::copy(c, c + 3, coords);
+        return *f;
       }
+      if (lowest > bestMin) bestMin = lowest, best = *f, std::copy(c, c + 3, bestCoords);
+    }
+    if (best >= 0 && bestMin > -1e-5f * length) {
+      std::copy(bestCoords, bestCoords + 3, coords);
+      return best;
+    }
   }
-  const double inv = 1 / sum;
-  for (int k = 0; k < 3; ++k) {
-    out.index[size_t(k)] = face.index[k];
-    out.weight[size_t(k)] = float(coords[k] * inv);
-  }
-  return out;
-}
-
-DirectionWeights HemisphereTriangulation::lightWeights(const Eigen::Vector3f& direction) const {
-  DirectionWeights out = weights(direction);
-  const float norm = direction.norm();
-  const float cosTheta = norm > 0 ? std::max(0.0f, direction.z()) / norm : 1.0f;
-  for (int k = 0; k < 3; ++k) {
-    // Samples within 3 degrees of the horizon carry no usable 1 / cos: blended as stored.
-    const double z = points_[size_t(out.index[size_t(k)])].z();
-    if (z > 0.05) out.weight[size_t(k)] *= float(cosTheta / z);
-  }
-  return out;
+  // A guard for rounding (not reached in the tests): walk in double.
+  Eigen::Vector3d c;
+  const int face = walk(best >= 0 ? best : 0, w.cast<double>(), c);
+  for (int k = 0; k < 3; ++k) coords[k] = float(c[k]);
+  return face;
 }
 
 }  // namespace dome::btf

@@ -2,6 +2,7 @@
 
 #include "dome/btf/codec.h"
 #include "dome/datasets/error.h"
+#include "lpca_decode.h"
 
 #include <algorithm>
 #include <atomic>
@@ -13,66 +14,36 @@
 #include <sys/mman.h>
 #endif
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
-#endif
-
 namespace dome::btf {
 
 namespace {
-
-bool haveSimd() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
-#else
-  return false;
-#endif
+// The view triangulation shares the light triangulation's tables when both
+// layouts are the same direction set (the usual square BTF): one copy in the
+// caches instead of two.
+HemisphereTriangulation viewTriangulationFor(const HemisphereTriangulation& lights, const DirectionLayout& lightLayout,
+                                             const DirectionLayout& views) {
+  if (views.directions == lightLayout.directions) return lights;
+  return HemisphereTriangulation(views.directions);
 }
-
-// a[0, stride) = sum_e weight[e] * blocks[offset[e] .. + stride), halves to floats.
-void blendHalf(const uint16_t* blocks, const size_t* offset, const float* weight, int count, size_t stride, float* a) {
-  std::fill(a, a + stride, 0.f);
-  for (int e = 0; e < count; ++e)
-    for (size_t k = 0; k < stride; ++k) a[k] += weight[e] * halfToFloat(blocks[offset[e] + k]);
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2,fma,f16c"))) void blendHalfSimd(const uint16_t* blocks, const size_t* offset,
-                                                             const float* weight, int count, size_t stride, float* a) {
-  for (size_t k = 0; k < stride; k += 8) {
-    __m256 acc = _mm256_setzero_ps();
-    for (int e = 0; e < count; ++e) {
-      __m256 v = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(blocks + offset[e] + k)));
-      acc = _mm256_fmadd_ps(_mm256_set1_ps(weight[e]), v, acc);
-    }
-    _mm256_storeu_ps(a + k, acc);
-  }
-}
-#else
-void blendHalfSimd(const uint16_t* blocks, const size_t* offset, const float* weight, int count, size_t stride, float* a) {
-  blendHalf(blocks, offset, weight, count, stride, a);
-}
-#endif
-
 }  // namespace
 
 LpcaEvaluator::LpcaEvaluator(const LpcaModel& model, const std::vector<int32_t>& assignment,
                              const Eigen::MatrixXf& coefficients, int width, int height, const DirectionLayout& lights,
-                             const DirectionLayout& views, Storage storage)
+                             const DirectionLayout& views, Storage storage, Kernel kernel)
     : width_(width), height_(height), lightCount_(lights.size()), viewCount_(views.size()), storage_(storage),
-      lights_(lights.directions), views_(views.directions) {
-  build(model, assignment, coefficients);
+      lights_(lights.directions), views_(viewTriangulationFor(lights_, lights, views)) {
+  build(model, assignment, coefficients, kernel);
 }
 
-LpcaEvaluator::LpcaEvaluator(const CompressedBtf& lpca, Storage storage)
+LpcaEvaluator::LpcaEvaluator(const CompressedBtf& lpca, Storage storage, Kernel kernel)
     : width_(lpca.width), height_(lpca.height), lightCount_(lpca.lights.size()), viewCount_(lpca.views.size()),
-      storage_(storage), lights_(lpca.lights.directions), views_(lpca.views.directions) {
+      storage_(storage), lights_(lpca.lights.directions), views_(viewTriangulationFor(lights_, lpca.lights, lpca.views)) {
   LpcaCompressed l = lpcaFromCompressed(lpca);
-  build(l.model, l.assignment, l.coefficients);
+  build(l.model, l.assignment, l.coefficients, kernel);
 }
 
 void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& assignment,
-                          const Eigen::MatrixXf& coefficients) {
+                          const Eigen::MatrixXf& coefficients, Kernel kernel) {
   clusters_ = model.clusters();
   components_ = model.components();
   size_t n = size_t(width_) * size_t(height_), entries = lightCount_ * viewCount_;
@@ -82,20 +53,21 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
   if (components_ > kMaxComponents)
     throw InputError("LPCA with " + std::to_string(components_) + " components: the renderer decodes at most " +
                      std::to_string(kMaxComponents));
-  const size_t c1 = size_t(components_) + 1;
-  block_ = 3 * c1;
-  stride_ = (block_ + 7) / 8 * 8;
-  const size_t total = size_t(clusters_) * entries * stride_;
+  padded_ = (size_t(std::max(components_, 1)) + 7) / 8 * 8;
+  stride_ = (3 * padded_ + 3 + 15) / 16 * 16;
+  clusterValues_ = entries * stride_;
+  const size_t total = size_t(clusters_) * clusterValues_;
   std::vector<float> packed(total, 0.f);
   for (int k = 0; k < clusters_; ++k) {
     const Eigen::MatrixXf& basis = model.bases[size_t(k)];  // D x C
-    for (size_t e = 0; e < entries; ++e)
+    for (size_t e = 0; e < entries; ++e) {
+      float* dst = &packed[size_t(k) * clusterValues_ + e * stride_];
       for (int ch = 0; ch < 3; ++ch) {
         Eigen::Index d = Eigen::Index(3 * e) + ch;
-        float* dst = &packed[(size_t(k) * entries + e) * stride_ + size_t(ch) * c1];
-        dst[0] = model.means(k, d);
-        for (int c = 0; c < components_; ++c) dst[1 + c] = basis(d, c);
+        dst[3 * padded_ + size_t(ch)] = model.means(k, d);
+        for (int c = 0; c < components_; ++c) dst[size_t(ch) * padded_ + size_t(c)] = basis(d, c);
       }
+    }
   }
   const size_t valueBytes = storage_ == Storage::Half ? sizeof(uint16_t) : sizeof(float), huge = size_t(2) << 20;
   const size_t bytes = std::max<size_t>(64, total * valueBytes), align = bytes >= huge ? huge : 64;
@@ -109,86 +81,55 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
   if (storage_ == Storage::Half) {
     uint16_t* h = static_cast<uint16_t*>(memory);
     for (size_t i = 0; i < total; ++i) h[i] = floatToHalf(packed[i]);
-    half_ = h;
   } else {
-    float* f = static_cast<float*>(memory);
-    std::copy(packed.begin(), packed.end(), f);
-    float_ = f;
+    std::copy(packed.begin(), packed.end(), static_cast<float*>(memory));
   }
-  simd_ = haveSimd();
+  const bool half = storage_ == Storage::Half;
+  kernel_ = kernel == Kernel::Best ? detail::selectDecodeKernel(half, stride_) : detail::portableDecodeKernel(half);
+  kernelName_ = kernel == Kernel::Best ? detail::decodeKernelName(half, stride_) : "portable";
   static std::atomic<uint64_t> nextId{1};
   id_ = nextId++;
-  coeffs_.assign(n * c1, 0.f);
+  coeffs_.assign(n * padded_, 0.f);
   cluster_.resize(n);
   for (size_t t = 0; t < n; ++t) {
     if (assignment[t] < 0 || assignment[t] >= clusters_) throw InputError("LPCA cluster id out of range");
     cluster_[t] = assignment[t];
-    coeffs_[t * c1] = 1.f;
-    for (int c = 0; c < components_; ++c) coeffs_[t * c1 + 1 + size_t(c)] = coefficients(Eigen::Index(t), c);
+    for (int c = 0; c < components_; ++c) coeffs_[t * padded_ + size_t(c)] = coefficients(Eigen::Index(t), c);
   }
   means_ = model.means;
 }
 
 size_t LpcaEvaluator::memoryBytes() const {
-  size_t blocks = size_t(clusters_) * lightCount_ * viewCount_ * stride_;
+  size_t blocks = size_t(clusters_) * clusterValues_;
   return (storage_ == Storage::Half ? blocks * sizeof(uint16_t) : blocks * sizeof(float)) +
          (coeffs_.size() + size_t(means_.size())) * sizeof(float) + cluster_.size() * sizeof(int32_t);
 }
 
 void LpcaEvaluator::Aligned::operator()(void* p) const { std::free(p); }
 
-int LpcaEvaluator::blocks(int cluster, const DirectionWeights& l, const DirectionWeights& v, size_t* offset,
-                          float* weight) const {
-  const size_t base = size_t(cluster) * viewCount_ * lightCount_;
-  int count = 0;
-  for (int i = 0; i < 3; ++i) {
-    float wv = v.weight[size_t(i)];
-    if (wv == 0) continue;
+void LpcaEvaluator::directionBlocks(const DirectionWeights& l, const DirectionWeights& v, size_t* rel,
+                                    float* weight) const {
+  // Always 9 blocks, zero weights included: no branch on the weights (a
+  // zero-weight index is still a valid sample).
+  for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
-      float w = wv * l.weight[size_t(j)];
-      if (w == 0) continue;
-      offset[count] = (base + size_t(v.index[size_t(i)]) * lightCount_ + size_t(l.index[size_t(j)])) * stride_;
-      weight[count++] = w;
+      rel[3 * i + j] = (size_t(v.index[size_t(i)]) * lightCount_ + size_t(l.index[size_t(j)])) * stride_;
+      weight[3 * i + j] = v.weight[size_t(i)] * l.weight[size_t(j)];
     }
-  }
-  return count;
 }
 
-void LpcaEvaluator::accumulate(const size_t* offset, const float* weight, int count, const float* q, float* out) const {
-  alignas(32) float a[3 * (kMaxComponents + 1) + 8];
-  if (storage_ == Storage::Half) {
-    if (simd_)
-      blendHalfSimd(half_, offset, weight, count, stride_, a);
-    else
-      blendHalf(half_, offset, weight, count, stride_, a);
-  } else {
-    std::fill(a, a + stride_, 0.f);
-    for (int e = 0; e < count; ++e) {
-      const float* b = &float_[offset[e]];
-      for (size_t k = 0; k < stride_; ++k) a[k] += weight[e] * b[k];
-    }
-  }
-  const size_t c1 = size_t(components_) + 1;
-  for (int ch = 0; ch < 3; ++ch) {
-    const float* ac = a + size_t(ch) * c1;
-    float s = 0;
-    for (size_t k = 0; k < c1; ++k) s += ac[k] * q[k];
-    out[ch] += s;
-  }
-}
-
-DirectionWeights LpcaEvaluator::viewWeights(const Eigen::Vector3f& view) const {
+HemisphereTriangulation::ScaledWeights LpcaEvaluator::viewWeights(const Eigen::Vector3f& view) const {
   // A renderer evaluates one shading point's wo with several wi in a row
   // (light sample, material sample): the last view lookup of this thread is
   // kept and reused for the bit-identical direction (exact, per evaluator).
   struct Last {
     uint64_t owner = 0;  // an evaluator's id (not its address, which a later one may reuse)
     Eigen::Vector3f view;
-    DirectionWeights weights;
+    HemisphereTriangulation::ScaledWeights weights;
   };
   thread_local Last last;
   if (last.owner == id_ && last.view == view) return last.weights;
-  DirectionWeights w = views_.weights(view);
+  const HemisphereTriangulation::ScaledWeights w = views_.lookup<false>(view);
   last.owner = id_, last.view = view, last.weights = w;
   return w;
 }
@@ -201,90 +142,88 @@ size_t LpcaEvaluator::texelAt(const Eigen::Vector2f& uv) const {
 
 Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
                                         const Eigen::Vector3f& view, TexelFilter filter) const {
+  // Written without data-dependent branches where it can be (random queries
+  // would mispredict them): the two direction lookups, the texel weights and
+  // the grouping of texels by cluster are independent chains the CPU
+  // overlaps, and the one loop left runs over the groups (kernel_).
+  // Both unnormalised: their common factors scale the result at the end.
+  const HemisphereTriangulation::ScaledWeights l = lights_.lookup<true>(light), v = viewWeights(view);
   // Bilinear texel weights as BtfEvaluator (texel centres at (x + 0.5) / W).
-  float fx = std::clamp(uv.x(), 0.f, 1.f) * float(width_) - 0.5f, fy = std::clamp(uv.y(), 0.f, 1.f) * float(height_) - 0.5f;
-  int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
-  float tx = fx - float(x0), ty = fy - float(y0);
-  size_t texel[4];
-  float weight[4];
-  int clusterOf[4];
+  const float fx = std::clamp(uv.x(), 0.f, 1.f) * float(width_) - 0.5f;
+  const float fy = std::clamp(uv.y(), 0.f, 1.f) * float(height_) - 0.5f;
+  const float flx = std::floor(fx), fly = std::floor(fy);
+  const int x0 = int(flx), y0 = int(fly);
+  const float tx = fx - flx, ty = fy - fly;
+  const int xa = std::clamp(x0, 0, width_ - 1), xb = std::clamp(x0 + 1, 0, width_ - 1);
+  const int ya = std::clamp(y0, 0, height_ - 1), yb = std::clamp(y0 + 1, 0, height_ - 1);
+  const size_t texel[4] = {size_t(ya) * size_t(width_) + size_t(xa), size_t(ya) * size_t(width_) + size_t(xb),
+                           size_t(yb) * size_t(width_) + size_t(xa), size_t(yb) * size_t(width_) + size_t(xb)};
+  const float weight[4] = {(1 - tx) * (1 - ty), tx * (1 - ty), (1 - tx) * ty, tx * ty};
+  int cl[4];
+  const float* rows[4];
+  for (int k = 0; k < 4; ++k) cl[k] = cluster_[texel[k]], rows[k] = &coeffs_[texel[k] * padded_];
+  // Groups: one per distinct cluster among the texels of non-zero weight,
+  // led by its first such texel (stored unconditionally, counted if a leader).
+  int leader[4] = {0, 0, 0, 0}, groups = 0;
   for (int k = 0; k < 4; ++k) {
-    int dx = k & 1, dy = k >> 1;
-    int x = std::clamp(x0 + dx, 0, width_ - 1), y = std::clamp(y0 + dy, 0, height_ - 1);
-    texel[k] = size_t(y) * size_t(width_) + size_t(x);
-    weight[k] = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty);
-    clusterOf[k] = cluster_[texel[k]];
+    bool repeat = false;
+    for (int j = 0; j < k; ++j) repeat |= (weight[j] != 0) & (cl[j] == cl[k]);
+    leader[groups] = k;
+    groups += int((weight[k] != 0) & !repeat);
   }
-  // Clusters to decode, each with the texels (a bit mask) whose coefficients it blends.
-  int chosen[4], members[4], distinct = 0;
-  float share[4] = {0, 0, 0, 0};
-  for (int k = 0; k < 4; ++k) {
-    if (weight[k] == 0) continue;
-    int d = 0;
-    while (d < distinct && chosen[d] != clusterOf[k]) ++d;
-    if (d == distinct) chosen[distinct] = clusterOf[k], members[distinct] = 0, ++distinct;
-    members[d] |= 1 << k;
-    share[d] += weight[k];
-  }
-  float scale[4] = {1, 1, 1, 1};
-  if (filter == TexelFilter::Dominant && distinct > 1) {
-    int best = 0;
-    for (int d = 1; d < distinct; ++d)
-      if (share[d] > share[best]) best = d;
-    chosen[0] = chosen[best], members[0] = members[best], scale[0] = 1 / share[best];
-    distinct = 1;
-  }
-  DirectionWeights l = lights_.lightWeights(light), v = viewWeights(view);
-  const size_t c1 = size_t(components_) + 1;
-  float q[4][kMaxComponents + 1];
-  size_t offset[4][9];
-  float weightOf[4][9];
-  int count[4];
-  const char* base = storage_ == Storage::Half ? reinterpret_cast<const char*>(half_)
-                                                : reinterpret_cast<const char*>(float_);
-  const size_t valueBytes = storage_ == Storage::Half ? sizeof(uint16_t) : sizeof(float), blockBytes = stride_ * valueBytes;
-  for (int d = 0; d < distinct; ++d) {
-    count[d] = blocks(chosen[d], l, v, offset[d], weightOf[d]);
-    // Every block's cache lines requested before any is used.
-    for (int e = 0; e < count[d]; ++e)
-      for (size_t k = 0; k < blockBytes; k += 64) __builtin_prefetch(base + offset[d][e] * valueBytes + k);
-  }
-  // Texels of one cluster share the model: blend their coefficients first.
-  for (int d = 0; d < distinct; ++d) {
-    float* qd = q[d];
-    std::fill(qd, qd + c1, 0.f);
+  float member[4][4], share[4];
+  size_t base[4];
+  for (int g = 0; g < 4; ++g) {
+    const int c = cl[leader[g]];
+    share[g] = 0;
     for (int k = 0; k < 4; ++k) {
-      if (!(members[d] >> k & 1)) continue;
-      const float* src = &coeffs_[texel[k] * c1];
-      const float w = weight[k] * scale[d];
-      for (size_t i = 0; i < c1; ++i) qd[i] += w * src[i];
+      member[g][k] = cl[k] == c ? weight[k] : 0.0f;
+      share[g] += member[g][k];
     }
+    base[g] = size_t(c) * clusterValues_;
   }
-  float out[3] = {0, 0, 0};
-  for (int d = 0; d < distinct; ++d) accumulate(offset[d], weightOf[d], count[d], q[d], out);
-  return {out[0], out[1], out[2]};
+  if (filter == TexelFilter::Dominant && groups > 1) {
+    // Only the group of the largest share, its texels' weights renormalised.
+    int best = 0;
+    for (int g = 1; g < groups; ++g)
+      if (share[g] > share[best]) best = g;
+    for (int k = 0; k < 4; ++k) member[0][k] = member[best][k] / share[best];
+    base[0] = base[best], share[0] = 1, groups = 1;
+  }
+  size_t rel[9];
+  float w9[9];
+  directionBlocks(l.weights, v.weights, rel, w9);
+  detail::DecodeJob job{blocks_.get(), stride_, padded_, rel, w9, groups, base, rows, member, share};
+  float out[3];
+  kernel_(job, out);
+  const float scale = l.scale * v.scale;
+  return {out[0] * scale, out[1] * scale, out[2] * scale};
 }
 
 Eigen::Vector3f LpcaEvaluator::evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const {
-  size_t offset[9];
-  float weight[9];
-  int count = blocks(cluster_[texel], lights_.lightWeights(light), views_.weights(view), offset, weight);
-  float out[3] = {0, 0, 0};
-  accumulate(offset, weight, count, &coeffs_[texel * (size_t(components_) + 1)], out);
+  size_t rel[9], base[1] = {size_t(cluster_[texel]) * clusterValues_};
+  float w9[9];
+  directionBlocks(lights_.lightWeights(light), views_.weights(view), rel, w9);
+  const float* row = &coeffs_[texel * padded_];
+  const float* rows[4] = {row, row, row, row};
+  const float member[1][4] = {{1, 0, 0, 0}}, share[1] = {1};
+  detail::DecodeJob job{blocks_.get(), stride_, padded_, rel, w9, 1, base, rows, member, share};
+  float out[3];
+  kernel_(job, out);
   return {out[0], out[1], out[2]};
 }
 
 Eigen::Vector3f LpcaEvaluator::entry(size_t texel, size_t view, size_t light) const {
-  const size_t c1 = size_t(components_) + 1;
-  size_t offset = ((size_t(cluster_[texel]) * viewCount_ + view) * lightCount_ + light) * stride_;
-  const float* q = &coeffs_[texel * c1];
+  const size_t offset = size_t(cluster_[texel]) * clusterValues_ + (view * lightCount_ + light) * stride_;
+  const float* q = &coeffs_[texel * padded_];
+  auto value = [&](size_t i) {
+    return storage_ == Storage::Half ? halfToFloat(reinterpret_cast<const uint16_t*>(blocks_.get())[offset + i])
+                                     : reinterpret_cast<const float*>(blocks_.get())[offset + i];
+  };
   Eigen::Vector3f out;
   for (int ch = 0; ch < 3; ++ch) {
-    float s = 0;
-    for (size_t k = 0; k < c1; ++k) {
-      size_t i = offset + size_t(ch) * c1 + k;
-      s += (storage_ == Storage::Half ? halfToFloat(half_[i]) : float_[i]) * q[k];
-    }
+    float s = value(3 * padded_ + size_t(ch));
+    for (int k = 0; k < components_; ++k) s += value(size_t(ch) * padded_ + size_t(k)) * q[k];
     out[ch] = s;
   }
   return out;

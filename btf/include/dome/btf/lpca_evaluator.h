@@ -5,19 +5,20 @@
 // blends a raw BTF (level 0, no mip pyramid).
 //
 // Layout for speed: per cluster and (view, light) entry one contiguous block
-// of 3 x (C + 1) floats (per channel: mean, then the C basis values), and per
-// texel the vector (1, c_1 .. c_C). Because decoding is linear in the
-// coefficients, the 4 bilinear texels of one cluster are combined first
-// (q = sum of weight x (1, c)), the 9 direction blocks next (A = sum of
-// weight x block), and the value is A q: about 12 (C + 1) multiply-adds per
-// distinct cluster, no allocation.
+// (per channel the C basis values padded to a multiple of 8, then the 3
+// channel means; lpca_decode.h), and per texel its C coefficients. Because
+// decoding is linear in the coefficients, the 4 bilinear texels of one
+// cluster are combined first (q = sum of weight x c), the 9 direction blocks
+// next (A = sum of weight x block), and the value is A (share, q): about
+// 12 (C + 1) multiply-adds per distinct cluster, no allocation.
 //
 // The decode is bound by memory (9 direction blocks per cluster anywhere in
-// K x V x L blocks), so blocks are stored as half floats padded to 8 values
-// (C = 8: 27 values in one 64-byte line), all blocks of a query are
-// prefetched before any is used, and the blend runs 8-wide (AVX2 + F16C, when
-// the CPU has them; the portable path gives the same values up to rounding
-// order). Float storage is kept as an option (exact decode, twice the memory).
+// K x V x L blocks), so blocks are stored as half floats (C <= 8: 32 values,
+// one 64-byte line), all blocks of a query are prefetched before any is
+// used, and the blend runs 16 wide (AVX-512) or 8 wide (AVX2 + F16C) when the
+// CPU has them (runtime check; the portable loop gives the same values up to
+// rounding order). Float storage is kept as an option (exact decode, twice
+// the memory; portable loop).
 //
 // Texel filtering (TexelFilter):
 //   Exact     every distinct cluster among the 4 bilinear texels is decoded
@@ -41,6 +42,10 @@
 
 namespace dome::btf {
 
+namespace detail {
+struct DecodeJob;  // lpca_decode.h
+}
+
 class LpcaEvaluator {
  public:
   // The renderer decodes at most this many components.
@@ -48,11 +53,13 @@ class LpcaEvaluator {
 
   enum class Storage { Half, Float };
   enum class TexelFilter { Exact, Dominant };
+  // Best: the fastest blend this CPU runs; Portable: the plain loop (tests).
+  enum class Kernel { Best, Portable };
   LpcaEvaluator(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients,
                 int width, int height, const DirectionLayout& lights, const DirectionLayout& views,
-                Storage storage = Storage::Half);
+                Storage storage = Storage::Half, Kernel kernel = Kernel::Best);
   // From an "lpca" CompressedBtf (InputError for another codec or bad arrays).
-  explicit LpcaEvaluator(const CompressedBtf& lpca, Storage storage = Storage::Half);
+  explicit LpcaEvaluator(const CompressedBtf& lpca, Storage storage = Storage::Half, Kernel kernel = Kernel::Best);
 
   // uv in [0, 1]^2 (clamped), directions in the local frame.
   Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
@@ -73,33 +80,34 @@ class LpcaEvaluator {
   // Cluster means as K x D rows (what the sampling tables are built from).
   const Eigen::MatrixXf& means() const { return means_; }
   size_t memoryBytes() const;
+  // The blend in use: "avx512", "avx2" or "portable".
+  const char* kernelName() const { return kernelName_; }
 
  private:
-  void build(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients);
-  // The 9 (view, light) blocks of a cluster and their weights; returns the count.
-  int blocks(int cluster, const DirectionWeights& l, const DirectionWeights& v, size_t* offset, float* weight) const;
-  DirectionWeights viewWeights(const Eigen::Vector3f& view) const;
-  // Adds the weight-blended blocks dotted with q to out.
-  void accumulate(const size_t* offset, const float* weight, int count, const float* q, float* out) const;
+  void build(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients,
+             Kernel kernel);
+  HemisphereTriangulation::ScaledWeights viewWeights(const Eigen::Vector3f& view) const;
+  // The 9 (view, light) block offsets within a cluster and their weights.
+  void directionBlocks(const DirectionWeights& l, const DirectionWeights& v, size_t* rel, float* weight) const;
 
   int width_ = 0, height_ = 0, clusters_ = 0, components_ = 0;
   size_t lightCount_ = 0, viewCount_ = 0;
-  size_t block_ = 0;   // 3 (C + 1) values used per block
-  size_t stride_ = 0;  // block_ rounded up to 8
+  size_t padded_ = 0;  // C rounded up to 8: the coefficient row and each channel's basis segment
+  size_t stride_ = 0;  // values per block: 3 padded_ + 3 means, rounded up to 16
+  size_t clusterValues_ = 0;  // values per cluster: V L stride_
   Storage storage_ = Storage::Half;
-  bool simd_ = false;
   uint64_t id_ = 0;  // unique per evaluator (the view-lookup cache's key)
-  HemisphereTriangulation lights_, views_;
+  HemisphereTriangulation lights_, views_;  // views_ shares lights_' tables when the layouts are equal
   struct Aligned {
     void operator()(void* p) const;
   };
-  // [cluster][view][light][channel][1 + C] + padding, 64-byte aligned; over
-  // 2 MB: 2 MB aligned and advised as huge pages (a lookup reads 9 random
-  // blocks of a model of many MB: with 4 kB pages each would miss the TLB).
+  // [cluster][view][light][block], 64-byte aligned; over 2 MB: 2 MB aligned
+  // and advised as huge pages (a lookup reads 9 random blocks of a model of
+  // many MB: with 4 kB pages each would miss the TLB).
   std::unique_ptr<unsigned char[], Aligned> blocks_;
-  const uint16_t* half_ = nullptr;  // blocks_ as half floats (Storage::Half)
-  const float* float_ = nullptr;    // or as floats (Storage::Float)
-  std::vector<float> coeffs_;    // [texel][1 + C], leading 1
+  void (*kernel_)(const detail::DecodeJob&, float*) = nullptr;
+  const char* kernelName_ = "portable";
+  std::vector<float> coeffs_;  // [texel][padded_], zero padded
   std::vector<int32_t> cluster_;
   Eigen::MatrixXf means_;
 };
