@@ -183,22 +183,20 @@ bool haveAvx512() { return haveAvx2() && __builtin_cpu_supports("avx512f"); }
 
 DecodeKernel portableDecodeKernel(bool half) { return half ? decodePortable<uint16_t> : decodePortable<float>; }
 
-DecodeKernel selectDecodeKernel(bool half, size_t stride) {
+DecodeKernel selectDecodeKernel(bool half, size_t stride, bool allowAvx512, const char** name) {
 #ifdef DOME_BTF_X86_KERNELS
-  if (half && haveAvx512()) return stride == 32 ? decodeHalf32Avx512 : decodeHalfAvx512;
-  if (half && haveAvx2()) return stride == 32 ? decodeHalf32Avx2 : decodeHalfAvx2;
+  if (half && allowAvx512 && haveAvx512()) {
+    *name = "avx512";
+    return stride == 32 ? decodeHalf32Avx512 : decodeHalfAvx512;
+  }
+  if (half && haveAvx2()) {
+    *name = "avx2";
+    return stride == 32 ? decodeHalf32Avx2 : decodeHalfAvx2;
+  }
 #endif
-  (void)stride;
+  (void)stride, (void)allowAvx512;
+  *name = "portable";
   return portableDecodeKernel(half);
-}
-
-const char* decodeKernelName(bool half, size_t stride) {
-  (void)stride;
-#ifdef DOME_BTF_X86_KERNELS
-  if (half && haveAvx512()) return "avx512";
-  if (half && haveAvx2()) return "avx2";
-#endif
-  return "portable";
 }
 
 }  // namespace dome::btf::detail

@@ -32,13 +32,12 @@ struct DecodeJob {
 
 using DecodeKernel = void (*)(const DecodeJob&, float out[3]);
 
-// The best kernel for the storage and this CPU (runtime check): AVX-512,
-// AVX2 + FMA + F16C, or the portable loop (float storage always portable).
-DecodeKernel selectDecodeKernel(bool half, size_t stride);
+// The best kernel for the storage and this CPU (runtime check): AVX-512
+// (unless allowAvx512 is false), AVX2 + FMA + F16C, or the portable loop
+// (float storage always portable); name says which ("avx512", "avx2",
+// "portable").
+DecodeKernel selectDecodeKernel(bool half, size_t stride, bool allowAvx512, const char** name);
 // The portable loop alone (tests compare the SIMD kernels against it).
 DecodeKernel portableDecodeKernel(bool half);
-// Which kernel selectDecodeKernel would pick, in words ("avx512", "avx2",
-// "portable").
-const char* decodeKernelName(bool half, size_t stride);
 
 }  // namespace dome::btf::detail

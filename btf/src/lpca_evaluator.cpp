@@ -85,8 +85,12 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
     std::copy(packed.begin(), packed.end(), static_cast<float*>(memory));
   }
   const bool half = storage_ == Storage::Half;
-  kernel_ = kernel == Kernel::Best ? detail::selectDecodeKernel(half, stride_) : detail::portableDecodeKernel(half);
-  kernelName_ = kernel == Kernel::Best ? detail::decodeKernelName(half, stride_) : "portable";
+  if (kernel == Kernel::Portable) {
+    kernel_ = detail::portableDecodeKernel(half);
+    kernelName_ = "portable";
+  } else {
+    kernel_ = detail::selectDecodeKernel(half, stride_, kernel == Kernel::Best, &kernelName_);
+  }
   static std::atomic<uint64_t> nextId{1};
   id_ = nextId++;
   coeffs_.assign(n * padded_, 0.f);

@@ -140,6 +140,62 @@ TEST(Hemisphere, CellTableEqualsBruteForce) {
   }
 }
 
+// Light weights against a brute-force reference (every face tried, double
+// precision) on a layout with a ring within 3 degrees of the horizon, whose
+// samples are blended as stored (no 1 / cos): the lookup's per-face encoding
+// of that case, of the closure vertex and of the plain samples.
+TEST(Hemisphere, LightWeightsEqualBruteForceWithHorizonRing) {
+  DirectionLayout layout = bonnLayout(4);
+  for (int i = 0; i < 12; ++i) {
+    const float theta = 88.0f * 3.14159265f / 180, phi = 6.2831853f * (float(i) + 0.3f) / 12;
+    layout.directions.push_back({std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)});
+  }
+  HemisphereTriangulation tri(layout.directions);
+  std::vector<Eigen::Vector3d> p;
+  for (const auto& d : layout.directions) p.push_back(d.cast<double>().normalized());
+  p.push_back(Eigen::Vector3d(0, 0, -1));
+  const int closure = int(layout.size());
+  auto reference = [&](const Eigen::Vector3f& wf) {
+    Eigen::Vector3d w = wf.cast<double>();
+    w.z() = std::max(0.0, w.z());
+    w.normalize();
+    double best = -1e300, value = 0;
+    for (const auto& f : tri.triangles()) {
+      Eigen::Matrix3d m;
+      for (int k = 0; k < 3; ++k) m.col(k) = p[size_t(f[size_t(k)])];
+      Eigen::Vector3d c = m.colPivHouseholderQr().solve(w);
+      if (c.minCoeff() <= best) continue;
+      best = c.minCoeff();
+      double sum = 0;
+      for (int k = 0; k < 3; ++k)
+        if (f[size_t(k)] != closure) sum += std::max(0.0, c[k]);
+      value = 0;
+      for (int k = 0; k < 3; ++k) {
+        if (f[size_t(k)] == closure) continue;
+        const double z = p[size_t(f[size_t(k)])].z();
+        const double weight = std::max(0.0, c[k]) / sum * (z > 0.05 ? w.z() / z : 1.0);
+        value += weight * smooth(layout.directions[size_t(f[size_t(k)])]);
+      }
+    }
+    return float(value);
+  };
+  auto interpolateLight = [&](const Eigen::Vector3f& w) {
+    DirectionWeights dw = tri.lightWeights(w);
+    float sum = 0;
+    for (int k = 0; k < 3; ++k) sum += dw.weight[size_t(k)] * smooth(layout.directions[size_t(dw.index[size_t(k)])]);
+    return sum;
+  };
+  dome::Rng rng(23);
+  float worst = 0;
+  for (int i = 0; i < 4000; ++i) {
+    Eigen::Vector3f w = i < 1000 ? randomDirection(rng, 1.5707f) : randomDirection(rng, 1.5707f) * 3.0f;  // not unit
+    if (i % 4 == 0) w.z() = 0.06f * rng.uniformFloat() * w.norm();  // near the horizon
+    worst = std::max(worst, std::abs(interpolateLight(w) - reference(w)));
+  }
+  EXPECT_LT(worst, 1e-5f);
+  EXPECT_GE(tri.firstFaceFraction(), tri.coveredCellFraction());
+}
+
 TEST(Hemisphere, BelowHorizonClampsOntoIt) {
   DirectionLayout layout = bonnLayout(10);
   HemisphereTriangulation tri(layout.directions);

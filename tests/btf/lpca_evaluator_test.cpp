@@ -164,3 +164,45 @@ TEST(LpcaEvaluator, DominantClusterFilterIsWithinItsBound) {
   std::printf("dominant filter: %d mixed / %d shared lookups, mixed: mean |diff| / mean |value| %.4f, worst diff / bound %.3f\n",
               mixed, shared, meanDiff / std::max(1e-30, meanValue), worstRatio);
 }
+
+// The SIMD blends (AVX-512 / AVX2 + F16C, picked at run time) give the
+// portable loop's values up to float rounding order, for C <= 8 (one
+// 64-byte block, the specialised kernel) and C = 12 (two 8-wide segments
+// per channel, the general kernel), with different light and view layouts
+// (separate triangulation tables) and both texel filters.
+TEST(LpcaEvaluator, SimdKernelEqualsPortableLoop) {
+  using Kernel = LpcaEvaluator::Kernel;
+  using Filter = LpcaEvaluator::TexelFilter;
+  for (int components : {4, 8, 12}) {
+    SyntheticBtfSpec spec;
+    spec.width = 8, spec.height = 7;
+    spec.lights = bonnLayout(4);
+    spec.views = bonnLayout(3);
+    Btf btf = syntheticBtf(spec);
+    CompressedBtf c =
+        makeCodec("lpca", {{"clusters", 3}, {"components", components}, {"max_iterations", 4}})->encode(btf);
+    LpcaEvaluator portable(c, LpcaEvaluator::Storage::Half, Kernel::Portable);
+    EXPECT_STREQ(portable.kernelName(), "portable");
+    for (Kernel kernel : {Kernel::Best, Kernel::Avx2}) {
+      LpcaEvaluator simd(c, LpcaEvaluator::Storage::Half, kernel);
+      dome::Rng rng(31);
+      double worst = 0, peak = 0;
+      for (int i = 0; i < 2000; ++i) {
+        Eigen::Vector2f uv(rng.uniformFloat(), rng.uniformFloat());
+        Eigen::Vector3f l = randomDirection(rng), v = randomDirection(rng);
+        for (Filter filter : {Filter::Exact, Filter::Dominant}) {
+          Eigen::Vector3f a = simd.evaluate(uv, l, v, filter), b = portable.evaluate(uv, l, v, filter);
+          peak = std::max(peak, double(b.cwiseAbs().maxCoeff()));
+          worst = std::max(worst, double((a - b).cwiseAbs().maxCoeff()));
+        }
+        const size_t t = simd.texelAt(uv);
+        Eigen::Vector3f a = simd.evaluateTexel(t, l, v), b = portable.evaluateTexel(t, l, v);
+        worst = std::max(worst, double((a - b).cwiseAbs().maxCoeff()));
+      }
+      EXPECT_GT(peak, 0.0);
+      EXPECT_LT(worst, 1e-5 * (1 + peak)) << components << " components, kernel " << simd.kernelName();
+      std::printf("C = %d: kernel %s, worst difference to the portable loop %.2e (peak %.3f)\n", components,
+                  simd.kernelName(), worst, peak);
+    }
+  }
+}

@@ -53,8 +53,9 @@ class LpcaEvaluator {
 
   enum class Storage { Half, Float };
   enum class TexelFilter { Exact, Dominant };
-  // Best: the fastest blend this CPU runs; Portable: the plain loop (tests).
-  enum class Kernel { Best, Portable };
+  // Best: the fastest blend this CPU runs; Avx2: at most AVX2 (tests);
+  // Portable: the plain loop (tests).
+  enum class Kernel { Best, Avx2, Portable };
   LpcaEvaluator(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients,
                 int width, int height, const DirectionLayout& lights, const DirectionLayout& views,
                 Storage storage = Storage::Half, Kernel kernel = Kernel::Best);
