@@ -12,6 +12,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <stdexcept>
 
 namespace dome::recon {
@@ -35,15 +38,70 @@ struct EdgeVertex {
 };
 
 // Bit rows of the padded occupancy: bit i + 1 of row (j, k) is voxel (i, j, k).
+// Big scratch arrays: not zeroed unless asked, on huge pages where allowed
+// (their page faults were ~10% of a 512^3 run).
+template <typename T>
+using Scratch = std::vector<T, UninitializedAllocator<T>>;
+
 struct BitVolume {
   int nx, ny, nz, words;
-  std::vector<uint64_t> bits;
+  Scratch<uint64_t> bits;
   std::vector<uint64_t> zero;
   const uint64_t* row(int j, int k) const {
     if (j < 0 || k < 0 || j >= ny || k >= nz) return zero.data();
     return &bits[(size_t(k) * ny + j) * words];
   }
 };
+
+// Whole 64-voxel runs of an occupancy row into its padded bit row (voxel i
+// at bit i + 1; `out` zeroed), from 64 bits of "inside" per run; returns the
+// voxels done. packRow64 takes 32 bytes per compare where the CPU has AVX2
+// (chosen at run time), else 16 (SSE2).
+template <typename Word64>
+inline int packRuns(const uint8_t* in, int nx, uint64_t* out, Word64 word64) {
+  int i = 0;
+  for (; i + 64 <= nx; i += 64) {
+    const uint64_t bits = word64(in + i);
+    out[i >> 6] |= bits << 1;
+    out[(i >> 6) + 1] |= bits >> 63;
+  }
+  return i;
+}
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target("avx2"))) int packRow64Avx2(const uint8_t* in, int nx, uint64_t* out) {
+  const __m256i zero = _mm256_setzero_si256();
+  int i = 0;
+  for (; i + 64 <= nx; i += 64) {
+    const uint64_t lo = uint32_t(_mm256_movemask_epi8(
+        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(in + i)), zero)));
+    const uint64_t hi = uint32_t(_mm256_movemask_epi8(
+        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(in + i + 32)), zero)));
+    const uint64_t bits = ~(lo | hi << 32);
+    out[i >> 6] |= bits << 1;
+    out[(i >> 6) + 1] |= bits >> 63;
+  }
+  return i;
+}
+#endif
+inline int packRow64(const uint8_t* in, int nx, uint64_t* out) {
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return packRow64Avx2(in, nx, out);
+#endif
+#if defined(__SSE2__)
+  return packRuns(in, nx, out, [](const uint8_t* p) {
+    const __m128i zero = _mm_setzero_si128();
+    uint64_t outside = 0;
+    for (int q = 0; q < 4; ++q)
+      outside |= uint64_t(uint32_t(_mm_movemask_epi8(
+                     _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * q)), zero))))
+                 << (16 * q);
+    return ~outside;
+  });
+#else
+  return 0;
+#endif
+}
 
 inline uint64_t shiftedWord(const uint64_t* r, int w, int words) {  // word w of (r >> 1)
   return (r[w] >> 1) | (w + 1 < words ? r[w + 1] << 63 : 0);
@@ -85,7 +143,7 @@ class Extractor {
     for (int row = 0; row < vol_.ny * vol_.nz; ++row) {
       const uint8_t* in = &occ.inside[size_t(row) * vol_.nx];
       uint64_t* out = &vol_.bits[size_t(row) * vol_.words];
-      int i = 0;
+      int i = packRow64(in, vol_.nx, out);
 #if defined(__SSE2__)
       // 16 voxels at a time: a byte compare and movemask.
       const __m128i zero = _mm_setzero_si128();
@@ -172,7 +230,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   for (int L = 0; L <= layers; ++L) layerOffset[L + 1] = layerOffset[L] + layerCount[L];
   const size_t edgeVertexCount = layerOffset[layers];
 
-  std::vector<EdgeVertex> edgeVertices(edgeVertexCount);
+  Scratch<EdgeVertex> edgeVertices(edgeVertexCount);
   std::vector<std::vector<Eigen::Vector3i>> layerTriangles(layers);
   std::vector<std::vector<int>> layerCentroids(layers);  // per centroid: count, then vertex ids
   std::vector<size_t> layerCentroidCount(layers, 0), layerActive(layers, 0);
@@ -267,7 +325,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   // and vertex ids run layer by layer: each slab's counting sort is its own
   // work item (the order is the serial one, whatever the thread count).
   std::vector<uint32_t> brickStart(bricks + 1, 0);
-  std::vector<uint32_t> order(edgeVertexCount);
+  Scratch<uint32_t> order(edgeVertexCount);
   const size_t slabBricks = size_t(bdx) * bdy;
   auto slabVertices = [&](int s, size_t& first, size_t& last) {
     const int L0 = std::min(s * B, layers), L1 = std::min(s * B + B, layers);

@@ -5,9 +5,24 @@
 
 #include <nlohmann/json.hpp>
 
+#include <sys/mman.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <new>
 
 namespace dome::recon {
+
+void* allocateLarge(size_t bytes) {
+  const size_t hugePage = size_t(2) << 20;
+  const size_t rounded = (bytes + hugePage - 1) / hugePage * hugePage;
+  void* block = std::aligned_alloc(hugePage, rounded);
+  if (!block) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  madvise(block, rounded, MADV_HUGEPAGE);
+#endif
+  return block;
+}
 
 VoxelGrid gridForBox(const Eigen::AlignedBox3d& box, int resolution) {
   if (resolution < 1) throw InputError("grid resolution must be at least 1");

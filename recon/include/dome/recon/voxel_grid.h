@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <utility>
@@ -31,6 +32,10 @@ VoxelGrid gridForBox(const Eigen::AlignedBox3d& box, int resolution);
 // An allocator whose resize() leaves new elements uninitialised: the
 // carvers write every voxel themselves, in parallel, so zeroing the grid
 // first would be a serial pass over it (and its page faults on one thread).
+// Blocks of 4 MiB and more are 2 MiB-aligned and offered to the kernel as
+// transparent huge pages (a 512^3 grid is 128 MiB: 64 faults instead of
+// 32 768, where THP is enabled for madvise()d memory).
+void* allocateLarge(size_t bytes);  // voxel_grid.cpp; freed by std::free
 template <typename T>
 struct UninitializedAllocator : std::allocator<T> {
   template <typename U>
@@ -40,6 +45,14 @@ struct UninitializedAllocator : std::allocator<T> {
   UninitializedAllocator() = default;
   template <typename U>
   UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+  T* allocate(size_t n) {
+    if (n * sizeof(T) >= (size_t(4) << 20)) return static_cast<T*>(allocateLarge(n * sizeof(T)));
+    return std::allocator<T>::allocate(n);
+  }
+  void deallocate(T* p, size_t n) noexcept {
+    if (n * sizeof(T) >= (size_t(4) << 20)) std::free(p);
+    else std::allocator<T>::deallocate(p, n);
+  }
   template <typename U>
   void construct(U* p) noexcept {
     ::new (static_cast<void*>(p)) U;
@@ -49,6 +62,14 @@ struct UninitializedAllocator : std::allocator<T> {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
 };
+template <typename T, typename U>
+bool operator==(const UninitializedAllocator<T>&, const UninitializedAllocator<U>&) noexcept {
+  return true;
+}
+template <typename T, typename U>
+bool operator!=(const UninitializedAllocator<T>&, const UninitializedAllocator<U>&) noexcept {
+  return false;
+}
 
 struct Occupancy {
   VoxelGrid grid;
