@@ -387,6 +387,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     std::vector<uint32_t> vertexPoint(maxBrickVertices), pointEdgeStart, fillAt;
     std::vector<uint32_t> pointEdges(maxBrickVertices), list(maxBrickVertices);
     std::vector<uint32_t> setIds;  // distinct view sets of the brick's outside ends
+    std::vector<uint16_t> viewCandidate(fromSets ? views->size() : 0);  // view -> its place in candidates
     std::vector<uint8_t> pointSet;  // per point: its set's place in setIds
     std::vector<double> ends[6], seg[6], proj[6], best(maxBrickVertices);
     for (int d = 0; d < 6; ++d)
@@ -482,17 +483,25 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
               const uint64_t* bits = viewSets->set(setIds[q]);
               for (int w = 0; w < words; ++w) unionBits[w] |= bits[w];
             }
-          candidateLanes.clear();
+          // Each view's candidate number, then every set's ends ORed into
+          // the lanes of the views it holds (one pass over each set's bits).
           for (int w = 0; w < words; ++w)
             for (uint64_t m = unionBits[w]; m; m &= m - 1) {
               const int v = 64 * w + __builtin_ctzll(m);
+              viewCandidate[v] = uint16_t(candidates.size());
               candidates.push_back(uint16_t(v));
-              for (size_t g = 0; g < groups; ++g) candidateLanes.push_back(0);
-              uint64_t* lanes = &candidateLanes[candidateLanes.size() - groups];
-              for (size_t q = 0; q < S; ++q)
-                if (setIds[q] != CarveViewSets::kNone && ((viewSets->set(setIds[q])[w] >> (v & 63)) & 1))
-                  for (size_t g = 0; g < groups; ++g) lanes[g] |= setLanes[q * groups + g];
             }
+          candidateLanes.assign(candidates.size() * groups, 0);
+          for (size_t q = 0; q < S; ++q) {
+            if (setIds[q] == CarveViewSets::kNone) continue;
+            const uint64_t* bits = viewSets->set(setIds[q]);
+            const uint64_t* from = &setLanes[q * groups];
+            for (int w = 0; w < words; ++w)
+              for (uint64_t m = bits[w]; m; m &= m - 1) {
+                uint64_t* lanes = &candidateLanes[size_t(viewCandidate[64 * w + __builtin_ctzll(m)]) * groups];
+                for (size_t g = 0; g < groups; ++g) lanes[g] |= from[g];
+              }
+          }
         } else {
           derive();
           fast = preRejected == 0;
