@@ -173,7 +173,10 @@ struct Carver {
     if (counting) sc.rejected.assign(count * 64, 0);
     const bool batch = !options.conservative && !counting;
     if (batch) {
-      sc.centers.assign(count * 192, 0.0);  // unused lanes stay finite
+      // Not zeroed: insideBatch reads the lanes up to the highest one asked
+      // for rounded up to 8, so a leaf of fewer than 64 voxels repeats its
+      // first centre there (finite values; their verdicts are not used).
+      if (sc.centers.size() < count * 192) sc.centers.resize(count * 192);
       for (size_t n = 0; n < count; ++n) {
         const Node& node = leaves[n];
         double* c = &sc.centers[n * 192];
@@ -184,6 +187,7 @@ struct Carver {
               const Eigen::Vector3d x = grid.center(i, j, k);
               c[l] = x.x(), c[64 + l] = x.y(), c[128 + l] = x.z();
             }
+        for (const int end = (l + 7) & ~7; l < end; ++l) c[l] = c[0], c[64 + l] = c[64], c[128 + l] = c[128];
       }
     }
     for (const size_t v : order) {
