@@ -13,6 +13,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace dome::recon {
 
@@ -162,8 +165,28 @@ bool ViewProjection::boundRect(const double c[3], const double s[3], double marg
 namespace {
 
 // Bits of one mask row: bit x of word x / 64 is pixel x (inside = nonzero byte).
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+// Whole words, 32 bytes per compare (chosen at run time where the CPU has AVX2).
+__attribute__((target("avx2"))) int packWordsAvx2(const uint8_t* row, int width, uint64_t* out) {
+  const __m256i zero = _mm256_setzero_si256();
+  int x = 0;
+  for (; x + 64 <= width; x += 64) {
+    const uint64_t lo = uint32_t(_mm256_movemask_epi8(
+        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + x)), zero)));
+    const uint64_t hi = uint32_t(_mm256_movemask_epi8(
+        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + x + 32)), zero)));
+    out[x >> 6] = ~(lo | hi << 32);
+  }
+  return x;
+}
+#endif
+
 void packRow(const uint8_t* row, int width, uint64_t* out) {
   int x = 0;
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) x = packWordsAvx2(row, width, out);
+#endif
 #if defined(__SSE2__)
   const __m128i zero = _mm_setzero_si128();
   for (; x + 64 <= width; x += 64) {
