@@ -203,7 +203,7 @@ void HemisphereTriangulation::buildCells() {
   tables->cell.assign(size_t(kGrid) * kGrid, 0);
   tables->listStart.assign(size_t(kGrid) * kGrid, -1);
   std::vector<int> near, found, hits;
-  double firstSum = 0;
+  double firstSum = 0, secondSum = 0;
   size_t covered = 0;
   for (int by = 0; by < blocks; ++by)
     for (int bx = 0; bx < blocks; ++bx) {
@@ -225,9 +225,11 @@ void HemisphereTriangulation::buildCells() {
           }
           const size_t index = size_t(gy) * kGrid + size_t(gx);
           if (covering >= 0 || found.size() == 1) {  // one face holds every direction of the cell
-            tables->cell[index] = uint16_t((covering >= 0 ? covering : found[0]) | 0x8000);
+            const uint32_t face = uint32_t(covering >= 0 ? covering : found[0]);
+            tables->cell[index] = face | 0x8000u | face << 16;
             ++covered;
             firstSum += 1;
+            secondSum += 1;
             continue;
           }
           // First face: the one most of a sub x sub grid of the cell's
@@ -245,9 +247,19 @@ void HemisphereTriangulation::buildCells() {
                   break;
                 }
             }
-          const size_t first = found.empty() ? 0 : size_t(std::max_element(hits.begin(), hits.end()) - hits.begin());
-          tables->cell[index] = uint16_t(found.empty() ? 0 : found[first]);
-          if (points > 0) firstSum += double(hits[first]) / points;
+          size_t first = 0, second = 0;
+          for (size_t i = 1; i < found.size(); ++i)
+            if (hits[i] > hits[first]) first = i;
+          second = first;
+          for (size_t i = 0; i < found.size(); ++i)
+            if (i != first && (second == first || hits[i] > hits[second])) second = i;
+          const uint32_t firstFace = found.empty() ? 0 : uint32_t(found[first]);
+          const uint32_t secondFace = found.empty() ? 0 : uint32_t(found[second]);
+          tables->cell[index] = firstFace | secondFace << 16;
+          if (points > 0 && !found.empty()) {
+            firstSum += double(hits[first]) / points;
+            secondSum += double(hits[first] + (second != first ? hits[second] : 0)) / points;
+          }
           tables->listStart[index] = int32_t(tables->list.size());
           for (int f : found) tables->list.push_back(f);
           tables->list.push_back(-1);
@@ -256,11 +268,13 @@ void HemisphereTriangulation::buildCells() {
   const double cells = double(kGrid) * kGrid;  // the square is all hemisphere
   coveredFraction_ = double(covered) / cells;
   firstFaceFraction_ = firstSum / cells;
+  secondFaceFraction_ = secondSum / cells;
   tables_ = std::move(tables);
 }
 
 double HemisphereTriangulation::coveredCellFraction() const { return coveredFraction_; }
 double HemisphereTriangulation::firstFaceFraction() const { return firstFaceFraction_; }
+double HemisphereTriangulation::secondFaceFraction() const { return secondFaceFraction_; }
 
 int HemisphereTriangulation::walk(int face, const Eigen::Vector3d& w, Eigen::Vector3d& coords) const {
   // Visibility walk: cross the edge opposite the most negative coordinate.

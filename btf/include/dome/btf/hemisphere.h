@@ -96,8 +96,10 @@ class HemisphereTriangulation {
   // Fraction of those cells whose lookup tests one face only: covered cells
   // and cells where the direction falls in the cell's listed first face
   // (estimated over a grid of directions per cell, so an expectation for
-  // uniformly spread queries).
+  // uniformly spread queries); and the same for the first or second face
+  // (the rest search the cell's list).
   double firstFaceFraction() const;
+  double secondFaceFraction() const;
 
  private:
   // Everything one lookup reads about a face, in one 64-byte line: the
@@ -122,12 +124,12 @@ class HemisphereTriangulation {
     // hemisphere fills exactly and which needs no square root, holds per
     // cell 16 bits: the face most of the cell's directions fall in, and in
     // bit 15 whether that face covers the whole cell (no inside test
-    // needed). Built from a conservative test on the face's three edge
-    // planes that is exact over a cell (hemisphere.cpp).
-    std::vector<uint16_t> cell;
-    // Read only when the first face does not hold the direction: per cell an
-    // offset into list, which holds every face that can meet the cell, ended
-    // by -1.
+    // needed), and in bits 16-31 the face the most of the others fall in
+    // (tested when the first fails). Built from a conservative test on the
+    // face's three edge planes that is exact over a cell (hemisphere.cpp).
+    std::vector<uint32_t> cell;
+    // Read only when neither face holds the direction: per cell an offset
+    // into list, which holds every face that can meet the cell, ended by -1.
     std::vector<int32_t> listStart;
     std::vector<int32_t> list;
   };
@@ -148,7 +150,7 @@ class HemisphereTriangulation {
   std::vector<std::array<int, 3>> neighbours_;  // across the edge opposite each vertex
   std::vector<Eigen::Matrix3d> inverse_;        // cone coordinates of a ray per face
   std::shared_ptr<const Tables> tables_;
-  double coveredFraction_ = 0, firstFaceFraction_ = 0;
+  double coveredFraction_ = 0, firstFaceFraction_ = 0, secondFaceFraction_ = 0;
 };
 
 template <bool Light>
@@ -163,7 +165,7 @@ inline HemisphereTriangulation::ScaledWeights HemisphereTriangulation::lookup(co
   const int gy = int(detail::clampTo(((x - y) * r + 1) * half, 0.0f, kGrid - 0.5f));
   const int cellIndex = gy * kGrid + gx;
   const Tables& t = *tables_;
-  const uint16_t entry = t.cell[size_t(cellIndex)];
+  const uint32_t entry = t.cell[size_t(cellIndex)];
   int face = entry & 0x7fff;
   const FaceRecord* f = &t.faces[size_t(face)];
   float c[3];
@@ -174,8 +176,17 @@ inline HemisphereTriangulation::ScaledWeights HemisphereTriangulation::lookup(co
   // alone would be mispredicted for random directions).
   const bool holds = (entry & 0x8000) | (std::min(c[0], std::min(c[1], c[2])) >= -1e-6f * length);
   if (__builtin_expect(!holds, 0)) {
-    face = locateSlow(Eigen::Vector3f(x, y, z), length, cellIndex, c);
-    f = &t.faces[size_t(face)];
+    // The cell's second face, then (rarely) every face that can meet it.
+    const FaceRecord* second = &t.faces[size_t(entry >> 16)];
+    float c2[3];
+    for (int k = 0; k < 3; ++k) c2[k] = second->m[3 * k] * x + second->m[3 * k + 1] * y + second->m[3 * k + 2] * z;
+    if (std::min(c2[0], std::min(c2[1], c2[2])) >= -1e-6f * length) {
+      f = second;
+      for (int k = 0; k < 3; ++k) c[k] = c2[k];
+    } else {
+      face = locateSlow(Eigen::Vector3f(x, y, z), length, cellIndex, c);
+      f = &t.faces[size_t(face)];
+    }
   }
   ScaledWeights out;
   float sum = 0;
