@@ -381,7 +381,8 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   {
     std::vector<uint16_t> candidates;
     std::vector<double> exits;
-    std::vector<int> slot(size_t(B + 1) * (B + 1) * (B + 1));
+    std::vector<int> slot(size_t(B + 1) * (B + 1) * (B + 1), -1);
+    std::vector<uint16_t> usedSlots;
     std::vector<double> px, py, pz;
     std::vector<uint64_t> rejected, candidateLanes, setLanes, unionBits;
     std::vector<uint32_t> vertexPoint(maxBrickVertices), pointEdgeStart, fillAt;
@@ -441,7 +442,8 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
       size_t points = 0, groups = 0;
       bool sets = fromSets;  // candidates from the carver's sets (every outside end in the grid)
       if (fast) {
-        std::fill(slot.begin(), slot.end(), -1);
+        for (const uint16_t at : usedSlots) slot[at] = -1;  // only those the last brick set
+        usedSlots.clear();
         px.clear(), py.clear(), pz.clear();
         setIds.clear(), pointSet.clear();
         for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
@@ -451,6 +453,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
           const size_t at = (size_t(ok + 1 - B * bk) * (B + 1) + (oj + 1 - B * bj)) * (B + 1) + (oi + 1 - B * bi);
           if (slot[at] < 0) {
             slot[at] = int(px.size());
+            usedSlots.push_back(uint16_t(at));
             const Eigen::Vector3d c = grid.center(oi, oj, ok);
             px.push_back(c.x()), py.push_back(c.y()), pz.push_back(c.z());
             if (sets) {
