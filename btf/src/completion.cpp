@@ -32,6 +32,12 @@ const char* completionMethodName(CompletionMethod method) {
   return "?";
 }
 
+UnseenFill unseenFillFromName(const std::string& name) {
+  if (name == "mean") return UnseenFill::Mean;
+  if (name == "zero") return UnseenFill::Zero;
+  throw InputError("unknown unseen-texel fill '" + name + "' (mean, zero)");
+}
+
 int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector) {
   size_t entries = present.size();
   std::vector<Eigen::Index> rows;
@@ -151,11 +157,14 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
   };
   RowMatrixXf vectors(Eigen::Index(incomplete.size()), Eigen::Index(d));
   for (size_t i = 0; i < incomplete.size(); ++i) vectors.row(Eigen::Index(i)) = texelMatrix(btf, incomplete[i], 1).row(0);
-  std::vector<uint8_t> tooFew(incomplete.size(), 0);
+  std::vector<uint8_t> tooFew(incomplete.size(), 0), unseen(incomplete.size(), 0);
   for (size_t i = 0; i < incomplete.size(); ++i) {
     std::vector<uint8_t> present = presentOf(incomplete[i]);
-    if (options.method == CompletionMethod::Lpca &&
-        size_t(std::count(present.begin(), present.end(), uint8_t(1))) < size_t(minPresent)) {
+    size_t count = size_t(std::count(present.begin(), present.end(), uint8_t(1)));
+    if (count == 0) {
+      unseen[i] = 1;
+      report.unseenTexels.push_back(incomplete[i]);
+    } else if (options.method == CompletionMethod::Lpca && count < size_t(minPresent)) {
       tooFew[i] = 1;
       report.tooFewTexels.push_back(incomplete[i]);
     }
@@ -180,20 +189,26 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
       for (long long i = 0; i < (long long)incomplete.size(); ++i) {
         std::vector<uint8_t> present = presentOf(incomplete[size_t(i)]);
         float* row = vectors.row(Eigen::Index(i)).data();
+        if (unseen[size_t(i)]) continue;  // filled below
         if (tooFew[size_t(i)])
           fillMean(row, present);
         else
           completeVector(fit.model, present, options.ridge, row);
       }
-      if (round < options.refitIterations) {  // next round trains on complete plus completed vectors
-        training.resize(completeRows.rows() + vectors.rows(), Eigen::Index(d));
-        training << completeRows, vectors;
+      if (round < options.refitIterations) {  // next round trains on complete plus completed seen vectors
+        Eigen::Index seen = Eigen::Index(incomplete.size() - report.unseenTexels.size());
+        training.resize(completeRows.rows() + seen, Eigen::Index(d));
+        training.topRows(completeRows.rows()) = completeRows;
+        Eigen::Index row = completeRows.rows();
+        for (size_t i = 0; i < incomplete.size(); ++i)
+          if (!unseen[i]) training.row(row++) = vectors.row(Eigen::Index(i));
       }
     }
   } else {
     auto lightOrder = neighbourOrder(btf.lights), viewOrder = neighbourOrder(btf.views);
 #pragma omp parallel for schedule(dynamic, 4)
     for (long long i = 0; i < (long long)incomplete.size(); ++i) {
+      if (unseen[size_t(i)]) continue;  // filled below
       std::vector<uint8_t> present = presentOf(incomplete[size_t(i)]);
       float* row = vectors.row(Eigen::Index(i)).data();
       if (options.method == CompletionMethod::Zero) {
@@ -206,6 +221,21 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
         fillNearest(row, present, btf.lightCount(), lightOrder, viewOrder);
       }
     }
+  }
+  if (!report.unseenTexels.empty()) {
+    // The mean over every seen texel, complete ones read from the BTF, completed ones from `vectors`.
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(Eigen::Index(d));
+    size_t seen = 0;
+    if (options.unseen == UnseenFill::Mean) {
+      for (size_t t = 0; t < complete.size(); ++t)
+        if (complete[t]) sum += texelMatrix(btf, t, 1).row(0).transpose().cast<double>(), ++seen;
+      for (size_t i = 0; i < incomplete.size(); ++i)
+        if (!unseen[i]) sum += vectors.row(Eigen::Index(i)).transpose().cast<double>(), ++seen;
+    }
+    Eigen::RowVectorXf fill = seen ? Eigen::RowVectorXf((sum / double(seen)).transpose().cast<float>())
+                                   : Eigen::RowVectorXf::Zero(Eigen::Index(d));
+    for (size_t i = 0; i < incomplete.size(); ++i)
+      if (unseen[i]) vectors.row(Eigen::Index(i)) = fill;
   }
   for (size_t i = 0; i < incomplete.size(); ++i) setTexels(btf, RowMatrixXf(vectors.row(Eigen::Index(i))), incomplete[i]);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

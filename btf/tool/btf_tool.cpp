@@ -379,20 +379,29 @@ int runBtfTool(int argc, char** argv) {
   complete->add_option("--ridge", completion.ridge, "Ridge weight (relative to the present fraction)");
   complete->add_option("--min-present", completion.minPresent, "Fewest present entries to complete a texel (0: C + 1)");
   complete->add_option("--refit", completion.refitIterations, "Refit LPCA on the completed vectors this many times");
+  std::string unseenFill = "mean";
+  complete->add_option("--unseen", unseenFill,
+                       "Texels with no present entry: mean (the mean ABRDF of all seen texels after completion) | zero")
+      ->check(CLI::IsMember({"mean", "zero"}))
+      ->capture_default_str();
   for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*complete, common);
   complete->callback([&] {
     cli::applyThreads(common);
     Btf btf = readBtf(inPath);
     completion.method = completionMethodFromName(method);
+    completion.unseen = unseenFillFromName(unseenFill);
     completion.lpca.seed = common.seed;
     CompletionReport r = completeBtf(btf, completion);
     writeBtf(outPath, btf);
     json j = {{"method", method}, {"complete_texels", r.completeTexels}, {"incomplete_texels", r.incompleteTexels},
-              {"filled_entries", r.filledEntries}, {"too_few_texels", r.tooFewTexels}, {"lpca_rmse", r.lpcaRmse}, {"seconds", r.seconds}};
+              {"filled_entries", r.filledEntries}, {"too_few_texels", r.tooFewTexels.size()},
+              {"unseen_texels", r.unseenTexels.size()}, {"unseen_fill", unseenFill}, {"lpca_rmse", r.lpcaRmse}, {"seconds", r.seconds}};
     std::ostringstream text;
     text << method << ": filled " << r.filledEntries << " entries in " << r.incompleteTexels << " texels (" << r.completeTexels
          << " complete) in " << r.seconds << " s\n";
     if (!r.tooFewTexels.empty()) text << "  " << r.tooFewTexels.size() << " texels had too few entries and got their mean\n";
+    if (!r.unseenTexels.empty())
+      text << "  " << r.unseenTexels.size() << " texels had no entry at all and got " << (unseenFill == "mean" ? "the mean ABRDF" : "zeros") << "\n";
     print(common, j, text.str());
   });
 

@@ -1,5 +1,6 @@
 #include "dome/btf/completion.h"
 #include "dome/btf/synthetic.h"
+#include "dome/datasets/error.h"
 #include "dome/datasets/random.h"
 
 #include <Eigen/Dense>
@@ -147,4 +148,38 @@ TEST(Completion, ReportsTexelsWithTooFewEntries) {
   CompletionReport r = completeBtf(btf, options);
   ASSERT_EQ(r.tooFewTexels.size(), 1u);
   EXPECT_EQ(r.tooFewTexels[0], 5u);
+}
+
+TEST(Completion, UnseenTexelGetsTheMeanOfAllSeenTexelsOrZeros) {
+  Btf truth = subspaceBtf(2, 2, 5, 4, 11, nullptr);
+  Btf btf = truth;
+  size_t e = btf.entriesPerTexel(), d = btf.dimension();
+  btf.missing.assign(btf.texelCount() * e, 0);
+  for (size_t i = 0; i < e; ++i) btf.missing[7 * e + i] = 1;         // texel 7: never seen
+  for (size_t i = 0; i < e; i += 3) btf.missing[2 * e + i] = 1;      // texel 2: a third hidden
+  for (const char* method : {"lpca", "nearest", "mean", "zero"}) {
+    for (UnseenFill fill : {UnseenFill::Mean, UnseenFill::Zero}) {
+      Btf out = btf;
+      CompletionOptions options;
+      options.method = completionMethodFromName(method);
+      options.unseen = fill;
+      options.lpca.clusters = 2;
+      options.lpca.components = 2;
+      options.refitIterations = 1;  // the refit must not train on the unseen texel
+      CompletionReport r = completeBtf(out, options);
+      ASSERT_EQ(r.unseenTexels, std::vector<size_t>{7}) << method;
+      EXPECT_TRUE(r.tooFewTexels.empty()) << method;
+      // Brute force: the mean over every other texel of the completed output.
+      for (size_t j = 0; j < d; ++j) {
+        double sum = 0;
+        for (size_t t = 0; t < out.texelCount(); ++t)
+          if (t != 7) sum += halfToFloat(out.values[t * d + j]);
+        double expected = fill == UnseenFill::Mean ? sum / double(out.texelCount() - 1) : 0.0;
+        ASSERT_NEAR(halfToFloat(out.values[7 * d + j]), expected, 1e-3 * std::max(1.0, std::abs(expected)))
+            << method << " component " << j;
+      }
+    }
+  }
+  EXPECT_EQ(unseenFillFromName("zero"), UnseenFill::Zero);
+  EXPECT_THROW(unseenFillFromName("nearest"), dome::InputError);
 }

@@ -6,6 +6,11 @@
 // missing entries from the full basis; optionally refit on all texels with
 // the completed vectors and complete again. Baselines: zero, the texel's
 // per-channel mean, and the nearest present direction pair.
+// A texel with no present entry at all (never seen: the underside of an
+// object on the turntable, or a texel outside every chart) has nothing of its
+// own to complete from; by default it gets the mean ABRDF of all seen texels
+// after completion (the material's average: the least-squares guess without
+// data), or zeros with UnseenFill::Zero.
 // Present entries are never changed; the missing mask is kept.
 #pragma once
 #include "dome/btf/btf.h"
@@ -17,8 +22,10 @@
 namespace dome::btf {
 
 enum class CompletionMethod { Lpca, Zero, Mean, Nearest };
+enum class UnseenFill { Mean, Zero };
 CompletionMethod completionMethodFromName(const std::string& name);  // "lpca", "zero", "mean", "nearest"
 const char* completionMethodName(CompletionMethod method);
+UnseenFill unseenFillFromName(const std::string& name);  // "mean", "zero"
 
 struct CompletionOptions {
   CompletionMethod method = CompletionMethod::Lpca;
@@ -30,12 +37,14 @@ struct CompletionOptions {
   // filled with its mean instead (0: the number of components + 1).
   int minPresent = 0;
   int refitIterations = 0;  // LPCA refits on completed vectors
+  UnseenFill unseen = UnseenFill::Mean;  // texels without any present entry
 };
 
 struct CompletionReport {
   size_t completeTexels = 0, incompleteTexels = 0;
   size_t filledEntries = 0;
-  std::vector<size_t> tooFewTexels;  // completed by the mean fallback
+  std::vector<size_t> tooFewTexels;  // some but too few entries (lpca): completed by their mean
+  std::vector<size_t> unseenTexels;  // no present entry: filled as UnseenFill says
   double lpcaRmse = 0;               // of the fit on complete texels (lpca only)
   double seconds = 0;
 };
