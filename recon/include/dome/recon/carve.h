@@ -51,7 +51,7 @@ Occupancy carvePerVoxel(const SilhouetteViews& views, const VoxelGrid& grid, con
                         ProgressBar* progress = nullptr);
 
 // The same occupancy, voxel for voxel, by classifying octree nodes against
-// each view through the masks' summed-area tables (all in / all out / mixed);
+// each view through the masks' min/max pyramids (all in / all out / mixed);
 // only views mixed for a node are passed to its children, and single voxels
 // are tested only in mixed leaves, only against the views still mixed there.
 // The progress bar advances hierarchicalCarveSteps() times (octree levels).
