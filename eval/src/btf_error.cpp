@@ -305,6 +305,10 @@ json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& tex
   }
 
   EntryErrorSum measuredTruth, completedMissing, completedPresent, completedAll, compressedMeasured, compressedTruth;
+  // The missing set splits in two: entries of texels the capture saw at least once (hidden by occlusion,
+  // shadowing or the dome's coverage) and texels it never saw (no entry to complete from).
+  EntryErrorSum completedMissingSeen, completedUnseen;
+  size_t unseenTexels = 0;
   const size_t chunk = std::max<size_t>(1, in.chunkTexels);
   for (size_t first = 0; first < N; first += chunk) {
     size_t count = std::min(chunk, N - first);
@@ -318,6 +322,16 @@ json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& tex
     if (completed) {
       btf::Btf c = completed->texels(first, count);
       accumulate(t, c, selectEntries(count, E, m.missing, chunkUsed, EntrySet::Missing), completedMissing);
+      std::vector<uint8_t> usedSeen(chunkUsed), usedUnseen(count, 0);
+      for (size_t i = 0; i < count; ++i) {
+        bool seen = m.missing.empty() || std::any_of(m.missing.begin() + long(i * E), m.missing.begin() + long((i + 1) * E),
+                                                     [](uint8_t x) { return x == 0; });
+        usedUnseen[i] = chunkUsed[i] && !seen;
+        usedSeen[i] = chunkUsed[i] && seen;
+        unseenTexels += usedUnseen[i];
+      }
+      accumulate(t, c, selectEntries(count, E, m.missing, usedSeen, EntrySet::Missing), completedMissingSeen);
+      accumulate(t, c, selectEntries(count, E, m.missing, usedUnseen, EntrySet::Missing), completedUnseen);
       accumulate(t, c, present, completedPresent);
       accumulate(t, c, selectEntries(count, E, m.missing, chunkUsed, EntrySet::All), completedAll);
     }
@@ -343,6 +357,9 @@ json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& tex
   if (!in.truthOut.empty()) out["truth"]["file"] = in.truthOut.string();
   if (completed) {
     out["completed_vs_truth_missing"] = toJson(completedMissing.result());
+    out["completed_vs_truth_missing_seen"] = toJson(completedMissingSeen.result());
+    out["completed_vs_truth_unseen"] = toJson(completedUnseen.result());
+    out["truth"]["unseen_texels"] = unseenTexels;
     out["completed_vs_truth_present"] = toJson(completedPresent.result());
     out["completed_vs_truth"] = toJson(completedAll.result());
   }

@@ -147,6 +147,8 @@ void printDemoSummary(const json& metrics, FILE* out) {
     for (auto [key, label] : std::vector<std::pair<const char*, const char*>>{
              {"measured_vs_truth", "BTF measured vs truth (present)"},
              {"completed_vs_truth_missing", "BTF completed vs truth (hidden entries)"},
+             {"completed_vs_truth_missing_seen", "  in seen texels"},
+             {"completed_vs_truth_unseen", "  in never seen texels"},
              {"compressed_vs_measured", "BTF compressed vs measured (present)"}})
       if (e->contains(key))
         std::fprintf(out, "%-44s rel. %.3f, %.1f dB (RMSE %.3g)\n", label, value(e, {key, "relative_error"}),
@@ -262,7 +264,9 @@ fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
          "<th>mean truth / test</th></tr>";
     for (auto [key, label] : std::vector<std::pair<const char*, const char*>>{
              {"measured_vs_truth", "measured vs truth (present entries)"},
-             {"completed_vs_truth_missing", "completed vs truth (entries occlusion hid)"},
+             {"completed_vs_truth_missing", "completed vs truth (entries the measurement misses)"},
+             {"completed_vs_truth_missing_seen", "&nbsp;&nbsp;of them in texels seen at least once (occlusion, shadowing, coverage)"},
+             {"completed_vs_truth_unseen", "&nbsp;&nbsp;of them in texels never seen (no entry of their own)"},
              {"completed_vs_truth", "completed vs truth (all entries)"},
              {"compressed_vs_measured", "compressed (LPCA decoded) vs measured (present entries)"},
              {"compressed_vs_truth", "compressed vs truth (all entries)"}}) {

@@ -95,6 +95,8 @@ void runBtf(const BtfArgs& a) {
   printError("measured vs truth (present)", figures["measured_vs_truth"]);
   if (figures.contains("completed_vs_truth_missing")) {
     printError("completed vs truth (missing)", figures["completed_vs_truth_missing"]);
+    printError("  of them in seen texels", figures["completed_vs_truth_missing_seen"]);
+    printError("  in unseen texels", figures["completed_vs_truth_unseen"]);
     printError("completed vs truth (present)", figures["completed_vs_truth_present"]);
     printError("completed vs truth (all)", figures["completed_vs_truth"]);
   }

@@ -190,6 +190,12 @@ TEST(BtfError, StagesFromFilesStreamedInRaggedChunks) {
   Rng rng(5);
   measured.missing.assign(t.texelCount() * t.entriesPerTexel(), 0);
   for (auto& m : measured.missing) m = rng.uniformFloat() < 0.2f;
+  const size_t E = t.entriesPerTexel();
+  std::vector<uint8_t> unseen(t.texelCount(), 0);
+  for (size_t k = 0; k < t.texelCount(); k += 11) {  // never seen: every entry missing
+    unseen[k] = 1;
+    std::fill(measured.missing.begin() + long(k * E), measured.missing.begin() + long((k + 1) * E), 1);
+  }
   btf::Btf completed = measured, compressed = measured;
   for (size_t e = 0; e < measured.missing.size(); ++e)
     for (int c = 0; c < 3; ++c) {
@@ -214,6 +220,24 @@ TEST(BtfError, StagesFromFilesStreamedInRaggedChunks) {
   EXPECT_NEAR(j["completed_vs_truth_missing"]["rmse"].get<double>(), zeroFill.rmse, 1e-12);
   EXPECT_EQ(j["completed_vs_truth_missing"]["entries"].get<size_t>(), zeroFill.entries);
   EXPECT_NEAR(j["completed_vs_truth_missing"]["relative_error"].get<double>(), 1.0, 1e-9);  // zeros: all of the signal is error
+  // The missing set split into seen and never-seen texels, brute force.
+  std::vector<uint8_t> usedSeen(used), usedUnseen(used);
+  size_t unseenUsed = 0;
+  for (size_t k = 0; k < used.size(); ++k) {
+    usedSeen[k] = used[k] && !unseen[k];
+    usedUnseen[k] = used[k] && unseen[k];
+    unseenUsed += usedUnseen[k];
+  }
+  ASSERT_GT(unseenUsed, 0u);
+  EXPECT_EQ(j["truth"]["unseen_texels"].get<size_t>(), unseenUsed);
+  EntryError seenErr = compareEntries(t, completed, measured, EntrySet::Missing, usedSeen);
+  EntryError unseenErr = compareEntries(t, completed, measured, EntrySet::Missing, usedUnseen);
+  EXPECT_EQ(unseenErr.entries, unseenUsed * E);
+  EXPECT_EQ(j["completed_vs_truth_missing_seen"]["entries"].get<size_t>() + j["completed_vs_truth_unseen"]["entries"].get<size_t>(),
+            zeroFill.entries);
+  EXPECT_EQ(j["completed_vs_truth_unseen"]["entries"].get<size_t>(), unseenErr.entries);
+  EXPECT_NEAR(j["completed_vs_truth_missing_seen"]["rmse"].get<double>(), seenErr.rmse, 1e-12);
+  EXPECT_NEAR(j["completed_vs_truth_unseen"]["rmse"].get<double>(), unseenErr.rmse, 1e-12);
   EXPECT_EQ(j["completed_vs_truth_present"]["rmse"].get<double>(), 0);
   EXPECT_NEAR(j["compressed_vs_measured"]["relative_error"].get<double>(), 0.01, 1e-3);  // 1% up to half rounding
   EXPECT_EQ(j["truth"]["evaluated_texels"].get<size_t>(), size_t(std::count(used.begin(), used.end(), 1)));

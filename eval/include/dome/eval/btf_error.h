@@ -127,8 +127,9 @@ struct BtfStageInputs {
   size_t chunkTexels = 256;
 };
 // Figures as JSON blocks: "truth" (texel counts, surface distance),
-// "measured_vs_truth" (present entries), "completed_vs_truth_missing",
-// "completed_vs_truth_present", "completed_vs_truth", "compressed_vs_measured"
+// "measured_vs_truth" (present entries), "completed_vs_truth_missing" (split
+// into "completed_vs_truth_missing_seen": texels with some present entry, and
+// "completed_vs_truth_unseen": texels with none), "completed_vs_truth_present", "completed_vs_truth", "compressed_vs_measured"
 // (present entries), "compressed_vs_truth" (all entries).
 nlohmann::json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& texels,
                                  const BtfStageInputs& inputs, ProgressBar* progress = nullptr);
