@@ -8,8 +8,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <queue>
-#include <set>
 #include <stdexcept>
 
 namespace dome::btf {
@@ -100,40 +98,42 @@ void fillMean(float* vector, const std::vector<uint8_t>& present) {
       for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = n ? float(sum[c] / double(n)) : 0.0f;
 }
 
-// The present entry nearest in (angle of view)^2 + (angle of light)^2, by a
-// best-first walk over the two sorted neighbour lists.
+// The present entry nearest in (angle of view)^2 + (angle of light)^2. The
+// distance separates: first, per view v' and light l, the nearest present
+// light of v' (its sorted neighbour list, first present one); then per
+// missing (v, l) the view v' minimising angle(v, v')^2 + that light's
+// angle^2, walking v's sorted list until angle(v, v')^2 alone reaches the
+// best. Ties go to the nearer-ranked view, then the nearer-ranked light:
+// the order a best-first walk over the two sorted lists would give.
 void fillNearest(float* vector, const std::vector<uint8_t>& present, size_t lights,
                  const std::vector<std::vector<std::pair<float, int>>>& lightOrder,
                  const std::vector<std::vector<std::pair<float, int>>>& viewOrder) {
+  const size_t views = present.size() / lights;
+  // nearestLight[v' * L + l]: (squared angle, light index) of l's nearest present light in view v', or (inf, -1).
+  std::vector<std::pair<float, int>> nearestLight(present.size(), {INFINITY, -1});
+  for (size_t v = 0; v < views; ++v) {
+    const uint8_t* row = present.data() + v * lights;
+    if (std::none_of(row, row + lights, [](uint8_t p) { return p != 0; })) continue;
+    for (size_t l = 0; l < lights; ++l)
+      for (const auto& [angle, j] : lightOrder[l])
+        if (row[j]) {
+          nearestLight[v * lights + l] = {angle * angle, j};
+          break;
+        }
+  }
   std::vector<float> source(vector, vector + 3 * present.size());
   for (size_t e = 0; e < present.size(); ++e) {
     if (present[e]) continue;
     size_t v = e / lights, l = e % lights;
-    const auto& vo = viewOrder[v];
-    const auto& lo = lightOrder[l];
-    using Item = std::pair<float, std::pair<int, int>>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
-    std::set<std::pair<int, int>> seen;
-    auto push = [&](int i, int j) {
-      if (size_t(i) >= vo.size() || size_t(j) >= lo.size() || !seen.insert({i, j}).second) return;
-      queue.push({vo[size_t(i)].first * vo[size_t(i)].first + lo[size_t(j)].first * lo[size_t(j)].first, {i, j}});
-    };
-    push(0, 0);
-    bool found = false;
-    while (!queue.empty()) {
-      auto [i, j] = queue.top().second;
-      queue.pop();
-      size_t candidate = size_t(vo[size_t(i)].second) * lights + size_t(lo[size_t(j)].second);
-      if (present[candidate]) {
-        for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = source[3 * candidate + size_t(c)];
-        found = true;
-        break;
-      }
-      push(i + 1, j);
-      push(i, j + 1);
+    float best = INFINITY;
+    size_t bestEntry = SIZE_MAX;
+    for (const auto& [angle, w] : viewOrder[v]) {
+      float a2 = angle * angle;
+      if (a2 > best) break;  // every later view is at least this far
+      const auto& [lightDistance, j] = nearestLight[size_t(w) * lights + l];
+      if (j >= 0 && a2 + lightDistance < best) best = a2 + lightDistance, bestEntry = size_t(w) * lights + size_t(j);
     }
-    if (!found)
-      for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = 0;
+    for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = bestEntry == SIZE_MAX ? 0.0f : source[3 * bestEntry + size_t(c)];
   }
 }
 

@@ -183,3 +183,45 @@ TEST(Completion, UnseenTexelGetsTheMeanOfAllSeenTexelsOrZeros) {
   EXPECT_EQ(unseenFillFromName("zero"), UnseenFill::Zero);
   EXPECT_THROW(unseenFillFromName("nearest"), dome::InputError);
 }
+
+TEST(Completion, NearestFillPicksTheNearestPresentPairByBruteForce) {
+  DirectionLayout layout = bonnLayout(3);
+  const size_t n = layout.size();
+  Btf btf = makeBtf(3, 1, layout, layout);
+  for (size_t t = 0; t < 3; ++t)
+    for (size_t v = 0; v < n; ++v)
+      for (size_t l = 0; l < n; ++l) btf.setRgb(t, v, l, Eigen::Vector3f(float(v), float(l), float(t)));  // the value names its pair
+  dome::Rng rng(17);
+  btf.missing.assign(btf.texelCount() * btf.entriesPerTexel(), 0);
+  const float hideFraction[3] = {0.2f, 0.6f, 0.95f};
+  for (size_t t = 0; t < 3; ++t)
+    for (size_t e = 0; e < btf.entriesPerTexel(); ++e) btf.missing[t * btf.entriesPerTexel() + e] = rng.uniformFloat() < hideFraction[t];
+  for (size_t v = 0; v < n; ++v) btf.missing[btf.entryIndex(2, v, 0)] = 0;  // texel 2 keeps one light column
+  Btf filled = btf;
+  CompletionOptions o;
+  o.method = CompletionMethod::Nearest;
+  completeBtf(filled, o);
+  auto angle = [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); };
+  size_t checked = 0;
+  for (size_t t = 0; t < 3; ++t)
+    for (size_t v = 0; v < n; ++v)
+      for (size_t l = 0; l < n; ++l) {
+        if (!btf.isMissing(t, v, l)) continue;
+        double best = INFINITY;
+        for (size_t w = 0; w < n; ++w)
+          for (size_t k = 0; k < n; ++k)
+            if (!btf.isMissing(t, w, k)) {
+              double av = angle(layout.directions[v], layout.directions[w]), al = angle(layout.directions[l], layout.directions[k]);
+              best = std::min(best, av * av + al * al);
+            }
+        Eigen::Vector3f got = filled.rgb(t, v, l);
+        size_t w = size_t(std::lround(got.x())), k = size_t(std::lround(got.y()));
+        ASSERT_LT(w, n);
+        ASSERT_LT(k, n);
+        ASSERT_FALSE(btf.isMissing(t, w, k)) << "filled from a missing entry";
+        double av = angle(layout.directions[v], layout.directions[w]), al = angle(layout.directions[l], layout.directions[k]);
+        ASSERT_NEAR(av * av + al * al, best, 1e-5) << "texel " << t << " view " << v << " light " << l;
+        ++checked;
+      }
+  EXPECT_GT(checked, 500u);  // 19 x 19 pairs per texel, 20%, 60% and 95% hidden
+}
