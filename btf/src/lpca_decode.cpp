@@ -59,6 +59,11 @@ void decodePortable(const DecodeJob& j, float out[3]) {
 }
 
 #ifdef DOME_BTF_X86_KERNELS
+// GCC 12 warns about the self-initialised "undefined" vectors inside its own
+// AVX-512 intrinsics (a known false positive).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // (s0, s1, s2) = horizontal sums of c0, c1, c2, plus the first 3 lanes of m.
 __attribute__((target("avx2,fma"))) inline void reduce3(__m256 c0, __m256 c1, __m256 c2, __m256 m, float out[3]) {
   const __m256 h = _mm256_hadd_ps(_mm256_hadd_ps(c0, c1), _mm256_hadd_ps(c2, _mm256_setzero_ps()));
@@ -172,6 +177,8 @@ __attribute__((target("avx512f,avx2,fma,f16c"))) void decodeHalfAvx512(const Dec
   }
   reduce(total, j.padded, out);
 }
+
+#pragma GCC diagnostic pop
 
 bool haveAvx2() {
   return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
