@@ -23,6 +23,7 @@ void writeRun(const std::filesystem::path& dir) {
   output["truth"] = {{"evaluated_texels", 1234}, {"surface_distance_mean", 0.0007}};
   output["measured_vs_truth"] = error;
   output["completed_vs_truth_missing"] = error;
+  output["completed_vs_truth_unseen"] = error;
   nlohmann::json step{{"name", "btf-error"}, {"seconds", 1.5}, {"cpu_seconds", 2.5}, {"peak_memory_mb", 40}};
   step["output"] = output;
   nlohmann::json metrics;
@@ -57,7 +58,9 @@ TEST(Report, DrawsAndEmbedsTheBenchmarkPlotsAndTheBtfTable) {
   for (size_t at = html.find("data:image/png;base64,"); at != std::string::npos; at = html.find("data:image/png;base64,", at + 1))
     ++images;
   EXPECT_GE(images, 3u);
-  EXPECT_NE(html.find("completed vs truth (entries occlusion hid)"), std::string::npos);
+  EXPECT_NE(html.find("completed vs truth (entries the measurement misses)"), std::string::npos);
+  EXPECT_NE(html.find("of them in texels never seen"), std::string::npos);
+  EXPECT_EQ(html.find("of them in texels seen at least once"), std::string::npos);  // not in this run's figures
   EXPECT_NE(html.find("0.0625"), std::string::npos);  // the relative error, from metrics.json
   EXPECT_EQ(html.find("compressed vs truth"), std::string::npos);  // not in this run
 }
