@@ -37,6 +37,36 @@ UnseenFill unseenFillFromName(const std::string& name) {
 }
 
 int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector) {
+  double lambda = ridge * double(std::count(present.begin(), present.end(), uint8_t(1))) / double(present.size());
+  return completeVector(model, present, Eigen::MatrixXd::Constant(model.clusters(), model.components(), lambda), vector);
+}
+
+Eigen::MatrixXd dataRidgeWeights(const LpcaResult& fit, const RowMatrixXf& training) {
+  const LpcaModel& m = fit.model;
+  int k = m.clusters(), c = m.components();
+  Eigen::MatrixXd coeffSq = Eigen::MatrixXd::Zero(k, c);
+  Eigen::VectorXd residualSq = Eigen::VectorXd::Zero(k), members = Eigen::VectorXd::Zero(k);
+  for (Eigen::Index i = 0; i < training.rows(); ++i) {
+    int j = fit.assignment[size_t(i)];
+    Eigen::VectorXf centred = training.row(i).transpose() - m.means.row(j).transpose();
+    Eigen::VectorXf coeff = m.bases[size_t(j)].transpose() * centred;
+    residualSq[j] += double((centred - m.bases[size_t(j)] * coeff).squaredNorm());
+    coeffSq.row(j) += coeff.cast<double>().array().square().matrix().transpose();
+    members[j] += 1;
+  }
+  // Floors keep the system solvable: a cluster with no spread along a
+  // component (fewer members than components) pins that coefficient at 0.
+  Eigen::MatrixXd weights(k, c);
+  for (int j = 0; j < k; ++j) {
+    double n = std::max(1.0, members[j]);
+    double sigma2 = std::max(1e-12, residualSq[j] / (n * double(m.dimension())));
+    for (int q = 0; q < c; ++q) weights(j, q) = sigma2 / std::max(1e-30, coeffSq(j, q) / n);
+  }
+  return weights;
+}
+
+int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, const Eigen::MatrixXd& ridgeWeights,
+                   float* vector) {
   size_t entries = present.size();
   std::vector<Eigen::Index> rows;
   for (size_t e = 0; e < entries; ++e)
@@ -44,7 +74,6 @@ int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, 
       for (int c = 0; c < 3; ++c) rows.push_back(Eigen::Index(3 * e + size_t(c)));
   int components = model.components();
   Eigen::Index p = Eigen::Index(rows.size());
-  double lambda = ridge * double(p) / double(3 * entries);
   int best = 0;
   double bestResidual = INFINITY;
   Eigen::VectorXd bestCoeffs;
@@ -56,7 +85,7 @@ int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, 
       b[i] = double(vector[rows[size_t(i)]]) - double(model.means(k, rows[size_t(i)]));
     }
     Eigen::MatrixXd normal = a.transpose() * a;
-    normal.diagonal().array() += lambda;
+    normal.diagonal() += ridgeWeights.row(k).transpose();
     Eigen::VectorXd coeffs = normal.ldlt().solve(a.transpose() * b);
     double residual = (a * coeffs - b).squaredNorm();
     if (residual < bestResidual) bestResidual = residual, best = k, bestCoeffs = coeffs;
@@ -184,6 +213,8 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
     for (int round = 0; round <= options.refitIterations; ++round) {
       LpcaResult fit = fitLpca(training, options.lpca);
       if (round == 0) report.lpcaRmse = fit.rmse;
+      const double lambda = options.ridge;  // scaled by each texel's present fraction in completeVector
+      const Eigen::MatrixXd dataWeights = options.ridgeFromData ? dataRidgeWeights(fit, training) : Eigen::MatrixXd();
       vectors = original;
 #pragma omp parallel for schedule(dynamic, 4)
       for (long long i = 0; i < (long long)incomplete.size(); ++i) {
@@ -193,7 +224,8 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
         if (tooFew[size_t(i)])
           fillMean(row, present);
         else
-          completeVector(fit.model, present, options.ridge, row);
+          options.ridgeFromData ? completeVector(fit.model, present, dataWeights, row)
+                                : completeVector(fit.model, present, lambda, row);
       }
       if (round < options.refitIterations) {  // next round trains on complete plus completed seen vectors
         Eigen::Index seen = Eigen::Index(incomplete.size() - report.unseenTexels.size());

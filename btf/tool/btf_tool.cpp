@@ -376,7 +376,10 @@ int runBtfTool(int argc, char** argv) {
   complete->add_option("--method", method, "lpca | zero | mean | nearest")->check(CLI::IsMember({"lpca", "zero", "mean", "nearest"}));
   complete->add_option("-k,--clusters", completion.lpca.clusters, "LPCA clusters K")->check(CLI::PositiveNumber);
   complete->add_option("-c,--components", completion.lpca.components, "LPCA components C")->check(CLI::PositiveNumber);
-  complete->add_option("--ridge", completion.ridge, "Ridge weight (relative to the present fraction)");
+  complete->add_option("--ridge", completion.ridge, "Ridge weight (relative to the present fraction)")->capture_default_str();
+  complete->add_flag("--ridge-from-data", completion.ridgeFromData,
+                     "lpca: per cluster and component the probabilistic-PCA weight (residual variance / coefficient variance "
+                     "of the training texels) instead of --ridge");
   complete->add_option("--min-present", completion.minPresent, "Fewest present entries to complete a texel (0: C + 1)");
   complete->add_option("--refit", completion.refitIterations, "Refit LPCA on the completed vectors this many times");
   std::string unseenFill = "mean";

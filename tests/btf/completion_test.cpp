@@ -225,3 +225,31 @@ TEST(Completion, NearestFillPicksTheNearestPresentPairByBruteForce) {
       }
   EXPECT_GT(checked, 500u);  // 19 x 19 pairs per texel, 20%, 60% and 95% hidden
 }
+
+TEST(Completion, RidgeFromDataIsExactOnSubspacesAndShrinksOnNoisyData) {
+  Btf truth = subspaceBtf(3, 3, 14, 14, 21, nullptr);
+  Btf exact = truth;
+  hideEntries(exact, HidePattern::Cones, 0.4, 0.5, 9);
+  const std::vector<uint8_t> hidden = exact.missing;
+  CompletionOptions options;
+  options.lpca.clusters = 3;
+  options.lpca.components = 3;
+  options.ridgeFromData = true;
+  completeBtf(exact, options);
+  EXPECT_LT(hiddenRmse(truth, exact, hidden), 2e-3);  // the prior is near zero: exact up to half rounding
+
+  // The same texels with noise on every value (the truth stays noise-free):
+  // the data prior must complete the hidden entries better than an almost unregularised fit.
+  Btf noisy = truth;
+  dome::Rng rng(4);
+  for (auto& v : noisy.values) v = floatToHalf(halfToFloat(v) + 0.05f * (rng.uniformFloat() - 0.5f) * 3.46f);
+  noisy.missing = hidden;
+  Btf fixedRidge = noisy, fromData = noisy;
+  CompletionOptions fixedOptions = options;
+  fixedOptions.ridgeFromData = false;
+  fixedOptions.ridge = 1e-7;
+  completeBtf(fixedRidge, fixedOptions);
+  completeBtf(fromData, options);
+  double fixedError = hiddenRmse(truth, fixedRidge, hidden), dataError = hiddenRmse(truth, fromData, hidden);
+  EXPECT_LT(dataError, fixedError) << "fixed " << fixedError << " data " << dataError;
+}

@@ -33,6 +33,12 @@ struct CompletionOptions {
   // Ridge weight relative to the present fraction: lambda = ridge * present / total,
   // matching the scale of the restricted basis' Gram matrix.
   double ridge = 1e-3;
+  // Instead of the fixed ridge, per cluster k and component c the weight
+  // sigma_k^2 / lambda_kc of the probabilistic-PCA prior, both measured on the
+  // training texels: sigma_k^2 the mean squared residual per value of the
+  // cluster's members, lambda_kc their mean squared coefficient c. Near zero
+  // on data that lies in the subspaces, strong where the fit is noisy.
+  bool ridgeFromData = false;
   // A texel with fewer present (light, view) entries than this is reported and
   // filled with its mean instead (0: the number of components + 1).
   int minPresent = 0;
@@ -54,5 +60,11 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options);
 // Complete one incomplete vector (D = 3 * entries) under a model:
 // present[e] for each (view, light) entry. Returns the chosen cluster.
 int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector);
+// The same with a ridge weight per cluster and component (K x C, added to the
+// normal equations' diagonal as it is).
+int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, const Eigen::MatrixXd& ridgeWeights,
+                   float* vector);
+// The probabilistic-PCA ridge weights of a fit (see ridgeFromData) on its training rows.
+Eigen::MatrixXd dataRidgeWeights(const LpcaResult& fit, const RowMatrixXf& training);
 
 }  // namespace dome::btf
