@@ -213,19 +213,18 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options) {
     for (int round = 0; round <= options.refitIterations; ++round) {
       LpcaResult fit = fitLpca(training, options.lpca);
       if (round == 0) report.lpcaRmse = fit.rmse;
-      const double lambda = options.ridge;  // scaled by each texel's present fraction in completeVector
       const Eigen::MatrixXd dataWeights = options.ridgeFromData ? dataRidgeWeights(fit, training) : Eigen::MatrixXd();
       vectors = original;
 #pragma omp parallel for schedule(dynamic, 4)
       for (long long i = 0; i < (long long)incomplete.size(); ++i) {
+        if (unseen[size_t(i)]) continue;  // filled below
         std::vector<uint8_t> present = presentOf(incomplete[size_t(i)]);
         float* row = vectors.row(Eigen::Index(i)).data();
-        if (unseen[size_t(i)]) continue;  // filled below
         if (tooFew[size_t(i)])
           fillMean(row, present);
         else
           options.ridgeFromData ? completeVector(fit.model, present, dataWeights, row)
-                                : completeVector(fit.model, present, lambda, row);
+                                : completeVector(fit.model, present, options.ridge, row);
       }
       if (round < options.refitIterations) {  // next round trains on complete plus completed seen vectors
         Eigen::Index seen = Eigen::Index(incomplete.size() - report.unseenTexels.size());
