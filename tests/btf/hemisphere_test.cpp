@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 using namespace dome::btf;
@@ -28,6 +29,42 @@ Eigen::Vector3f randomDirection(dome::Rng& rng, float maxTheta) {
   float r = std::sqrt(std::max(0.0f, 1 - z * z));
   return {r * std::cos(phi), r * std::sin(phi), z};
 }
+
+// The brute-force reference for the lookups: every face of `tri` tried in
+// double precision, for w clamped onto the horizon and normalised; the face
+// whose smallest barycentric coordinate is largest (the first on ties), its
+// coordinates in `coords` and w as used in `w`.
+struct BruteForceHit {
+  std::array<int, 3> face{};
+  Eigen::Vector3d coords = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();
+};
+struct BruteForceFaces {
+  BruteForceFaces(const HemisphereTriangulation& triangulation, const DirectionLayout& layout)
+      : tri(triangulation), closure(int(layout.size())) {
+    for (const auto& d : layout.directions) vertices.push_back(d.cast<double>().normalized());
+    vertices.push_back(Eigen::Vector3d(0, 0, -1));  // the closure vertex
+  }
+  BruteForceHit find(const Eigen::Vector3f& wf) const {
+    BruteForceHit hit;
+    hit.w = wf.cast<double>();
+    hit.w.z() = std::max(0.0, hit.w.z());
+    hit.w.normalize();
+    double best = -1e300;
+    for (const auto& f : tri.triangles()) {
+      Eigen::Matrix3d m;
+      for (int k = 0; k < 3; ++k) m.col(k) = vertices[size_t(f[size_t(k)])];
+      Eigen::Vector3d c = m.colPivHouseholderQr().solve(hit.w);
+      if (c.minCoeff() <= best) continue;
+      best = c.minCoeff();
+      hit.face = f, hit.coords = c;
+    }
+    return hit;
+  }
+  const HemisphereTriangulation& tri;
+  const int closure;                      // the closure vertex's index
+  std::vector<Eigen::Vector3d> vertices;  // the layout's directions, then the closure vertex
+};
 
 }  // namespace
 
@@ -96,32 +133,18 @@ TEST(Hemisphere, CellTableEqualsBruteForce) {
   for (int rings : {4, 7, 10}) {
     DirectionLayout layout = bonnLayout(rings);
     HemisphereTriangulation tri(layout.directions);
-    std::vector<Eigen::Vector3d> p;
-    for (const auto& d : layout.directions) p.push_back(d.cast<double>().normalized());
-    p.push_back(Eigen::Vector3d(0, 0, -1));
-    const int closure = int(layout.size());
+    BruteForceFaces faces(tri, layout);
     // The value of a smooth function interpolated with the brute-force face.
     auto reference = [&](Eigen::Vector3f wf) {
-      Eigen::Vector3d w = wf.cast<double>();
-      w.z() = std::max(0.0, w.z());
-      w.normalize();
-      double best = -1e300, value = 0;
-      for (const auto& f : tri.triangles()) {
-        Eigen::Matrix3d m;
-        for (int k = 0; k < 3; ++k) m.col(k) = p[size_t(f[size_t(k)])];
-        Eigen::Vector3d c = m.colPivHouseholderQr().solve(w);
-        if (c.minCoeff() <= best) continue;
-        best = c.minCoeff();
-        double sum = 0, v = 0;
-        for (int k = 0; k < 3; ++k)
-          if (f[size_t(k)] != closure) {
-            double ck = std::max(0.0, c[k]);
-            sum += ck;
-            v += ck * smooth(layout.directions[size_t(f[size_t(k)])]);
-          }
-        value = v / sum;
-      }
-      return float(value);
+      BruteForceHit hit = faces.find(wf);
+      double sum = 0, v = 0;
+      for (int k = 0; k < 3; ++k)
+        if (hit.face[size_t(k)] != faces.closure) {
+          double ck = std::max(0.0, hit.coords[k]);
+          sum += ck;
+          v += ck * smooth(layout.directions[size_t(hit.face[size_t(k)])]);
+        }
+      return float(v / sum);
     };
     dome::Rng rng(21);
     std::vector<Eigen::Vector3f> queries;
@@ -151,31 +174,17 @@ TEST(Hemisphere, LightWeightsEqualBruteForceWithHorizonRing) {
     layout.directions.push_back({std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)});
   }
   HemisphereTriangulation tri(layout.directions);
-  std::vector<Eigen::Vector3d> p;
-  for (const auto& d : layout.directions) p.push_back(d.cast<double>().normalized());
-  p.push_back(Eigen::Vector3d(0, 0, -1));
-  const int closure = int(layout.size());
+  BruteForceFaces faces(tri, layout);
   auto reference = [&](const Eigen::Vector3f& wf) {
-    Eigen::Vector3d w = wf.cast<double>();
-    w.z() = std::max(0.0, w.z());
-    w.normalize();
-    double best = -1e300, value = 0;
-    for (const auto& f : tri.triangles()) {
-      Eigen::Matrix3d m;
-      for (int k = 0; k < 3; ++k) m.col(k) = p[size_t(f[size_t(k)])];
-      Eigen::Vector3d c = m.colPivHouseholderQr().solve(w);
-      if (c.minCoeff() <= best) continue;
-      best = c.minCoeff();
-      double sum = 0;
-      for (int k = 0; k < 3; ++k)
-        if (f[size_t(k)] != closure) sum += std::max(0.0, c[k]);
-      value = 0;
-      for (int k = 0; k < 3; ++k) {
-        if (f[size_t(k)] == closure) continue;
-        const double z = p[size_t(f[size_t(k)])].z();
-        const double weight = std::max(0.0, c[k]) / sum * (z > 0.05 ? w.z() / z : 1.0);
-        value += weight * smooth(layout.directions[size_t(f[size_t(k)])]);
-      }
+    BruteForceHit hit = faces.find(wf);
+    double sum = 0, value = 0;
+    for (int k = 0; k < 3; ++k)
+      if (hit.face[size_t(k)] != faces.closure) sum += std::max(0.0, hit.coords[k]);
+    for (int k = 0; k < 3; ++k) {
+      if (hit.face[size_t(k)] == faces.closure) continue;
+      const double z = faces.vertices[size_t(hit.face[size_t(k)])].z();
+      const double weight = std::max(0.0, hit.coords[k]) / sum * (z > 0.05 ? hit.w.z() / z : 1.0);
+      value += weight * smooth(layout.directions[size_t(hit.face[size_t(k)])]);
     }
     return float(value);
   };
