@@ -1,8 +1,7 @@
 #include "dome/recon/silhouette_views.h"
+#include "dome/recon/voxel_grid.h"
 
 #include "dome/datasets/error.h"
-
-#include <sys/mman.h>
 
 #include <algorithm>
 #include <cmath>
@@ -39,19 +38,6 @@ Interval square(Interval a) {
   if (a.lo >= 0) return {a.lo * a.lo, a.hi * a.hi};
   if (a.hi <= 0) return {a.hi * a.hi, a.lo * a.lo};
   return {0.0, std::max(a.lo * a.lo, a.hi * a.hi)};
-}
-
-// Blocks of 2 MiB-aligned memory the kernel may back with huge pages
-// (lookups into the tables are scattered: 4 KiB pages cost TLB misses).
-void* allocateHugePages(size_t bytes) {
-  const size_t hugePage = size_t(2) << 20;
-  bytes = std::max<size_t>((bytes + hugePage - 1) / hugePage * hugePage, hugePage);
-  void* block = std::aligned_alloc(hugePage, bytes);
-  if (!block) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-  madvise(block, bytes, MADV_HUGEPAGE);
-#endif
-  return block;
 }
 
 constexpr double kDepthEpsilon = 1e-9;  // metres: boxes this close to a camera plane are not classified
@@ -276,7 +262,7 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
       L.offset = total;
       total += size_t(L.tilesX) * L.tilesY * (l == 0 ? 1 : 2);
     }
-  storage_.reset(static_cast<uint64_t*>(allocateHugePages((total + 1) * sizeof(uint64_t))));
+  storage_.reset(static_cast<uint64_t*>(allocateLarge((total + 1) * sizeof(uint64_t))));
   uint64_t* store = storage_.get();
   // Pass 2: crop the bits to the bounds (level 0) and reduce 2 x 2 cells per
   // level, in row-major bit planes; then cut each level into tiles.

@@ -35,7 +35,9 @@ VoxelGrid gridForBox(const Eigen::AlignedBox3d& box, int resolution);
 // Blocks of 4 MiB and more are 2 MiB-aligned and offered to the kernel as
 // transparent huge pages (a 512^3 grid is 128 MiB: 64 faults instead of
 // 32 768, where THP is enabled for madvise()d memory).
-void* allocateLarge(size_t bytes);  // voxel_grid.cpp; freed by std::free
+// 2 MiB-aligned, rounded up to whole huge pages and madvise()d as such (also
+// the silhouette pyramids: their lookups are scattered); freed by std::free.
+void* allocateLarge(size_t bytes);
 template <typename T>
 struct UninitializedAllocator : std::allocator<T> {
   template <typename U>
