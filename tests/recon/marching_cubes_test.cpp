@@ -9,9 +9,22 @@
 #include <omp.h>
 
 #include <functional>
+#include <string>
 
 namespace dome::recon {
 namespace {
+
+// Two meshes equal bit for bit: positions, normals, triangles.
+void assertSameMesh(const TriangleMesh& expected, const TriangleMesh& got, const std::string& what) {
+  ASSERT_EQ(expected.positions.size(), got.positions.size()) << what;
+  ASSERT_EQ(expected.normals.size(), got.normals.size()) << what;
+  ASSERT_EQ(expected.triangles.size(), got.triangles.size()) << what;
+  for (size_t i = 0; i < expected.positions.size(); ++i) {
+    ASSERT_EQ(expected.positions[i], got.positions[i]) << what << ", vertex " << i;
+    ASSERT_EQ(expected.normals[i], got.normals[i]) << what << ", vertex " << i;
+  }
+  for (size_t i = 0; i < expected.triangles.size(); ++i) ASSERT_EQ(expected.triangles[i], got.triangles[i]) << what;
+}
 
 Occupancy makeOccupancy(int n, const std::function<bool(const Eigen::Vector3d&)>& inside) {
   Occupancy occ;
@@ -171,13 +184,8 @@ TEST(MarchingCubes, RefinedOutputDoesNotDependOnThreadCount) {
     omp_set_num_threads(before);
     EXPECT_TRUE(checkMesh(meshes[0]).watertight());
     for (size_t m = 1; m < meshes.size(); ++m) {
-      ASSERT_EQ(meshes[0].positions.size(), meshes[m].positions.size());
-      ASSERT_EQ(meshes[0].triangles.size(), meshes[m].triangles.size());
-      for (size_t i = 0; i < meshes[0].positions.size(); ++i) {
-        ASSERT_EQ(meshes[0].positions[i], meshes[m].positions[i]) << "tolerance " << tolerance << ", vertex " << i;
-        ASSERT_EQ(meshes[0].normals[i], meshes[m].normals[i]) << "tolerance " << tolerance << ", vertex " << i;
-      }
-      for (size_t i = 0; i < meshes[0].triangles.size(); ++i) ASSERT_EQ(meshes[0].triangles[i], meshes[m].triangles[i]);
+      assertSameMesh(meshes[0], meshes[m], "tolerance " + std::to_string(tolerance));
+      if (HasFatalFailure()) return;
     }
   }
 }
@@ -218,13 +226,11 @@ TEST(MarchingCubes, CarverViewSetsGiveTheSameMesh) {
         } else {
           EXPECT_EQ(stats.derivedBricks, stats.refinedBricks);
         }
-        ASSERT_EQ(mesh.positions.size(), derived.positions.size());
-        ASSERT_EQ(mesh.triangles.size(), derived.triangles.size());
-        for (size_t i = 0; i < mesh.positions.size(); ++i) {
-          ASSERT_EQ(mesh.positions[i], derived.positions[i]) << "conservative " << conservative << ", vertex " << i;
-          ASSERT_EQ(mesh.normals[i], derived.normals[i]) << "conservative " << conservative << ", vertex " << i;
+        assertSameMesh(derived, mesh, "conservative " + std::to_string(conservative));
+        if (HasFatalFailure()) {
+          omp_set_num_threads(before);
+          return;
         }
-        for (size_t i = 0; i < mesh.triangles.size(); ++i) ASSERT_EQ(mesh.triangles[i], derived.triangles[i]);
       }
     }
   }
