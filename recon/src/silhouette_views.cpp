@@ -403,12 +403,98 @@ Coverage SilhouetteViews::rectCoverage(size_t v, const PixelRect& r, bool exact)
   }
 }
 
-// The undistorted case evaluates inside()'s very expressions, in the same
-// order, over arrays so that the compiler vectorises them (IEEE +, *, / give
-// the same bits in a vector lane as in a scalar register).
+namespace {
+
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("avx512f", "avx2", "default")))
+#define DOME_INSIDE_BATCH_AVX512 1
+// GCC 12 warns about the vector arguments of these inline helpers (no ABI
+// crosses a file here; reported at the end of the file, so not popped) and
+// about the intrinsics' own undefined-value idiom.
+#pragma GCC diagnostic ignored "-Wpsabi"
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// insideBatch with AVX-512, 8 points per vector, only the vectors holding a
+// lane asked for. The projection is inside()'s: the same products and sums
+// in the same order (IEEE, no contraction), so z, a and b are its bits. The
+// quotients a / z, b / z are first estimated as a * (1 / z) (one division
+// for both; within 3 ulps of the correctly rounded quotient); since clamping,
+// adding 0.5 (rounded) and floor are all monotone, when the estimate +- a
+// bound far above that error gives the same pixel, the correctly rounded
+// quotient gives it too. Lanes where it does not (a centre within ~1e-9 px
+// of a pixel edge) are redone with the true divisions, so the pixel index is
+// inside()'s in every case.
+#define DOME_AVX512 __attribute__((target("avx512f,avx512vl,avx512dq")))
+// ((p x + q y) + r z) + d, the order of ViewProjection::pixel.
+DOME_AVX512 inline __m512d dot8(__m512d p, __m512d q, __m512d r, __m512d d, __m512d x, __m512d y, __m512d z) {
+  return _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(p, x), _mm512_mul_pd(q, y)), _mm512_mul_pd(r, z)), d);
+}
+// floor(clamp(q, -1e6, 1e6) + 0.5): ViewProjection::indexOfPixel (floor is
+// exact however it is computed); a NaN stays NaN (max and min return their
+// second operand when one is NaN).
+DOME_AVX512 inline __m512d pixelIndex8(__m512d q, __m512d lo, __m512d hi, __m512d half) {
+  const __m512d y = _mm512_add_pd(_mm512_min_pd(hi, _mm512_max_pd(lo, q)), half);
+  return _mm512_roundscale_pd(y, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+}
+DOME_AVX512 uint64_t insideBatchAvx512(
+    const double* P, const SilhouetteViews::MaskBits& m, const double* X, const double* Y, const double* Z,
+    uint64_t lanes) {
+  if (m.x1 < m.x0) return 0;  // an empty mask
+  const __m512d p0 = _mm512_set1_pd(P[0]), p1 = _mm512_set1_pd(P[1]), p2 = _mm512_set1_pd(P[2]),
+                p3 = _mm512_set1_pd(P[3]), p4 = _mm512_set1_pd(P[4]), p5 = _mm512_set1_pd(P[5]),
+                p6 = _mm512_set1_pd(P[6]), p7 = _mm512_set1_pd(P[7]), p8 = _mm512_set1_pd(P[8]),
+                p9 = _mm512_set1_pd(P[9]), p10 = _mm512_set1_pd(P[10]), p11 = _mm512_set1_pd(P[11]);
+  const __m512d lo = _mm512_set1_pd(-1e6), hi = _mm512_set1_pd(1e6), half = _mm512_set1_pd(0.5),
+                one = _mm512_set1_pd(1.0), rel = _mm512_set1_pd(0x1p-40), tiny = _mm512_set1_pd(1e-290);
+  const __m256i x0 = _mm256_set1_epi32(m.x0), y0 = _mm256_set1_epi32(m.y0);
+  const __m256i bw = _mm256_set1_epi32(m.x1 - m.x0), bh = _mm256_set1_epi32(m.y1 - m.y0);
+  const __m256i tilesX = _mm256_set1_epi32(m.tilesX), seven = _mm256_set1_epi32(7);
+  auto index = [&](__m512d q) { return pixelIndex8(q, lo, hi, half); };
+  uint64_t result = 0;
+  for (uint64_t todo = lanes; todo;) {
+    const int q = __builtin_ctzll(todo) >> 3;
+    const __mmask8 asked = __mmask8(lanes >> (8 * q));
+    todo &= ~(uint64_t(0xff) << (8 * q));
+    const __m512d x = _mm512_loadu_pd(X + 8 * q), y = _mm512_loadu_pd(Y + 8 * q), zz = _mm512_loadu_pd(Z + 8 * q);
+    const __m512d z = dot8(p8, p9, p10, p11, x, y, zz), a = dot8(p0, p1, p2, p3, x, y, zz),
+                  b = dot8(p4, p5, p6, p7, x, y, zz);
+    const __mmask8 front = _mm512_mask_cmp_pd_mask(asked, z, _mm512_setzero_pd(), _CMP_GT_OQ);
+    if (!front) continue;
+    const __m512d r = _mm512_div_pd(one, z);
+    const __m512d ua = _mm512_mul_pd(a, r), va = _mm512_mul_pd(b, r);
+    const __m512d du = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(ua), rel), tiny);
+    const __m512d dv = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(va), rel), tiny);
+    __m512d fu = index(_mm512_sub_pd(ua, du)), fv = index(_mm512_sub_pd(va, dv));
+    const __mmask8 sure = _mm512_cmp_pd_mask(fu, index(_mm512_add_pd(ua, du)), _CMP_EQ_OQ) &
+                          _mm512_cmp_pd_mask(fv, index(_mm512_add_pd(va, dv)), _CMP_EQ_OQ);
+    if (const __mmask8 redo = front & ~sure) {
+      fu = _mm512_mask_mov_pd(fu, redo, index(_mm512_maskz_div_pd(redo, a, z)));
+      fv = _mm512_mask_mov_pd(fv, redo, index(_mm512_maskz_div_pd(redo, b, z)));
+    }
+    // Word and bit in the view's bit mask; pixels outside its bounds are outside.
+    const __m256i ix = _mm256_sub_epi32(_mm512_cvttpd_epi32(fu), x0);
+    const __m256i iy = _mm256_sub_epi32(_mm512_cvttpd_epi32(fv), y0);
+    const __mmask8 ok = front & _mm256_cmple_epu32_mask(ix, bw) & _mm256_cmple_epu32_mask(iy, bh);
+    if (!ok) continue;
+    const __m256i word = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iy, 3), tilesX), _mm256_srli_epi32(ix, 3));
+    const __m256i bit = _mm256_or_si256(_mm256_slli_epi32(_mm256_and_si256(iy, seven), 3), _mm256_and_si256(ix, seven));
+    const __m512i words = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), ok, word, m.bits, 8);
+    const __m512i bits = _mm512_srlv_epi64(words, _mm512_cvtepu32_epi64(bit));
+    const __mmask8 in = _mm512_mask_test_epi64_mask(ok, bits, _mm512_set1_epi64(1));
+    result |= uint64_t(in) << (8 * q);
+  }
+  return result;
+}
+
+bool hasAvx512() {
+  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+                          __builtin_cpu_supports("avx512dq");
+  return yes;
+}
+#pragma GCC diagnostic pop
 #endif
+
+}  // namespace
+
 uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y, const double* Z,
                                       uint64_t lanes) const {
   if (projections_[v].distorted) {
@@ -420,6 +506,20 @@ uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y
     return mask;
   }
   if (!lanes) return 0;
+#if defined(DOME_INSIDE_BATCH_AVX512)
+  if (hasAvx512()) return insideBatchAvx512(projections_[v].P, maskBits(v), X, Y, Z, lanes);
+#endif
+  return insideBatchVectorised(v, X, Y, Z, lanes);
+}
+
+// The undistorted case without AVX-512: inside()'s very expressions, in the
+// same order, over arrays so that the compiler vectorises them (IEEE +, *, /
+// give the same bits in a vector lane as in a scalar register).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+uint64_t SilhouetteViews::insideBatchVectorised(size_t v, const double* X, const double* Y, const double* Z,
+                                                uint64_t lanes) const {
   const double* P = projections_[v].P;
   double u[64], w[64];
   int ix[64], iy[64];

@@ -138,6 +138,54 @@ TEST(SilhouetteViews, PyramidAnswersEqualBruteForce) {
   }
 }
 
+TEST(SilhouetteViews, InsideBatchEqualsInsideAlsoAtPixelEdges) {
+  // Every lane of insideBatch against inside(): random points (some behind
+  // the camera, some off the frame) and points whose centre projects within
+  // 1e-13 to 1e-8 px of a pixel edge (where an estimate of the quotient could
+  // round to the neighbouring pixel), on random masks, for random lane sets.
+  Rig rig = test::smallDomeRig(3, 64, 48, 70);
+  rig.cameras[2].distortion = {-0.2, 0.07, 0.003, 0.002, -0.01};
+  Rng rng(31);
+  std::vector<Mask> masks;
+  for (const Camera& c : rig.cameras) {
+    Mask m(c.width, c.height);
+    for (uint8_t& p : m.pixels) p = rng.uniformInt(2);
+    masks.push_back(m);
+  }
+  SilhouetteViews views(rig.cameras, masks);
+  const double offsets[] = {0.0, 1e-13, -1e-13, 1e-11, -1e-11, 1e-8, -1e-8};
+  size_t edgePoints = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    const Camera& camera = views.camera(v);
+    for (int trial = 0; trial < 40; ++trial) {
+      double X[64], Y[64], Z[64];
+      for (int n = 0; n < 64; ++n) {
+        Eigen::Vector3d p;
+        if (n % 4 == 0) {
+          p = Eigen::Vector3d(rng.uniformDouble() * 4 - 2, rng.uniformDouble() * 4 - 2, rng.uniformDouble() * 2 - 0.5);
+        } else {
+          // A pixel edge (or corner) in u, v or both, nudged by a tiny offset.
+          double u = int(rng.uniformInt(uint32_t(camera.width + 4))) - 2.5 + rng.uniformDouble();
+          double w = int(rng.uniformInt(uint32_t(camera.height + 4))) - 2.5 + rng.uniformDouble();
+          if (n % 4 != 2) u = std::floor(u) + 0.5 + offsets[rng.uniformInt(7)];
+          if (n % 4 != 1) w = std::floor(w) + 0.5 + offsets[rng.uniformInt(7)];
+          const Ray ray = worldRayFromPixel(camera, Eigen::Vector2d(u, w));
+          p = ray.origin + (0.3 + 1.5 * rng.uniformDouble()) * ray.direction;
+          ++edgePoints;
+        }
+        X[n] = p.x(), Y[n] = p.y(), Z[n] = p.z();
+      }
+      uint64_t lanes = trial % 3 == 0 ? ~uint64_t(0) : rng.uniformInt(~0u) | uint64_t(rng.uniformInt(~0u)) << 32;
+      if (trial % 5 == 1) lanes &= 0xff00ff;  // whole vectors not asked for
+      uint64_t expected = 0;
+      for (int n = 0; n < 64; ++n)
+        if ((lanes >> n) & 1) expected |= uint64_t(views.inside(v, Eigen::Vector3d(X[n], Y[n], Z[n]))) << n;
+      ASSERT_EQ(views.insideBatch(v, X, Y, Z, lanes), expected) << "view " << v << " trial " << trial;
+    }
+  }
+  EXPECT_GT(edgePoints, 10000u);
+}
+
 TEST(Projection, PointsBehindTheCameraAreOutside) {
   Rig rig = test::smallDomeRig(1, 32, 32, 30);
   std::vector<Mask> masks{Mask(32, 32, 1)};

@@ -160,6 +160,7 @@ class SilhouetteViews {
   Coverage classifyFootprints(size_t v, const Eigen::AlignedBox3d& centers, const Eigen::AlignedBox3d& cubes) const;
 
  private:
+  uint64_t insideBatchVectorised(size_t v, const double* X, const double* Y, const double* Z, uint64_t lanes) const;
   static constexpr int kMaxLevels = 12;
   struct Pyramid {
     PixelRect bounds;  // bounding rectangle of the inside pixels (empty: none)
