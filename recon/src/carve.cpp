@@ -121,47 +121,99 @@ struct Carver {
       }
   }
 
-  size_t classify(Node* nodes, uint64_t* bits, size_t count) const {
-    const double h = grid.voxelSize;
-    size_t tests = 0;
-    for (const size_t v : order) {
-      const size_t w = v >> 6;
-      const uint64_t bit = uint64_t(1) << (v & 63);
-      for (size_t n = 0; n < count; ++n) {
-        Node& node = nodes[n];
-        uint64_t& word = bits[n * words + w];
-        if (!(word & bit) || !node.alive) continue;
-        Coverage c;
-        if (options.conservative) {
-          const int *lo = node.lo, *hi = node.hi;
-          Eigen::AlignedBox3d centers(grid.center(lo[0], lo[1], lo[2]), grid.center(hi[0] - 1, hi[1] - 1, hi[2] - 1));
-          Eigen::AlignedBox3d cubes(grid.origin + Eigen::Vector3d(lo[0], lo[1], lo[2]) * h,
-                                    grid.origin + Eigen::Vector3d(hi[0], hi[1], hi[2]) * h);
-          c = views.classifyFootprints(v, centers, cubes);
-        } else {
-          c = views.classifyCenters(v, node.c, node.s);
-        }
-        ++tests;
-        if (c == Coverage::Mixed) continue;
-        if (c == Coverage::Outside && ++node.rejected > options.tolerance) {
-          node.alive = false;
-          if (keepKiller) continue;
-        }
-        word &= ~bit;
+  // Per view, the nodes of a chunk whose bit is set (a counting sort of the
+  // chunk's node/view pairs), so that the view-by-view passes visit only
+  // those instead of scanning every node for every view.
+  struct ViewLists {
+    std::vector<uint32_t> start;  // per view, the first entry of its list; start[views]: all
+    std::vector<uint32_t> cursor;
+    std::vector<uint16_t> nodes;
+    void build(const uint64_t* bits, size_t count, int words, size_t views) {
+      start.assign(views + 1, 0);
+      for (size_t n = 0; n < count; ++n)
+        for (int w = 0; w < words; ++w)
+          for (uint64_t b = bits[n * words + w]; b; b &= b - 1) ++start[64 * w + __builtin_ctzll(b)];
+      uint32_t total = 0;
+      for (size_t v = 0; v <= views; ++v) {
+        const uint32_t c = v < views ? start[v] : 0;
+        start[v] = total;
+        total += c;
       }
+      cursor.assign(start.begin(), start.end());
+      nodes.resize(total);
+      for (size_t n = 0; n < count; ++n)
+        for (int w = 0; w < words; ++w)
+          for (uint64_t b = bits[n * words + w]; b; b &= b - 1) nodes[cursor[64 * w + __builtin_ctzll(b)]++] = uint16_t(n);
     }
-    return tests;
-  }
+  };
 
-  struct LeafScratch {
+  struct Scratch {
+    ViewLists lists;
+    std::vector<uint16_t> idx;      // the nodes of one view's pass
+    std::vector<Coverage> coverage;  // their classification
+    std::vector<double> boxes;       // per node: centre x, y, z, half extent x, y, z (arrays of `count`)
     std::vector<uint64_t> alive;     // per leaf: voxels still inside (bit = local index)
     std::vector<uint8_t> rejected;   // per leaf voxel, with tolerance
     std::vector<double> centers;     // per leaf: 64 x, then 64 y, then 64 z
   };
 
+  size_t classify(Node* nodes, uint64_t* bits, size_t count, Scratch& sc) const {
+    const double h = grid.voxelSize;
+    size_t tests = 0;
+    sc.lists.build(bits, count, words, views.size());
+    const double* c[3];
+    const double* s[3];
+    if (!options.conservative) {
+      sc.boxes.resize(6 * count);
+      for (int a = 0; a < 3; ++a) {
+        double* ca = &sc.boxes[a * count];
+        double* sa = &sc.boxes[(3 + a) * count];
+        for (size_t n = 0; n < count; ++n) ca[n] = nodes[n].c[a], sa[n] = nodes[n].s[a];
+        c[a] = ca, s[a] = sa;
+      }
+    }
+    sc.idx.resize(count);
+    sc.coverage.resize(count);
+    for (const size_t v : order) {
+      const size_t w = v >> 6;
+      const uint64_t bit = uint64_t(1) << (v & 63);
+      size_t m = 0;
+      for (uint32_t e = sc.lists.start[v]; e < sc.lists.start[v + 1]; ++e) {
+        const uint16_t n = sc.lists.nodes[e];
+        sc.idx[m] = n;
+        m += nodes[n].alive;
+      }
+      if (m == 0) continue;
+      tests += m;
+      if (options.conservative) {
+        for (size_t k = 0; k < m; ++k) {
+          const int *lo = nodes[sc.idx[k]].lo, *hi = nodes[sc.idx[k]].hi;
+          Eigen::AlignedBox3d centers(grid.center(lo[0], lo[1], lo[2]), grid.center(hi[0] - 1, hi[1] - 1, hi[2] - 1));
+          Eigen::AlignedBox3d cubes(grid.origin + Eigen::Vector3d(lo[0], lo[1], lo[2]) * h,
+                                    grid.origin + Eigen::Vector3d(hi[0], hi[1], hi[2]) * h);
+          sc.coverage[k] = views.classifyFootprints(v, centers, cubes);
+        }
+      } else {
+        views.classifyCentersBatch(v, c, s, sc.idx.data(), m, sc.coverage.data());
+      }
+      for (size_t k = 0; k < m; ++k) {
+        const Coverage cov = sc.coverage[k];
+        if (cov == Coverage::Mixed) continue;
+        const size_t n = sc.idx[k];
+        Node& node = nodes[n];
+        if (cov == Coverage::Outside && ++node.rejected > options.tolerance) {
+          node.alive = false;
+          if (keepKiller) continue;
+        }
+        bits[n * words + w] &= ~bit;
+      }
+    }
+    return tests;
+  }
+
   // Leaves: every voxel against the views still mixed for its leaf, again
   // view by view; a 64-bit mask per leaf holds the voxels still inside.
-  size_t carveLeaves(const Node* leaves, const uint64_t* bits, size_t count, LeafScratch& sc) const {
+  size_t carveLeaves(const Node* leaves, const uint64_t* bits, size_t count, Scratch& sc) const {
     size_t tests = 0;
     sc.alive.assign(count, 0);
     for (size_t n = 0; n < count; ++n) {
@@ -190,12 +242,12 @@ struct Carver {
         for (const int end = (l + 7) & ~7; l < end; ++l) c[l] = c[0], c[64 + l] = c[64], c[128 + l] = c[128];
       }
     }
+    sc.lists.build(bits, count, words, views.size());
     for (const size_t v : order) {
-      const size_t w = v >> 6;
-      const uint64_t bit = uint64_t(1) << (v & 63);
       const bool batchView = batch;
-      for (size_t n = 0; n < count; ++n) {
-        if (!(bits[n * words + w] & bit) || !sc.alive[n]) continue;
+      for (uint32_t e = sc.lists.start[v]; e < sc.lists.start[v + 1]; ++e) {
+        const size_t n = sc.lists.nodes[e];
+        if (!sc.alive[n]) continue;
         const Node& node = leaves[n];
         const int nx = node.hi[0] - node.lo[0], ny = node.hi[1] - node.lo[1];
         uint64_t alive = sc.alive[n];
@@ -321,7 +373,7 @@ Occupancy carveHierarchical(const SilhouetteViews& views, const VoxelGrid& grid,
     std::vector<std::vector<uint64_t>> nextBits(items.size());
 #pragma omp parallel reduction(+ : nodeTests, voxelTests)
     {
-      Carver::LeafScratch scratch;
+      Carver::Scratch scratch;
       std::vector<Node> leaves;
       std::vector<uint64_t> leafBits;
 #pragma omp for schedule(dynamic, 1)
@@ -330,7 +382,7 @@ Occupancy carveHierarchical(const SilhouetteViews& views, const VoxelGrid& grid,
         const size_t count = item.count;
         Node* chunkNodes = &blockNodes[item.block][item.begin];
         uint64_t* chunkBits = &blockBits[item.block][size_t(item.begin) * words];
-        nodeTests += carver.classify(chunkNodes, chunkBits, count);
+        nodeTests += carver.classify(chunkNodes, chunkBits, count, scratch);
         // Settle decided nodes; split the others, collect the leaves.
         leaves.clear();
         leafBits.clear();

@@ -435,6 +435,17 @@ DOME_AVX512 inline __m512d pixelIndex8(__m512d q, __m512d lo, __m512d hi, __m512
   const __m512d y = _mm512_add_pd(_mm512_min_pd(hi, _mm512_max_pd(lo, q)), half);
   return _mm512_roundscale_pd(y, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
 }
+// (|a0 - c p8| sx + |a1 - c p9| sy + |a2 - c p10| sz) rMin: boundRect's spread.
+DOME_AVX512 inline __m512d spreadOf(__m512d c, __m512d a0, __m512d a1, __m512d a2, __m512d p8, __m512d p9,
+                                    __m512d p10, __m512d sx, __m512d sy, __m512d sz, __m512d rMin) {
+  const __m512d t0 = _mm512_mul_pd(_mm512_abs_pd(_mm512_sub_pd(a0, _mm512_mul_pd(c, p8))), sx);
+  const __m512d t1 = _mm512_mul_pd(_mm512_abs_pd(_mm512_sub_pd(a1, _mm512_mul_pd(c, p9))), sy);
+  const __m512d t2 = _mm512_mul_pd(_mm512_abs_pd(_mm512_sub_pd(a2, _mm512_mul_pd(c, p10))), sz);
+  return _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(t0, t1), t2), rMin);
+}
+DOME_AVX512 inline void storeIndex8(int32_t* out, __m512d q, __m512d lo, __m512d hi, __m512d half) {
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm512_cvttpd_epi32(pixelIndex8(q, lo, hi, half)));
+}
 DOME_AVX512 uint64_t insideBatchAvx512(
     const double* P, const SilhouetteViews::MaskBits& m, const double* X, const double* Y, const double* Z,
     uint64_t lanes) {
@@ -483,6 +494,56 @@ DOME_AVX512 uint64_t insideBatchAvx512(
     result |= uint64_t(in) << (8 * q);
   }
   return result;
+}
+
+// ViewProjection::boundRect (undistorted) for 8 boxes, the same operations
+// in the same order (so the same rectangles); `valid` as its return value.
+DOME_AVX512 inline void boundRects8(const double* P, __m512d cx, __m512d cy, __m512d cz, __m512d sx, __m512d sy,
+                                    __m512d sz, double marginPx, int32_t* x0, int32_t* y0, int32_t* x1, int32_t* y1,
+                                    __mmask8& valid, __mmask8& behind) {
+  const __m512d p0 = _mm512_set1_pd(P[0]), p1 = _mm512_set1_pd(P[1]), p2 = _mm512_set1_pd(P[2]),
+                p3 = _mm512_set1_pd(P[3]), p4 = _mm512_set1_pd(P[4]), p5 = _mm512_set1_pd(P[5]),
+                p6 = _mm512_set1_pd(P[6]), p7 = _mm512_set1_pd(P[7]), p8 = _mm512_set1_pd(P[8]),
+                p9 = _mm512_set1_pd(P[9]), p10 = _mm512_set1_pd(P[10]), p11 = _mm512_set1_pd(P[11]);
+  const __m512d lo = _mm512_set1_pd(-1e6), hi = _mm512_set1_pd(1e6), half = _mm512_set1_pd(0.5),
+                one = _mm512_set1_pd(1.0), slack = _mm512_set1_pd(1e-12), margin = _mm512_set1_pd(marginPx);
+  const __m512d zc = dot8(p8, p9, p10, p11, cx, cy, cz);
+  const __m512d zr = _mm512_add_pd(
+      _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(p8), sx), _mm512_mul_pd(_mm512_abs_pd(p9), sy)),
+      _mm512_mul_pd(_mm512_abs_pd(p10), sz));
+  const __m512d zMin = _mm512_sub_pd(zc, zr);
+  behind = _mm512_cmp_pd_mask(_mm512_add_pd(zc, zr), _mm512_set1_pd(-kDepthEpsilon), _CMP_LT_OQ);
+  valid = _mm512_cmp_pd_mask(zMin, _mm512_set1_pd(kDepthEpsilon), _CMP_GT_OQ);
+  const __m512d rc = _mm512_div_pd(one, zc), rMin = _mm512_div_pd(one, zMin);
+  const __m512d uc = _mm512_mul_pd(dot8(p0, p1, p2, p3, cx, cy, cz), rc);
+  const __m512d vc = _mm512_mul_pd(dot8(p4, p5, p6, p7, cx, cy, cz), rc);
+  const __m512d du = spreadOf(uc, p0, p1, p2, p8, p9, p10, sx, sy, sz, rMin);
+  const __m512d dv = spreadOf(vc, p4, p5, p6, p8, p9, p10, sx, sy, sz, rMin);
+  const __m512d eu = _mm512_mul_pd(slack, _mm512_add_pd(_mm512_abs_pd(uc), du));
+  const __m512d ev = _mm512_mul_pd(slack, _mm512_add_pd(_mm512_abs_pd(vc), dv));
+  storeIndex8(x0, _mm512_sub_pd(_mm512_sub_pd(_mm512_sub_pd(uc, du), eu), margin), lo, hi, half);
+  storeIndex8(y0, _mm512_sub_pd(_mm512_sub_pd(_mm512_sub_pd(vc, dv), ev), margin), lo, hi, half);
+  storeIndex8(x1, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(uc, du), eu), margin), lo, hi, half);
+  storeIndex8(y1, _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(vc, dv), ev), margin), lo, hi, half);
+}
+
+// boundRects8 over boxes idx[0, count) of arrays c, s (axis a of box i:
+// c[a][i], s[a][i]); count <= 64. state[n]: 2 when rect n is valid, else 0
+// when the box is behind the camera, 1 when it straddles the camera plane.
+DOME_AVX512 void boundRectsAvx512(const double* P, const double* const c[3], const double* const s[3],
+                                  const uint16_t* idx, int count, double marginPx, int32_t* x0, int32_t* y0,
+                                  int32_t* x1, int32_t* y1, uint8_t* state) {
+  alignas(32) int32_t at[64];
+  for (int n = 0; n < count; ++n) at[n] = idx[n];
+  for (int n = count; n < ((count + 7) & ~7); ++n) at[n] = at[0];
+  for (int n = 0; n < count; n += 8) {
+    const __m256i i = _mm256_load_si256(reinterpret_cast<const __m256i*>(at + n));
+    __mmask8 valid, behind;
+    boundRects8(P, _mm512_i32gather_pd(i, c[0], 8), _mm512_i32gather_pd(i, c[1], 8), _mm512_i32gather_pd(i, c[2], 8),
+                _mm512_i32gather_pd(i, s[0], 8), _mm512_i32gather_pd(i, s[1], 8), _mm512_i32gather_pd(i, s[2], 8),
+                marginPx, x0 + n, y0 + n, x1 + n, y1 + n, valid, behind);
+    for (int k = 0; k < 8; ++k) state[n + k] = (valid >> k) & 1 ? 2 : (behind >> k) & 1 ? 0 : 1;
+  }
 }
 
 bool hasAvx512() {
@@ -569,6 +630,29 @@ Coverage SilhouetteViews::classifyCenters(size_t v, const Eigen::AlignedBox3d& b
   double c[3], s[3];
   boxCenterAndHalfExtent(box, c, s);
   return classifyCenters(v, c, s);
+}
+
+void SilhouetteViews::classifyCentersBatch(size_t v, const double* const c[3], const double* const s[3],
+                                           const uint16_t* idx, size_t count, Coverage* out) const {
+  size_t n = 0;
+#if defined(DOME_INSIDE_BATCH_AVX512)
+  if (!projections_[v].distorted && hasAvx512())
+    for (; n < count; n += 64) {
+      const int m = int(std::min<size_t>(64, count - n));
+      alignas(32) int32_t x0[64], y0[64], x1[64], y1[64];
+      uint8_t state[64];
+      boundRectsAvx512(projections_[v].P, c, s, idx + n, m, kBoxMarginPx, x0, y0, x1, y1, state);
+      for (int k = 0; k < m; ++k)
+        out[n + k] = state[k] == 2   ? rectCoverage(v, PixelRect{x0[k], y0[k], x1[k], y1[k]})
+                     : state[k] == 0 ? Coverage::Outside
+                                     : Coverage::Mixed;
+    }
+#endif
+  for (; n < count; ++n) {
+    const size_t i = idx[n];
+    const double cc[3] = {c[0][i], c[1][i], c[2][i]}, ss[3] = {s[0][i], s[1][i], s[2][i]};
+    out[n] = classifyCenters(v, cc, ss);
+  }
 }
 
 Coverage SilhouetteViews::classifyCenters(size_t v, const double c[3], const double s[3]) const {

@@ -186,6 +186,50 @@ TEST(SilhouetteViews, InsideBatchEqualsInsideAlsoAtPixelEdges) {
   EXPECT_GT(edgePoints, 10000u);
 }
 
+TEST(SilhouetteViews, ClassifyCentersBatchEqualsClassifyCenters) {
+  // Boxes of every size, some behind a camera or straddling its plane, on
+  // plain and distorted views; the batch (its own rectangles, 8 per vector
+  // where the CPU has AVX-512) must answer as classifyCenters box by box.
+  Scene s = sphereScene(3, 0.15);
+  s.rig.cameras[1].distortion = {-0.12, 0.05, 0.002, -0.001, 0.01};
+  s.views = SilhouetteViews(s.rig.cameras, s.masks);
+  Rng rng(41);
+  const size_t boxes = 203;
+  std::vector<double> c[3], h[3];
+  for (int a = 0; a < 3; ++a) c[a].resize(boxes), h[a].resize(boxes);
+  for (size_t i = 0; i < boxes; ++i)
+    for (int a = 0; a < 3; ++a) {
+      const double scale = i % 7 == 0 ? 3.0 : 0.3;  // some reach past the cameras
+      c[a][i] = (rng.uniformDouble() - 0.5) * scale + (a == 2 ? 0.1 : 0.0);
+      h[a][i] = 0.0005 + (i % 7 == 0 ? 0.5 : 0.05) * rng.uniformDouble() * rng.uniformDouble();
+    }
+  const double* cp[3] = {c[0].data(), c[1].data(), c[2].data()};
+  const double* hp[3] = {h[0].data(), h[1].data(), h[2].data()};
+  size_t seen[3] = {0, 0, 0}, behindBoxes = 0, straddling = 0;
+  for (size_t v = 0; v < s.views.size(); ++v)
+    for (size_t count : {size_t(1), size_t(13), size_t(64), size_t(150)}) {
+      std::vector<uint16_t> idx(count);
+      for (uint16_t& i : idx) i = uint16_t(rng.uniformInt(uint32_t(boxes)));
+      std::vector<Coverage> got(count);
+      s.views.classifyCentersBatch(v, cp, hp, idx.data(), count, got.data());
+      for (size_t n = 0; n < count; ++n) {
+        const double cc[3] = {c[0][idx[n]], c[1][idx[n]], c[2][idx[n]]};
+        const double hh[3] = {h[0][idx[n]], h[1][idx[n]], h[2][idx[n]]};
+        const Coverage expected = s.views.classifyCenters(v, cc, hh);
+        ASSERT_EQ(got[n], expected) << "view " << v << " box " << idx[n];
+        ++seen[int(expected)];
+        PixelRect r;
+        bool behind;
+        if (!s.views.projection(v).boundRect(cc, hh, kBoxMarginPx, r, behind)) ++(behind ? behindBoxes : straddling);
+      }
+    }
+  EXPECT_GT(seen[int(Coverage::Outside)], 100u);
+  EXPECT_GT(seen[int(Coverage::Inside)], 100u);
+  EXPECT_GT(seen[int(Coverage::Mixed)], 100u);
+  EXPECT_GT(behindBoxes, 10u);
+  EXPECT_GT(straddling, 10u);
+}
+
 TEST(Projection, PointsBehindTheCameraAreOutside) {
   Rig rig = test::smallDomeRig(1, 32, 32, 30);
   std::vector<Mask> masks{Mask(32, 32, 1)};

@@ -150,6 +150,11 @@ class SilhouetteViews {
   Coverage classifyCenters(size_t v, const Eigen::AlignedBox3d& box) const;
   // The same for a box given as boundRect's centre and half extents.
   Coverage classifyCenters(size_t v, const double c[3], const double s[3]) const;
+  // The same answers for the boxes idx[0, count) of arrays of centres and
+  // half extents (axis a of box i: c[a][i], s[a][i]), out[n] for box idx[n];
+  // the rectangles of 8 boxes at a time where the CPU has AVX-512.
+  void classifyCentersBatch(size_t v, const double* const c[3], const double* const s[3], const uint16_t* idx,
+                            size_t count, Coverage* out) const;
   // The conservative test: a voxel is kept by a view unless no pixel of its
   // footprint (the rectangle around its projected cube) is inside; a cube
   // that straddles the camera plane is kept.
