@@ -53,16 +53,17 @@ void BtfMaterial::buildTables(const Eigen::MatrixXf& prototypes, const Direction
   tables_ = std::make_unique<LightSamplingTables>(prototypes, lights, views, options_.grid, options_.subsamples);
 }
 
-Eigen::Vector3f BtfMaterial::lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
-                                    const Eigen::Vector3f& view) const {
-  return lpca_ ? lpca_->evaluate(uv, light, view, options_.texelFilter) : raw_->evaluate(uv, light, view);
+Eigen::Vector3f BtfMaterial::lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
+                                    float u) const {
+  return lpca_ ? lpca_->evaluate(uv, light, view, {options_.texelFilter, options_.directionFilter}, u)
+               : raw_->evaluate(uv, light, view);
 }
 
 int BtfMaterial::prototypeAt(const Eigen::Vector2f& uv) const { return lpca_ ? lpca_->cluster(lpca_->texelAt(uv)) : 0; }
 
 render::RGB BtfMaterial::evaluate(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const {
   if (wo.z() <= 0 || wi.z() <= 0) return render::RGB::Zero();
-  return lookup(atlasUv(sp), wi, wo).cwiseMax(0.f).array();
+  return lookup(atlasUv(sp), wi, wo, sp.filterSample).cwiseMax(0.f).array();
 }
 
 std::optional<render::BsdfSample> BtfMaterial::sample(const render::ShadingPoint& sp, const render::Vec3& wo,
@@ -112,7 +113,9 @@ float BtfMaterial::pdf(const render::ShadingPoint& sp, const render::Vec3& wo, c
 
 render::RGB BtfMaterial::albedo(const render::ShadingPoint& sp) const {
   Eigen::Vector3f up = Eigen::Vector3f::UnitZ();
-  return (render::kPi * lookup(atlasUv(sp), up, up)).cwiseMax(0.f).array();
+  // Blended whatever the filters (an AOV for denoisers: no added noise).
+  const Eigen::Vector3f value = lpca_ ? lpca_->evaluate(atlasUv(sp), up, up) : raw_->evaluate(atlasUv(sp), up, up);
+  return (render::kPi * value).cwiseMax(0.f).array();
 }
 
 namespace {
@@ -158,8 +161,17 @@ void registerBtfMaterialType() {
         std::string filter = optionalKey<std::string>(j, "texel_filter", "exact", where);
         if (filter == "dominant")
           options.texelFilter = LpcaEvaluator::TexelFilter::Dominant;
+        else if (filter == "stochastic")
+          options.texelFilter = LpcaEvaluator::TexelFilter::Stochastic;
         else if (filter != "exact")
-          throw InputError(where + ": key 'texel_filter': '" + filter + "' is neither 'dominant' nor 'exact'");
+          throw InputError(where + ": key 'texel_filter': '" + filter +
+                           "' is none of 'exact', 'dominant', 'stochastic'");
+        std::string directions = optionalKey<std::string>(j, "direction_filter", "interpolate", where);
+        if (directions == "stochastic")
+          options.directionFilter = LpcaEvaluator::DirectionFilter::Stochastic;
+        else if (directions != "interpolate")
+          throw InputError(where + ": key 'direction_filter': '" + directions +
+                           "' is neither 'interpolate' nor 'stochastic'");
         try {
           checkOptions(options);
         } catch (const InputError& e) {

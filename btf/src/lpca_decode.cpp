@@ -49,13 +49,23 @@ void decodePortable(const DecodeJob& j, float out[3]) {
   for (int g = 0; g < j.groups; ++g) {
     fillQ(j, g, q);
     std::fill(a, a + j.stride, 0.f);
-    for (int e = 0; e < 9; ++e) {
+    for (int e = 0; e < j.entries; ++e) {
       const T* b = blocks + j.base[g] + j.rel[e];
       for (size_t k = 0; k < j.stride; ++k) a[k] += j.weight[e] * load(b, k);
     }
     for (size_t k = 0; k < j.stride; ++k) total[k] += a[k] * q[k];
   }
   reduce(total, j.padded, out);
+}
+
+template <typename T>
+void decodeSinglePortable(const void* block, const float* row, float weight, size_t padded, float out[3]) {
+  const T* b = static_cast<const T*>(block);
+  for (int ch = 0; ch < 3; ++ch) {
+    float s = load(b, 3 * padded + size_t(ch));
+    for (size_t k = 0; k < padded; ++k) s += load(b, size_t(ch) * padded + k) * row[k];
+    out[ch] = weight * s;
+  }
 }
 
 #ifdef DOME_BTF_X86_KERNELS
@@ -86,9 +96,14 @@ __attribute__((target("avx2,fma,f16c"))) void decodeHalf32Avx2(const DecodeJob& 
   __m256 t[4] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
   for (int g = 0; g < j.groups; ++g) {
     const uint16_t* b = blocks + j.base[g];
-    // Three partial sums (one per view sample) keep the FMA chains short.
     __m256 a[4];
-    for (int c = 0; c < 4; ++c) {
+    if (j.entries == 1) {
+      const __m256 w = _mm256_set1_ps(j.weight[0]);
+      for (int c = 0; c < 4; ++c)
+        a[c] = _mm256_mul_ps(w, _mm256_cvtph_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(b + j.rel[0] + 8 * c))));
+    }
+    // Three partial sums (one per view sample) keep the FMA chains short.
+    for (int c = 0; c < 4 && j.entries != 1; ++c) {
       __m256 part[3];
       for (int i = 0; i < 3; ++i) {
         __m256 acc = _mm256_setzero_ps();
@@ -119,7 +134,7 @@ __attribute__((target("avx2,fma,f16c"))) void decodeHalfAvx2(const DecodeJob& j,
     const uint16_t* b = blocks + j.base[g];
     for (size_t c = 0; c < j.stride; c += 8) {
       __m256 acc = _mm256_setzero_ps();
-      for (int e = 0; e < 9; ++e)
+      for (int e = 0; e < j.entries; ++e)
         acc = _mm256_fmadd_ps(_mm256_set1_ps(j.weight[e]),
                               _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(b + j.rel[e] + c))), acc);
       _mm256_store_ps(total + c, _mm256_fmadd_ps(acc, _mm256_load_ps(q + c), _mm256_load_ps(total + c)));
@@ -135,7 +150,14 @@ __attribute__((target("avx512f,avx2,fma,f16c"))) void decodeHalf32Avx512(const D
   for (int g = 0; g < j.groups; ++g) {
     const uint16_t* b = blocks + j.base[g];
     __m512 a0[3], a1[3];
-    for (int i = 0; i < 3; ++i) {
+    if (j.entries == 1) {
+      const uint16_t* p = b + j.rel[0];
+      const __m512 w = _mm512_set1_ps(j.weight[0]);
+      a0[0] = _mm512_mul_ps(w, _mm512_cvtph_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(p))));
+      a1[0] = _mm512_mul_ps(w, _mm512_cvtph_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(p + 16))));
+      a0[1] = a0[2] = a1[1] = a1[2] = _mm512_setzero_ps();
+    }
+    for (int i = 0; i < 3 && j.entries != 1; ++i) {
       __m512 x0 = _mm512_setzero_ps(), x1 = _mm512_setzero_ps();
       for (int k = 0; k < 3; ++k) {
         const int e = 3 * i + k;
@@ -169,13 +191,39 @@ __attribute__((target("avx512f,avx2,fma,f16c"))) void decodeHalfAvx512(const Dec
     const uint16_t* b = blocks + j.base[g];
     for (size_t c = 0; c < j.stride; c += 16) {
       __m512 acc = _mm512_setzero_ps();
-      for (int e = 0; e < 9; ++e)
+      for (int e = 0; e < j.entries; ++e)
         acc = _mm512_fmadd_ps(_mm512_set1_ps(j.weight[e]),
                               _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(b + j.rel[e] + c))), acc);
       _mm512_store_ps(total + c, _mm512_fmadd_ps(acc, _mm512_load_ps(q + c), _mm512_load_ps(total + c)));
     }
   }
   reduce(total, j.padded, out);
+}
+
+// One block, C <= 8 (stride 32), halves: [b_r | b_g] and [b_b | means]
+// times [q | q] and [q | 1 1 1 0 ...], summed per 8 lanes.
+__attribute__((target("avx2,fma,f16c"))) void decodeSingleHalf32Avx2(const void* block, const float* row, float weight,
+                                                                     size_t, float out[3]) {
+  const __m128i* b = static_cast<const __m128i*>(block);
+  const __m256 q = _mm256_loadu_ps(row), ones = _mm256_setr_ps(1, 1, 1, 0, 0, 0, 0, 0);
+  reduce3(_mm256_mul_ps(_mm256_cvtph_ps(_mm_load_si128(b)), q), _mm256_mul_ps(_mm256_cvtph_ps(_mm_load_si128(b + 1)), q),
+          _mm256_mul_ps(_mm256_cvtph_ps(_mm_load_si128(b + 2)), q),
+          _mm256_mul_ps(_mm256_cvtph_ps(_mm_load_si128(b + 3)), ones), out);
+  out[0] *= weight, out[1] *= weight, out[2] *= weight;
+}
+
+__attribute__((target("avx512f,avx2,fma,f16c"))) void decodeSingleHalf32Avx512(const void* block, const float* row,
+                                                                             float weight, size_t, float out[3]) {
+  const __m256i* b = static_cast<const __m256i*>(block);
+  const __m256 q = _mm256_loadu_ps(row), ones = _mm256_setr_ps(1, 1, 1, 0, 0, 0, 0, 0);
+  const __m512d qq = _mm512_broadcast_f64x4(_mm256_castps_pd(q));
+  const __m512 q0 = _mm512_castpd_ps(qq), q1 = _mm512_castpd_ps(_mm512_insertf64x4(qq, _mm256_castps_pd(ones), 1));
+  const __m512 t0 = _mm512_mul_ps(_mm512_cvtph_ps(_mm256_load_si256(b)), q0);
+  const __m512 t1 = _mm512_mul_ps(_mm512_cvtph_ps(_mm256_load_si256(b + 1)), q1);
+  const __m256 c0 = _mm512_castps512_ps256(t0), c1 = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(t0), 1));
+  const __m256 c2 = _mm512_castps512_ps256(t1), m = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(t1), 1));
+  reduce3(c0, c1, c2, m, out);
+  out[0] *= weight, out[1] *= weight, out[2] *= weight;
 }
 
 #pragma GCC diagnostic pop
@@ -187,6 +235,19 @@ bool haveAvx512() { return haveAvx2() && __builtin_cpu_supports("avx512f"); }
 #endif
 
 }  // namespace
+
+SingleDecodeKernel portableSingleDecodeKernel(bool half) {
+  return half ? decodeSinglePortable<uint16_t> : decodeSinglePortable<float>;
+}
+
+SingleDecodeKernel selectSingleDecodeKernel(bool half, size_t stride, bool allowAvx512) {
+#ifdef DOME_BTF_X86_KERNELS
+  if (half && stride == 32 && allowAvx512 && haveAvx512()) return decodeSingleHalf32Avx512;
+  if (half && stride == 32 && haveAvx2()) return decodeSingleHalf32Avx2;
+#endif
+  (void)stride, (void)allowAvx512;
+  return portableSingleDecodeKernel(half);
+}
 
 DecodeKernel portableDecodeKernel(bool half) { return half ? decodePortable<uint16_t> : decodePortable<float>; }
 

@@ -21,8 +21,9 @@ namespace dome::btf::detail {
 struct DecodeJob {
   const void* blocks;         // uint16_t halves or floats, 64-byte aligned
   size_t stride, padded;      // values per block, P
-  const size_t* rel;          // 9 block offsets (values) within a cluster
-  const float* weight;        // their 9 weights
+  const size_t* rel;          // `entries` block offsets (values) within a cluster
+  const float* weight;        // their weights
+  int entries;                // 9 (interpolated directions) or 1 (one drawn sample)
   int groups;                 // 1 to 4
   const size_t* base;         // per group: offset (values) of its cluster's first block
   const float* const* rows;   // the 4 texels' coefficient rows (P floats)
@@ -31,13 +32,19 @@ struct DecodeJob {
 };
 
 using DecodeKernel = void (*)(const DecodeJob&, float out[3]);
+// One block of one texel (the stochastic filters' lookup): out = weight x
+// (basis . row + mean) per channel; block: stride values, row: P floats.
+using SingleDecodeKernel = void (*)(const void* block, const float* row, float weight, size_t padded, float out[3]);
 
 // The best kernel for the storage and this CPU (runtime check): AVX-512
 // (unless allowAvx512 is false), AVX2 + FMA + F16C, or the portable loop
 // (float storage always portable); name says which ("avx512", "avx2",
 // "portable").
 DecodeKernel selectDecodeKernel(bool half, size_t stride, bool allowAvx512, const char** name);
+// The same for one block (no groups, no direction blend).
+SingleDecodeKernel selectSingleDecodeKernel(bool half, size_t stride, bool allowAvx512);
 // The portable loop alone (tests compare the SIMD kernels against it).
 DecodeKernel portableDecodeKernel(bool half);
+SingleDecodeKernel portableSingleDecodeKernel(bool half);
 
 }  // namespace dome::btf::detail

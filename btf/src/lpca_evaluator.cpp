@@ -87,9 +87,11 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
   const bool half = storage_ == Storage::Half;
   if (kernel == Kernel::Portable) {
     kernel_ = detail::portableDecodeKernel(half);
+    single_ = detail::portableSingleDecodeKernel(half);
     kernelName_ = "portable";
   } else {
     kernel_ = detail::selectDecodeKernel(half, stride_, kernel == Kernel::Best, &kernelName_);
+    single_ = detail::selectSingleDecodeKernel(half, stride_, kernel == Kernel::Best);
   }
   static std::atomic<uint64_t> nextId{1};
   id_ = nextId++;
@@ -144,8 +146,46 @@ size_t LpcaEvaluator::texelAt(const Eigen::Vector2f& uv) const {
   return size_t(y) * size_t(width_) + size_t(x);
 }
 
+namespace {
+
+// Index k of the cumulative weights in which u (uniform in [0, 1)) falls
+// (probability weight[k] / sum), and with Remap u rescaled to [0, 1) within
+// that weight: the next draw's number. Branch-free but for the rare
+// zero-weight pick (u on a boundary), which takes the largest weight.
+template <bool Remap, int N>
+[[gnu::always_inline]] inline int drawByWeight(const float (&weight)[N], float& u) {
+  float cumulative[N];
+  float c = 0;
+  for (int i = 0; i < N; ++i) {
+    cumulative[i] = c;
+    c += weight[i];
+  }
+  const float x = u * c;
+  int k = 0;
+  for (int i = 1; i < N; ++i) k += int(x >= cumulative[i]);
+  if (__builtin_expect(!(weight[k] > 0), 0)) {
+    k = 0;
+    for (int i = 1; i < N; ++i)
+      if (weight[i] > weight[k]) k = i;
+    u = 0.5f;
+    return k;
+  }
+  if (Remap) u = std::clamp((x - cumulative[k]) / weight[k], 0.0f, 0x1.fffffep-1f);
+  return k;
+}
+
+// Of two neighbours a and b, b with probability t; u rescaled as above.
+[[gnu::always_inline]] inline int drawOfTwo(int a, int b, float t, float& u) {
+  const bool second = u >= 1 - t;
+  u = std::clamp(second ? (u - (1 - t)) / t : u / (1 - t), 0.0f, 0x1.fffffep-1f);
+  return second ? b : a;
+}
+
+}  // namespace
+
 Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
-                                        const Eigen::Vector3f& view, TexelFilter filter) const {
+                                        const Eigen::Vector3f& view, Filter filter, float u) const {
+  if (filter.texels == TexelFilter::Stochastic) return evaluateDrawnTexel(uv, light, view, filter.directions, u);
   // Written without data-dependent branches where it can be (random queries
   // would mispredict them): the two direction lookups, the texel weights and
   // the grouping of texels by cluster are independent chains the CPU
@@ -162,45 +202,98 @@ Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::
   const int ya = std::clamp(y0, 0, height_ - 1), yb = std::clamp(y0 + 1, 0, height_ - 1);
   const size_t texel[4] = {size_t(ya) * size_t(width_) + size_t(xa), size_t(ya) * size_t(width_) + size_t(xb),
                            size_t(yb) * size_t(width_) + size_t(xa), size_t(yb) * size_t(width_) + size_t(xb)};
-  const float weight[4] = {(1 - tx) * (1 - ty), tx * (1 - ty), (1 - tx) * ty, tx * ty};
-  int cl[4];
-  const float* rows[4];
-  for (int k = 0; k < 4; ++k) cl[k] = cluster_[texel[k]], rows[k] = &coeffs_[texel[k] * padded_];
-  // Groups: one per distinct cluster among the texels of non-zero weight,
-  // led by its first such texel (stored unconditionally, counted if a leader).
-  int leader[4] = {0, 0, 0, 0}, groups = 0;
-  for (int k = 0; k < 4; ++k) {
-    bool repeat = false;
-    for (int j = 0; j < k; ++j) repeat |= (weight[j] != 0) & (cl[j] == cl[k]);
-    leader[groups] = k;
-    groups += int((weight[k] != 0) & !repeat);
+  u = std::clamp(u, 0.0f, 0x1.fffffep-1f);
+  size_t rel[9];
+  float w9[9];
+  directionBlocks(l.weights, v.weights, rel, w9);
+  int entries = 9;
+  if (filter.directions == DirectionFilter::Stochastic) {
+    // One (view, light) pair with probability w_v w_l / (sum w_v sum w_l),
+    // weighted by the sums: the blend's expectation.
+    const float wv[3] = {v.weights.weight[0], v.weights.weight[1], v.weights.weight[2]};
+    const float wl[3] = {l.weights.weight[0], l.weights.weight[1], l.weights.weight[2]};
+    const int i = drawByWeight<true>(wv, u), j = drawByWeight<false>(wl, u);
+    rel[0] = rel[3 * i + j];
+    w9[0] = (wv[0] + wv[1] + wv[2]) * (wl[0] + wl[1] + wl[2]);
+    entries = 1;
   }
+  int groups = 0;
+  int leader[4] = {0, 0, 0, 0};
   float member[4][4], share[4];
   size_t base[4];
-  for (int g = 0; g < 4; ++g) {
-    const int c = cl[leader[g]];
-    share[g] = 0;
+  const float* rows[4];
+  {
+    const float weight[4] = {(1 - tx) * (1 - ty), tx * (1 - ty), (1 - tx) * ty, tx * ty};
+    int cl[4];
+    for (int k = 0; k < 4; ++k) cl[k] = cluster_[texel[k]], rows[k] = &coeffs_[texel[k] * padded_];
+    // Groups: one per distinct cluster among the texels of non-zero weight,
+    // led by its first such texel (stored unconditionally, counted if a leader).
     for (int k = 0; k < 4; ++k) {
-      member[g][k] = cl[k] == c ? weight[k] : 0.0f;
-      share[g] += member[g][k];
+      bool repeat = false;
+      for (int j = 0; j < k; ++j) repeat |= (weight[j] != 0) & (cl[j] == cl[k]);
+      leader[groups] = k;
+      groups += int((weight[k] != 0) & !repeat);
     }
-    base[g] = size_t(c) * clusterValues_;
+    for (int g = 0; g < 4; ++g) {
+      const int c = cl[leader[g]];
+      share[g] = 0;
+      for (int k = 0; k < 4; ++k) {
+        member[g][k] = cl[k] == c ? weight[k] : 0.0f;
+        share[g] += member[g][k];
+      }
+      base[g] = size_t(c) * clusterValues_;
+    }
+    if (filter.texels == TexelFilter::Dominant && groups > 1) {
+      // Only the group of the largest share, its texels' weights renormalised.
+      int best = 0;
+      for (int g = 1; g < groups; ++g)
+        if (share[g] > share[best]) best = g;
+      for (int k = 0; k < 4; ++k) member[0][k] = member[best][k] / share[best];
+      base[0] = base[best], share[0] = 1, groups = 1;
+    }
   }
-  if (filter == TexelFilter::Dominant && groups > 1) {
-    // Only the group of the largest share, its texels' weights renormalised.
-    int best = 0;
-    for (int g = 1; g < groups; ++g)
-      if (share[g] > share[best]) best = g;
-    for (int k = 0; k < 4; ++k) member[0][k] = member[best][k] / share[best];
-    base[0] = base[best], share[0] = 1, groups = 1;
+  detail::DecodeJob job{blocks_.get(), stride_, padded_, rel, w9, entries, groups, base, rows, member, share};
+  float out[3];
+  kernel_(job, out);
+  const float scale = l.scale * v.scale;
+  return {out[0] * scale, out[1] * scale, out[2] * scale};
+}
+
+Eigen::Vector3f LpcaEvaluator::evaluateDrawnTexel(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
+                                                  const Eigen::Vector3f& view, DirectionFilter directions,
+                                                  float u) const {
+  const HemisphereTriangulation::ScaledWeights l = lights_.lookup<true>(light), v = viewWeights(view);
+  // The texel first: it needs only uv, so its draws overlap the lookups. The
+  // bilinear weights factor, so the column and the row are drawn apart.
+  const float fx = std::clamp(uv.x(), 0.f, 1.f) * float(width_) - 0.5f;
+  const float fy = std::clamp(uv.y(), 0.f, 1.f) * float(height_) - 0.5f;
+  const float flx = std::floor(fx), fly = std::floor(fy);
+  const int x0 = int(flx), y0 = int(fly);
+  u = std::clamp(u, 0.0f, 0x1.fffffep-1f);
+  const int x = drawOfTwo(std::max(x0, 0), std::min(x0 + 1, width_ - 1), fx - flx, u);
+  const int y = drawOfTwo(std::max(y0, 0), std::min(y0 + 1, height_ - 1), fy - fly, u);
+  const size_t texel = size_t(std::clamp(y, 0, height_ - 1)) * size_t(width_) + size_t(std::clamp(x, 0, width_ - 1));
+  const float* row = &coeffs_[texel * padded_];
+  const size_t base = size_t(cluster_[texel]) * clusterValues_;
+  const float scale = l.scale * v.scale;
+  float out[3];
+  if (directions == DirectionFilter::Stochastic) {
+    const float wv[3] = {v.weights.weight[0], v.weights.weight[1], v.weights.weight[2]};
+    const float wl[3] = {l.weights.weight[0], l.weights.weight[1], l.weights.weight[2]};
+    const int i = drawByWeight<true>(wv, u), j = drawByWeight<false>(wl, u);
+    const size_t offset =
+        base + (size_t(v.weights.index[size_t(i)]) * lightCount_ + size_t(l.weights.index[size_t(j)])) * stride_;
+    const size_t bytes = storage_ == Storage::Half ? sizeof(uint16_t) : sizeof(float);
+    single_(blocks_.get() + offset * bytes, row, (wv[0] + wv[1] + wv[2]) * (wl[0] + wl[1] + wl[2]) * scale, padded_, out);
+    return {out[0], out[1], out[2]};
   }
   size_t rel[9];
   float w9[9];
   directionBlocks(l.weights, v.weights, rel, w9);
-  detail::DecodeJob job{blocks_.get(), stride_, padded_, rel, w9, groups, base, rows, member, share};
-  float out[3];
+  const float* rows[4] = {row, row, row, row};
+  const float member[1][4] = {{1, 0, 0, 0}}, share[1] = {1};
+  detail::DecodeJob job{blocks_.get(), stride_, padded_, rel, w9, 9, 1, &base, rows, member, share};
   kernel_(job, out);
-  const float scale = l.scale * v.scale;
   return {out[0] * scale, out[1] * scale, out[2] * scale};
 }
 
@@ -211,7 +304,7 @@ Eigen::Vector3f LpcaEvaluator::evaluateTexel(size_t texel, const Eigen::Vector3f
   const float* row = &coeffs_[texel * padded_];
   const float* rows[4] = {row, row, row, row};
   const float member[1][4] = {{1, 0, 0, 0}}, share[1] = {1};
-  detail::DecodeJob job{blocks_.get(), stride_, padded_, rel, w9, 1, base, rows, member, share};
+  detail::DecodeJob job{blocks_.get(), stride_, padded_, rel, w9, 9, 1, base, rows, member, share};
   float out[3];
   kernel_(job, out);
   return {out[0], out[1], out[2]};

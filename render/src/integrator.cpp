@@ -141,6 +141,7 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
     faceForward(si, wo);
     const Material& material = *si.material;
     ShadingPoint sp = si.shadingPoint();
+    sp.filterSample = sampler.get1D();
     if (depth == 0 && aovs) {
       aovs->hit = true;
       aovs->albedo = material.albedo(sp);

@@ -13,10 +13,13 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <cmath>
 
 using namespace dome::btf;
 using dome::render::BsdfSample;
+using dome::render::RGB;
 using dome::render::ShadingPoint;
 using dome::render::Vec2;
 using dome::render::Vec3;
@@ -218,4 +221,34 @@ TEST(BtfMaterial, LoadsCompletedRawBtfAndRefusesIncompleteOne) {
   EXPECT_THROW(dome::render::materialFromJson(j, dir.path(), "scene"), dome::InputError);
   j["texel_filter"] = "nearest";
   EXPECT_THROW(dome::render::materialFromJson(j, dir.path(), "scene"), dome::InputError);
+  j["file"] = "filled.btf", j["texel_filter"] = "stochastic", j["direction_filter"] = "stochastic";
+  EXPECT_NE(dome::render::materialFromJson(j, dir.path(), "scene"), nullptr);
+  j["direction_filter"] = "nearest";
+  EXPECT_THROW(dome::render::materialFromJson(j, dir.path(), "scene"), dome::InputError);
+}
+
+// The material hands the shading point's filterSample to the stochastic
+// filters: over strata of it, its mean value is the blended material's.
+TEST(BtfMaterial, StochasticFiltersAverageToTheBlend) {
+  BtfMaterialOptions stochastic;
+  stochastic.texelFilter = LpcaEvaluator::TexelFilter::Stochastic;
+  stochastic.directionFilter = LpcaEvaluator::DirectionFilter::Stochastic;
+  BtfMaterial blended(glossy().lpca), drawn(glossy().lpca, stochastic);
+  const Vec3 wo = fromAngles(35, 20), wi = fromAngles(50, 200);
+  ShadingPoint sp = at(0.37f, 0.61f);
+  const RGB want = blended.evaluate(sp, wo, wi);
+  const int strata = 4096;
+  RGB sum = RGB::Zero(), lo = RGB::Constant(1e30f), hi = -lo;
+  std::set<float> values;
+  for (int s = 0; s < strata; ++s) {
+    sp.filterSample = (float(s) + 0.5f) / float(strata);
+    RGB x = drawn.evaluate(sp, wo, wi);
+    sum += x, lo = lo.min(x), hi = hi.max(x);
+    values.insert(x[0]);
+  }
+  EXPECT_GT(values.size(), 4u);  // it did draw
+  // A step function of at most 36 steps: midpoint error <= 36 range / N.
+  for (int ch = 0; ch < 3; ++ch)
+    EXPECT_NEAR(sum[ch] / strata, want[ch], 36 * (hi[ch] - lo[ch]) / strata + 1e-4f * (1 + want[ch])) << ch;
+  EXPECT_EQ(drawn.albedo(sp)[0], blended.albedo(sp)[0]);  // the AOV stays blended
 }

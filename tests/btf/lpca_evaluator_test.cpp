@@ -206,3 +206,90 @@ TEST(LpcaEvaluator, SimdKernelEqualsPortableLoop) {
     }
   }
 }
+
+// The stochastic filters draw one texel (by its bilinear weight) and / or one
+// (view, light) sample (by its interpolation weight) from u: their
+// expectation over u is the exact blend. The value is a step function of u
+// with at most 36 steps (4 texels x 3 views x 3 lights), so its midpoint
+// mean over N strata differs from the integral by at most 36 times its range
+// over N: the test's bound, checked at random queries, texel centres, the
+// atlas border, sample directions and grazing ones.
+TEST(LpcaEvaluator, StochasticFiltersAreUnbiased) {
+  using Filter = LpcaEvaluator::Filter;
+  using T = LpcaEvaluator::TexelFilter;
+  using D = LpcaEvaluator::DirectionFilter;
+  const Fixture& f = fixture();
+  LpcaEvaluator eval(f.compressed);  // half storage, the fastest kernel: as the renderer
+  const Filter filters[] = {{T::Stochastic, D::Interpolate}, {T::Exact, D::Stochastic}, {T::Stochastic, D::Stochastic}};
+  dome::Rng rng(41);
+  const int strata = 8192;
+  int distinctSeen = 0;
+  for (int i = 0; i < 24; ++i) {
+    Eigen::Vector2f uv(rng.uniformFloat(), rng.uniformFloat());
+    Eigen::Vector3f l = randomDirection(rng), v = randomDirection(rng);
+    if (i == 0) uv = {0.5f / float(f.btf.width), 0.5f / float(f.btf.height)};  // a texel centre
+    if (i == 1) uv = {0.0f, 0.999f};                                          // the border (clamped texels)
+    if (i == 2) l = f.btf.lights.directions[3], v = f.btf.views.directions[5];  // sample directions
+    if (i == 3) l = Eigen::Vector3f(0.999f, 0.0f, 0.02f).normalized();         // grazing light
+    const Eigen::Vector3f exact = eval.evaluate(uv, l, v);
+    for (const Filter& filter : filters) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+      std::map<std::array<float, 3>, int> distinct;
+      for (int s = 0; s < strata; ++s) {
+        const Eigen::Vector3f x = eval.evaluate(uv, l, v, filter, (float(s) + 0.5f) / float(strata));
+        sum += x.cast<double>();
+        lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+        distinct[{x[0], x[1], x[2]}]++;
+      }
+      ASSERT_LE(distinct.size(), 36u);
+      distinctSeen = std::max(distinctSeen, int(distinct.size()));
+      const Eigen::Vector3d mean = sum / double(strata);
+      for (int ch = 0; ch < 3; ++ch) {
+        const double bound = 36.0 * double(hi[ch] - lo[ch]) / strata + 2e-4 * (1 + std::abs(exact[ch]));
+        ASSERT_NEAR(mean[ch], double(exact[ch]), bound)
+            << "query " << i << " texels " << int(filter.texels) << " directions " << int(filter.directions);
+      }
+    }
+  }
+  EXPECT_GT(distinctSeen, 9);  // the draws did pick among several texels and samples
+}
+
+// A drawn sample is a stored entry: at a texel centre, with light and view at
+// sample directions, every draw returns that entry; and the SIMD kernels'
+// one-block path gives the portable loop's values.
+TEST(LpcaEvaluator, StochasticDrawAtSamplesIsTheEntry) {
+  using Filter = LpcaEvaluator::Filter;
+  using T = LpcaEvaluator::TexelFilter;
+  using D = LpcaEvaluator::DirectionFilter;
+  const Fixture& f = fixture();
+  LpcaEvaluator simd(f.compressed), portable(f.compressed, LpcaEvaluator::Storage::Half, LpcaEvaluator::Kernel::Portable);
+  const int w = f.btf.width;
+  for (size_t t : {size_t(0), size_t(7), size_t(13)})
+    for (size_t v : {size_t(0), size_t(4)})
+      for (size_t l : {size_t(1), size_t(6)}) {
+        Eigen::Vector2f uv((float(t % size_t(w)) + 0.5f) / float(w), (float(t / size_t(w)) + 0.5f) / float(f.btf.height));
+        const Eigen::Vector3f want = simd.entry(t, v, l);
+        // (Not u = 0: rounding leaves other samples weights of ~1e-7, which
+        // a draw at the very end of the range may pick.)
+        for (float u : {0.01f, 0.3f, 0.7f, 0.99f}) {
+          Eigen::Vector3f got = simd.evaluate(uv, f.btf.lights.directions[l], f.btf.views.directions[v],
+                                              Filter{T::Stochastic, D::Stochastic}, u);
+          EXPECT_LT((got - want).cwiseAbs().maxCoeff(), 1e-4f * (1 + want.cwiseAbs().maxCoeff())) << t << " " << v << " " << l;
+        }
+      }
+  dome::Rng rng(43);
+  double worst = 0, peak = 0;
+  for (int i = 0; i < 2000; ++i) {
+    Eigen::Vector2f uv(rng.uniformFloat(), rng.uniformFloat());
+    Eigen::Vector3f l = randomDirection(rng), v = randomDirection(rng);
+    const float u = rng.uniformFloat();
+    for (Filter filter : {Filter{T::Exact, D::Stochastic}, Filter{T::Stochastic, D::Stochastic}, Filter{T::Stochastic, D::Interpolate}}) {
+      Eigen::Vector3f a = simd.evaluate(uv, l, v, filter, u), b = portable.evaluate(uv, l, v, filter, u);
+      peak = std::max(peak, double(b.cwiseAbs().maxCoeff()));
+      worst = std::max(worst, double((a - b).cwiseAbs().maxCoeff()));
+    }
+  }
+  EXPECT_GT(peak, 0.0);
+  EXPECT_LT(worst, 1e-5 * (1 + peak)) << simd.kernelName();
+}

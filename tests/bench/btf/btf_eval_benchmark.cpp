@@ -117,6 +117,7 @@ const QuerySet& randomQueries() {
     for (int i = 0; i < 4096; ++i) {
       Query query;
       query.sp.uv = {rng.uniformFloat(), rng.uniformFloat()};
+      query.sp.filterSample = rng.uniformFloat();
       query.wo = wo[size_t(i)], query.wi = wi[size_t(i)];
       q.push_back(query);
     }
@@ -220,11 +221,13 @@ std::shared_ptr<const render::Material> ggx() {
   return std::make_shared<const render::ConductorMaterial>(
       render::GgxDistribution(0.2f, 0.3f), render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
 }
-std::shared_ptr<const render::Material> lpcaMaterial(const std::shared_ptr<const CompressedBtf>& c,
-                                                     LpcaEvaluator::TexelFilter filter) {
+std::shared_ptr<const render::Material> lpcaMaterial(
+    const std::shared_ptr<const CompressedBtf>& c, LpcaEvaluator::TexelFilter filter,
+    LpcaEvaluator::DirectionFilter directions = LpcaEvaluator::DirectionFilter::Interpolate) {
   BtfMaterialOptions o;
   o.sampling = BtfSampling::Cosine;  // evaluate() does not use the tables
   o.texelFilter = filter;
+  o.directionFilter = directions;
   return std::make_shared<const BtfMaterial>(c, o);
 }
 
@@ -270,13 +273,19 @@ BENCHMARK_CAPTURE(BM_DominantFilterError, render, renderQueries)->Iterations(1);
 // BM_Evaluate/<queries>/<material>: every material on every query set.
 const bool registered = [] {
   using F = LpcaEvaluator::TexelFilter;
+  using D = LpcaEvaluator::DirectionFilter;
   const std::vector<std::pair<std::string, MaterialMaker>> materials = {
       {"ggx", ggx},
       {"lpca151_dominant", [] { return lpcaMaterial(lpca151(), F::Dominant); }},
       {"lpca151_exact", [] { return lpcaMaterial(lpca151(), F::Exact); }},
+      // The unbiased stochastic filters (lpca_evaluator.h): one texel drawn
+      // (9 blocks), and one texel and one (view, light) sample (1 block).
+      {"lpca151_stochastic_texel", [] { return lpcaMaterial(lpca151(), F::Stochastic); }},
+      {"lpca151_stochastic", [] { return lpcaMaterial(lpca151(), F::Stochastic, D::Stochastic); }},
       // A model that fits in L2 (4 Bonn rings, 27 x 27 directions, 0.7 MB):
       // the compute and lookup cost without the memory latency.
       {"lpca27_dominant", [] { static const auto c = lpcaBtf(4); return lpcaMaterial(c, F::Dominant); }},
+      {"lpca27_stochastic", [] { static const auto c = lpcaBtf(4); return lpcaMaterial(c, F::Stochastic, D::Stochastic); }},
       {"raw151", [] {
          BtfMaterialOptions o;
          o.sampling = BtfSampling::Cosine;

@@ -17,7 +17,11 @@
 //
 // Scene file: {"type": "btf", "file": "object.btf", "sampling": "data" |
 // "cosine", "sampling_grid": 16, "cosine_fraction": 0.2, "texel_filter":
-// "exact" | "dominant"}. The file is a raw BTF that is complete or
+// "exact" | "dominant" | "stochastic", "direction_filter": "interpolate" |
+// "stochastic"}. The stochastic filters (LPCA only; a raw BTF is always
+// blended) draw one texel / one (view, light) sample with the shading
+// point's filterSample instead of blending them: unbiased, fewer blocks read
+// per lookup, some added variance (lpca_evaluator.h, btf/README.md). The file is a raw BTF that is complete or
 // completed (header "completed", see btf/README.md), or a compressed one:
 // "lpca" is evaluated compressed, the other codecs are decoded at load.
 #pragma once
@@ -45,6 +49,7 @@ struct BtfMaterialOptions {
   // lpca_evaluator.h: faster, but 10% RMS off on the benchmark's BTF, whose
   // clusters are not spatially coherent; see btf/README.md).
   LpcaEvaluator::TexelFilter texelFilter = LpcaEvaluator::TexelFilter::Exact;
+  LpcaEvaluator::DirectionFilter directionFilter = LpcaEvaluator::DirectionFilter::Interpolate;
 };
 
 class BtfMaterial final : public render::Material {
@@ -65,7 +70,8 @@ class BtfMaterial final : public render::Material {
   const LightSamplingTables* samplingTables() const { return tables_.get(); }
 
  private:
-  Eigen::Vector3f lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
+  Eigen::Vector3f lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
+                         float u) const;
   int prototypeAt(const Eigen::Vector2f& uv) const;
   void buildTables(const Eigen::MatrixXf& prototypes, const DirectionLayout& lights, const DirectionLayout& views);
 

@@ -31,6 +31,18 @@
 //             difference is (1 - W) times (the dominant texels' weighted mean
 //             minus the others'), so at most (1 - W) times the range of the
 //             4 texels' values (tested).
+//   Stochastic one texel, drawn with probability equal to its bilinear
+//             weight from a uniform number u (9 blocks): its expectation
+//             over u is Exact (stochastic texture filtering, Pharr et al.
+//             2024; the renderer's estimate is linear in the value, so it
+//             stays unbiased, with a little added variance).
+// Direction filtering (DirectionFilter):
+//   Interpolate  the 3 x 3 (view, light) samples blended barycentrically.
+//   Stochastic   one view sample and one light sample, each drawn with
+//                probability equal to its weight (the rest of u): one block
+//                per cluster instead of 9; its expectation is Interpolate.
+// The draws reuse u (the remainder of one draw is uniform for the next), so
+// Stochastic texels with Stochastic directions read one block in all.
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/btf_file.h"
@@ -52,7 +64,12 @@ class LpcaEvaluator {
   static constexpr int kMaxComponents = 127;
 
   enum class Storage { Half, Float };
-  enum class TexelFilter { Exact, Dominant };
+  enum class TexelFilter { Exact, Dominant, Stochastic };
+  enum class DirectionFilter { Interpolate, Stochastic };
+  struct Filter {
+    TexelFilter texels = TexelFilter::Exact;
+    DirectionFilter directions = DirectionFilter::Interpolate;
+  };
   // Best: the fastest blend this CPU runs; Avx2: at most AVX2 (tests);
   // Portable: the plain loop (tests).
   enum class Kernel { Best, Avx2, Portable };
@@ -64,7 +81,12 @@ class LpcaEvaluator {
 
   // uv in [0, 1]^2 (clamped), directions in the local frame.
   Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
-                           TexelFilter filter = TexelFilter::Exact) const;
+                           TexelFilter filter = TexelFilter::Exact) const {
+    return evaluate(uv, light, view, Filter{filter, DirectionFilter::Interpolate}, 0.5f);
+  }
+  // u: uniform in [0, 1), used by the stochastic filters only.
+  Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
+                           Filter filter, float u) const;
   Eigen::Vector3f evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
   // The stored value of one sample entry (no interpolation).
   Eigen::Vector3f entry(size_t texel, size_t view, size_t light) const;
@@ -88,6 +110,9 @@ class LpcaEvaluator {
   void build(const LpcaModel& model, const std::vector<int32_t>& assignment, const Eigen::MatrixXf& coefficients,
              Kernel kernel);
   HemisphereTriangulation::ScaledWeights viewWeights(const Eigen::Vector3f& view) const;
+  // evaluate() with TexelFilter::Stochastic.
+  Eigen::Vector3f evaluateDrawnTexel(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
+                                     const Eigen::Vector3f& view, DirectionFilter directions, float u) const;
   // The 9 (view, light) block offsets within a cluster and their weights.
   void directionBlocks(const DirectionWeights& l, const DirectionWeights& v, size_t* rel, float* weight) const;
 
@@ -107,6 +132,7 @@ class LpcaEvaluator {
   // many MB: with 4 kB pages each would miss the TLB).
   std::unique_ptr<unsigned char[], Aligned> blocks_;
   void (*kernel_)(const detail::DecodeJob&, float*) = nullptr;
+  void (*single_)(const void*, const float*, float, size_t, float*) = nullptr;  // one block of one texel
   const char* kernelName_ = "portable";
   std::vector<float> coeffs_;  // [texel][padded_], zero padded
   std::vector<int32_t> cluster_;

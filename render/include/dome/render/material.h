@@ -23,6 +23,11 @@ struct ShadingPoint {
   Vec2 uv = Vec2::Zero();        // texture coordinates (OpenGL: v up, (0,0) bottom-left of the image)
   Vec3 position = Vec3::Zero();  // world position (for procedural or spatially varying use)
   unsigned meshId = 0, triangleId = 0;
+  // A uniform number in [0, 1) drawn per path vertex, for materials that
+  // filter their data stochastically (one texel or sample chosen by its
+  // filter weight instead of blending all: unbiased, and cheaper); every
+  // evaluate(), sample() and pdf() at one vertex sees the same value.
+  float filterSample = 0.5f;
 };
 
 enum BsdfFlags : uint8_t {
