@@ -8,6 +8,7 @@ add_library(dome_recon
   src/marching_cubes.cpp
   src/marching_cubes_table.cpp
   src/edge_exit.cpp
+  src/surface_refinement.cpp
   src/mesh_ops.cpp
   src/carve_gl.cpp
 )

@@ -4,6 +4,8 @@
 #include "dome/datasets/random.h"
 #include "dome/datasets/shapes.h"
 #include "recon/synthetic.h"
+// White-box: the refinement's batched walk against its scalar reference.
+#include "../../recon/src/edge_exit.h"
 
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -190,6 +192,70 @@ TEST(MarchingCubes, RefinedOutputDoesNotDependOnThreadCount) {
   }
 }
 
+
+TEST(MarchingCubes, BatchedWalkEqualsTheScalarWalk) {
+  // walkSegments (AVX-512 where the CPU has it) against its scalar reference
+  // and against exitAlong, segment by segment: short segments across the
+  // silhouette rims (1-3 pixels, as at 512^3), long ones (many steps), ones
+  // parallel to a pixel axis (no step along the other), ones starting
+  // outside (exit 0) and ones ending behind a camera (left undecided).
+  Rig rig = test::smallDomeRig(3, 96, 72, 110);
+  TriangleMesh shape = mergeMeshes({makeIcosphere(0.12, 3, Eigen::Vector3d(0, 0, 0.1)),
+                                    makeIcosphere(0.07, 3, Eigen::Vector3d(0.12, 0.03, 0.15))});
+  SilhouetteViews views(rig.cameras, test::renderMasks(shape, rig));
+  Rng rng(7);
+  const int n = 3000;
+  std::vector<double> ends[6];
+  for (int k = 0; k < n; ++k) {
+    Eigen::Vector3d dir(rng.uniformDouble() - 0.5, rng.uniformDouble() - 0.5, rng.uniformDouble() - 0.5);
+    dir.normalize();
+    const Eigen::Vector3d pin = Eigen::Vector3d(0, 0, 0.1) + (0.08 + 0.08 * rng.uniformDouble()) * dir;
+    Eigen::Vector3d step(rng.uniformDouble() - 0.5, rng.uniformDouble() - 0.5, rng.uniformDouble() - 0.5);
+    const int kind = k % 6;
+    if (kind == 3) step = Eigen::Vector3d(0, 0, step.z());  // along an axis of the grid
+    double length = kind == 4 ? 0.2 : 0.004 + 0.01 * rng.uniformDouble();
+    Eigen::Vector3d pout = pin + length * step.normalized();
+    if (kind == 5) pout = pin + 3.0 * (rig.cameras[k % rig.cameras.size()].center() - pin);  // far behind one camera
+    for (int d = 0; d < 3; ++d) ends[d].push_back(pin[d]), ends[3 + d].push_back(pout[d]);
+  }
+  const double* const endPtrs[6] = {ends[0].data(), ends[1].data(), ends[2].data(),
+                                    ends[3].data(), ends[4].data(), ends[5].data()};
+  std::vector<uint32_t> list(n);
+  for (int k = 0; k < n; ++k) list[k] = uint32_t(k);
+  size_t decided = 0, walked = 0, multiStep = 0, undecidedTotal = 0;
+  for (size_t v = 0; v < views.size(); ++v) {
+    // Every segment, and (from an offset, so that lanes shift) every third.
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<uint32_t> sub;
+      for (int k = pass; k < n; k += pass ? 3 : 1) sub.push_back(list[k]);
+      std::vector<double> bestVector(n, 2.0), bestScalar(n, 2.0);
+      std::vector<uint32_t> undecidedVector(n), undecidedScalar(n);
+      const ViewProjection& p = views.projection(v);
+      const int nv = mc::walkSegments(p, views.maskBits(v), sub.data(), int(sub.size()), endPtrs, bestVector.data(),
+                                      undecidedVector.data(), true);
+      const int ns = mc::walkSegments(p, views.maskBits(v), sub.data(), int(sub.size()), endPtrs, bestScalar.data(),
+                                      undecidedScalar.data(), false);
+      ASSERT_EQ(nv, ns) << "view " << v;
+      for (int k = 0; k < nv; ++k) ASSERT_EQ(undecidedVector[k], undecidedScalar[k]) << "view " << v;
+      for (int k = 0; k < n; ++k) {
+        ASSERT_EQ(bestVector[k], bestScalar[k]) << "view " << v << ", segment " << k;
+        if (pass || !(bestScalar[k] <= 1)) continue;
+        ++decided;
+        const Eigen::Vector3d pin(ends[0][k], ends[1][k], ends[2][k]), pout(ends[3][k], ends[4][k], ends[5][k]);
+        EXPECT_EQ(bestScalar[k], mc::exitAlong(views, v, pin, pout, 10)) << "view " << v << ", segment " << k;
+        if (bestScalar[k] > 0) ++walked;
+        double u0, v0, u1, v1;
+        if (p.pixel(pin, u0, v0) && p.pixel(pout, u1, v1) && std::abs(u1 - u0) + std::abs(v1 - v0) > 4) ++multiStep;
+      }
+      undecidedTotal += size_t(ns);
+    }
+  }
+  EXPECT_GT(decided, 1000u);
+  EXPECT_GT(walked, 100u);
+  EXPECT_GT(multiStep, 100u);
+  EXPECT_GT(undecidedTotal, 0u);  // at least the segments behind a camera
+  RecordProperty("vectorised", mc::walkSegmentsVectorised() ? "yes" : "no");
+}
 
 TEST(MarchingCubes, CarverViewSetsGiveTheSameMesh) {
   // The refinement's candidate views taken from the carver's side output
