@@ -20,13 +20,12 @@ converge to the same image). Writes filter_variance.csv and .json under --out.
 
   tests/bench/btf/filter_variance.py --bin build [--size 16] [--spp 16,64] [--ref-spp 1024]
 """
-import argparse
 import csv
 import json
 import time
 from pathlib import Path
 
-from sampling_variance import run, uv_sphere
+from sampling_variance import glossy_lpca, run, scene_arguments
 
 FILTERS = {  # name: (texel_filter, direction_filter)
     "exact": ("exact", "interpolate"),
@@ -48,33 +47,8 @@ def scene(btf, env, texels, directions, a):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--bin", default="build", help="build folder holding btf/dome-btf, render/dome-render, eval/dome-eval")
-    p.add_argument("--out", default="out/btf-filter")
-    p.add_argument("--env", default="/usr/share/blender/datafiles/studiolights/world/sunset.exr")
-    p.add_argument("--env-rotation", type=float, default=0)
-    p.add_argument("--size", type=int, default=16, help="atlas width = height of the synthetic BTF")
-    p.add_argument("--clusters", type=int, default=8)
-    p.add_argument("--components", type=int, default=8)
-    p.add_argument("--roughness-scale", type=float, default=0.4)
-    p.add_argument("--specular-scale", type=float, default=2.0)
-    p.add_argument("--width", type=int, default=128)
-    p.add_argument("--height", type=int, default=128)
-    p.add_argument("--max-depth", type=int, default=3)
-    p.add_argument("--spp", default="16,64", help="sample counts compared")
-    p.add_argument("--ref-spp", type=int, default=1024)
-    p.add_argument("--threads", type=int, default=2)
-    a = p.parse_args()
-    b = Path(a.bin)
-    btf_tool, render_tool, eval_tool = b / "btf/dome-btf", b / "render/dome-render", b / "eval/dome-eval"
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    uv_sphere(out / "sphere.obj")
-    raw, lpca = out / "glossy.btf", out / "glossy-lpca.btf"
-    run([btf_tool, "synth", raw, "--size", a.size, "--rings", 10, "--materials", 3, "--roughness-scale", a.roughness_scale,
-         "--specular-scale", a.specular_scale, "--seed", 3])
-    run([btf_tool, "compress", raw, lpca, "--codec", "lpca", "-k", a.clusters, "-c", a.components, "--quiet", "-j",
-         a.threads])
+    a = scene_arguments(__doc__, "out/btf-filter", 8, 8).parse_args()
+    (_, render_tool, eval_tool), out, lpca = glossy_lpca(a)
     for name, (texels, directions) in FILTERS.items():
         (out / ("scene-%s.json" % name)).write_text(json.dumps(scene(lpca.name, a.env, texels, directions, a), indent=1))
 

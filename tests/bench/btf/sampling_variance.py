@@ -58,13 +58,16 @@ def run(cmd):
     return subprocess.run([str(c) for c in cmd], check=True, capture_output=True, text=True).stdout
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def scene_arguments(description, out, clusters, components):
+    """The options shared with filter_variance.py: tools, the BTF, the scene, sample counts."""
+    p = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bin", default="build", help="build folder holding btf/dome-btf, render/dome-render, eval/dome-eval")
-    p.add_argument("--out", default="out/btf-sampling")
+    p.add_argument("--out", default=out)
     p.add_argument("--env", default="/usr/share/blender/datafiles/studiolights/world/sunset.exr")
     p.add_argument("--env-rotation", type=float, default=0)
     p.add_argument("--size", type=int, default=16, help="atlas width = height of the synthetic BTF")
+    p.add_argument("--clusters", type=int, default=clusters, help="LPCA clusters")
+    p.add_argument("--components", type=int, default=components, help="LPCA components per cluster")
     p.add_argument("--roughness-scale", type=float, default=0.4)
     p.add_argument("--specular-scale", type=float, default=2.0)
     p.add_argument("--width", type=int, default=128)
@@ -73,16 +76,27 @@ def main():
     p.add_argument("--spp", default="16,64", help="sample counts compared")
     p.add_argument("--ref-spp", type=int, default=1024)
     p.add_argument("--threads", type=int, default=2)
-    a = p.parse_args()
+    return p
+
+
+def glossy_lpca(a):
+    """The tools, the output folder, the sphere and the glossy LPCA BTF of the arguments."""
     b = Path(a.bin)
-    btf_tool, render_tool, eval_tool = b / "btf/dome-btf", b / "render/dome-render", b / "eval/dome-eval"
+    tools = b / "btf/dome-btf", b / "render/dome-render", b / "eval/dome-eval"
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     uv_sphere(out / "sphere.obj")
     raw, lpca = out / "glossy.btf", out / "glossy-lpca.btf"
-    run([btf_tool, "synth", raw, "--size", a.size, "--rings", 10, "--materials", 3, "--roughness-scale", a.roughness_scale,
-         "--specular-scale", a.specular_scale, "--seed", 3])
-    run([btf_tool, "compress", raw, lpca, "--codec", "lpca", "-k", 3, "-c", 4, "--quiet", "-j", a.threads])
+    run([tools[0], "synth", raw, "--size", a.size, "--rings", 10, "--materials", 3, "--roughness-scale",
+         a.roughness_scale, "--specular-scale", a.specular_scale, "--seed", 3])
+    run([tools[0], "compress", raw, lpca, "--codec", "lpca", "-k", a.clusters, "-c", a.components, "--quiet", "-j",
+         a.threads])
+    return tools, out, lpca
+
+
+def main():
+    a = scene_arguments(__doc__, "out/btf-sampling", 3, 4).parse_args()
+    (_, render_tool, eval_tool), out, lpca = glossy_lpca(a)
     for sampling in ("cosine", "data"):
         (out / ("scene-%s.json" % sampling)).write_text(json.dumps(scene(lpca.name, a.env, sampling, a), indent=1))
 
