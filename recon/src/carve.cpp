@@ -143,7 +143,8 @@ struct Carver {
       nodes.resize(total);
       for (size_t n = 0; n < count; ++n)
         for (int w = 0; w < words; ++w)
-          for (uint64_t b = bits[n * words + w]; b; b &= b - 1) nodes[cursor[64 * w + __builtin_ctzll(b)]++] = uint16_t(n);
+          for (uint64_t b = bits[n * words + w]; b; b &= b - 1)
+            nodes[cursor[64 * w + __builtin_ctzll(b)]++] = uint16_t(n);
     }
   };
 
@@ -211,6 +212,11 @@ struct Carver {
     return tests;
   }
 
+  static bool fullLeaf(const Node& node) {
+    return node.hi[0] - node.lo[0] == kLeafSize && node.hi[1] - node.lo[1] == kLeafSize &&
+           node.hi[2] - node.lo[2] == kLeafSize;
+  }
+
   // Leaves: every voxel against the views still mixed for its leaf, again
   // view by view; a 64-bit mask per leaf holds the voxels still inside.
   size_t carveLeaves(const Node* leaves, const uint64_t* bits, size_t count, Scratch& sc) const {
@@ -232,6 +238,14 @@ struct Carver {
       for (size_t n = 0; n < count; ++n) {
         const Node& node = leaves[n];
         double* c = &sc.centers[n * 192];
+        if (fullLeaf(node)) {
+          // Its 4 x, 4 y and 4 z coordinates (SilhouetteViews::insideBlock).
+          for (int a = 0; a < 4; ++a) {
+            const Eigen::Vector3d x = grid.center(node.lo[0] + a, node.lo[1] + a, node.lo[2] + a);
+            c[a] = x.x(), c[64 + a] = x.y(), c[128 + a] = x.z();
+          }
+          continue;
+        }
         int l = 0;
         for (int k = node.lo[2]; k < node.hi[2]; ++k)
           for (int j = node.lo[1]; j < node.hi[1]; ++j)
@@ -254,7 +268,8 @@ struct Carver {
         if (batchView) {
           const double* c = &sc.centers[n * 192];
           tests += __builtin_popcountll(alive);
-          sc.alive[n] = views.insideBatch(v, c, c + 64, c + 128, alive);
+          sc.alive[n] = fullLeaf(node) ? views.insideBlock(v, c, c + 64, c + 128, alive)
+                                       : views.insideBatch(v, c, c + 64, c + 128, alive);
           continue;
         }
         for (uint64_t todo = alive; todo; todo &= todo - 1) {

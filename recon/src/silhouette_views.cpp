@@ -374,6 +374,23 @@ Coverage SilhouetteViews::rectCoverage(size_t v, const PixelRect& r, bool exact)
   // tiles), then refine only while the cells on its border leave the answer open.
   int l = 0;
   while (l + 1 < p.levels && std::max((y1 >> l) - (y0 >> l), (x1 >> l) - (x0 >> l)) >= 16) ++l;
+  if (l == 0) {
+    // Pixels: every cell the rectangle touches is wholly inside it, and a
+    // tile is one word; one pass decides.
+    const Pyramid::Level& L = p.level[0];
+    uint64_t any = 0, notAll = 0;
+    for (int ty = y0 >> 3; ty <= (y1 >> 3); ++ty) {
+      const uint64_t* t = storage_.get() + L.offset + size_t(ty) * L.tilesX + (x0 >> 3);
+      const uint64_t rows = tileRows(std::max(y0 - 8 * ty, 0), std::min(y1 - 8 * ty, 7));
+      for (int tx = x0 >> 3; tx <= (x1 >> 3); ++tx, ++t) {
+        const uint64_t cover = tileColumns(std::max(x0 - 8 * tx, 0), std::min(x1 - 8 * tx, 7)) & rows;
+        any |= *t & cover;
+        notAll |= ~*t & cover;
+      }
+    }
+    if (!any) return Coverage::Outside;
+    return within && !notAll ? Coverage::Inside : Coverage::Mixed;
+  }
   for (;; --l) {
     const Pyramid::Level& L = p.level[l];
     const int cx0 = x0 >> l, cx1 = x1 >> l, cy0 = y0 >> l, cy1 = y1 >> l;
@@ -413,16 +430,6 @@ namespace {
 #pragma GCC diagnostic ignored "-Wpsabi"
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-// insideBatch with AVX-512, 8 points per vector, only the vectors holding a
-// lane asked for. The projection is inside()'s: the same products and sums
-// in the same order (IEEE, no contraction), so z, a and b are its bits. The
-// quotients a / z, b / z are first estimated as a * (1 / z) (one division
-// for both; within 3 ulps of the correctly rounded quotient); since clamping,
-// adding 0.5 (rounded) and floor are all monotone, when the estimate +- a
-// bound far above that error gives the same pixel, the correctly rounded
-// quotient gives it too. Lanes where it does not (a centre within ~1e-9 px
-// of a pixel edge) are redone with the true divisions, so the pixel index is
-// inside()'s in every case.
 #define DOME_AVX512 __attribute__((target("avx512f,avx512vl,avx512dq")))
 // ((p x + q y) + r z) + d, the order of ViewProjection::pixel.
 DOME_AVX512 inline __m512d dot8(__m512d p, __m512d q, __m512d r, __m512d d, __m512d x, __m512d y, __m512d z) {
@@ -446,20 +453,62 @@ DOME_AVX512 inline __m512d spreadOf(__m512d c, __m512d a0, __m512d a1, __m512d a
 DOME_AVX512 inline void storeIndex8(int32_t* out, __m512d q, __m512d lo, __m512d hi, __m512d half) {
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm512_cvttpd_epi32(pixelIndex8(q, lo, hi, half)));
 }
-DOME_AVX512 uint64_t insideBatchAvx512(
-    const double* P, const SilhouetteViews::MaskBits& m, const double* X, const double* Y, const double* Z,
-    uint64_t lanes) {
+// The verdicts of 8 points from inside()'s z, a and b (their bits), for the
+// lanes in `asked`. The quotients a / z, b / z are first estimated as
+// a * (1 / z) (one division for both; within 3 ulps of the correctly
+// rounded quotient); since clamping, adding 0.5 (rounded) and floor are all
+// monotone, when the estimate +- a bound far above that error gives the same
+// pixel, the correctly rounded quotient gives it too. Lanes where it does
+// not (a centre within ~1e-9 px of a pixel edge) are redone with the true
+// divisions, so the pixel index is inside()'s in every case.
+struct Verdicts8 {
+  __m512d lo, hi, half, one, rel, tiny;
+  __m256i x0, y0, bw, bh, tilesX, seven;
+  const uint64_t* bits;
+  DOME_AVX512 explicit Verdicts8(const SilhouetteViews::MaskBits& m)
+      : lo(_mm512_set1_pd(-1e6)), hi(_mm512_set1_pd(1e6)), half(_mm512_set1_pd(0.5)), one(_mm512_set1_pd(1.0)),
+        rel(_mm512_set1_pd(0x1p-40)), tiny(_mm512_set1_pd(1e-290)), x0(_mm256_set1_epi32(m.x0)),
+        y0(_mm256_set1_epi32(m.y0)), bw(_mm256_set1_epi32(m.x1 - m.x0)), bh(_mm256_set1_epi32(m.y1 - m.y0)),
+        tilesX(_mm256_set1_epi32(m.tilesX)), seven(_mm256_set1_epi32(7)), bits(m.bits) {}
+  DOME_AVX512 __mmask8 operator()(__m512d z, __m512d a, __m512d b, __mmask8 asked) const {
+    const __mmask8 front = _mm512_mask_cmp_pd_mask(asked, z, _mm512_setzero_pd(), _CMP_GT_OQ);
+    if (!front) return 0;
+    const __m512d r = _mm512_div_pd(one, z);
+    const __m512d ua = _mm512_mul_pd(a, r), va = _mm512_mul_pd(b, r);
+    const __m512d du = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(ua), rel), tiny);
+    const __m512d dv = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(va), rel), tiny);
+    __m512d fu = pixelIndex8(_mm512_sub_pd(ua, du), lo, hi, half);
+    __m512d fv = pixelIndex8(_mm512_sub_pd(va, dv), lo, hi, half);
+    const __mmask8 sure = _mm512_cmp_pd_mask(fu, pixelIndex8(_mm512_add_pd(ua, du), lo, hi, half), _CMP_EQ_OQ) &
+                          _mm512_cmp_pd_mask(fv, pixelIndex8(_mm512_add_pd(va, dv), lo, hi, half), _CMP_EQ_OQ);
+    if (const __mmask8 redo = front & ~sure) {
+      fu = _mm512_mask_mov_pd(fu, redo, pixelIndex8(_mm512_maskz_div_pd(redo, a, z), lo, hi, half));
+      fv = _mm512_mask_mov_pd(fv, redo, pixelIndex8(_mm512_maskz_div_pd(redo, b, z), lo, hi, half));
+    }
+    // Word and bit in the view's bit mask; pixels outside its bounds are outside.
+    const __m256i ix = _mm256_sub_epi32(_mm512_cvttpd_epi32(fu), x0);
+    const __m256i iy = _mm256_sub_epi32(_mm512_cvttpd_epi32(fv), y0);
+    const __mmask8 ok = front & _mm256_cmple_epu32_mask(ix, bw) & _mm256_cmple_epu32_mask(iy, bh);
+    if (!ok) return 0;
+    const __m256i word =
+        _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iy, 3), tilesX), _mm256_srli_epi32(ix, 3));
+    const __m256i bit = _mm256_or_si256(_mm256_slli_epi32(_mm256_and_si256(iy, seven), 3), _mm256_and_si256(ix, seven));
+    const __m512i words = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), ok, word, bits, 8);
+    return _mm512_mask_test_epi64_mask(ok, _mm512_srlv_epi64(words, _mm512_cvtepu32_epi64(bit)), _mm512_set1_epi64(1));
+  }
+};
+
+// insideBatch with AVX-512, 8 points per vector, only the vectors holding a
+// lane asked for. The projection is inside()'s: the same products and sums
+// in the same order (IEEE, no contraction), so z, a and b are its bits.
+DOME_AVX512 uint64_t insideBatchAvx512(const double* P, const SilhouetteViews::MaskBits& m, const double* X,
+                                       const double* Y, const double* Z, uint64_t lanes) {
   if (m.x1 < m.x0) return 0;  // an empty mask
   const __m512d p0 = _mm512_set1_pd(P[0]), p1 = _mm512_set1_pd(P[1]), p2 = _mm512_set1_pd(P[2]),
                 p3 = _mm512_set1_pd(P[3]), p4 = _mm512_set1_pd(P[4]), p5 = _mm512_set1_pd(P[5]),
                 p6 = _mm512_set1_pd(P[6]), p7 = _mm512_set1_pd(P[7]), p8 = _mm512_set1_pd(P[8]),
                 p9 = _mm512_set1_pd(P[9]), p10 = _mm512_set1_pd(P[10]), p11 = _mm512_set1_pd(P[11]);
-  const __m512d lo = _mm512_set1_pd(-1e6), hi = _mm512_set1_pd(1e6), half = _mm512_set1_pd(0.5),
-                one = _mm512_set1_pd(1.0), rel = _mm512_set1_pd(0x1p-40), tiny = _mm512_set1_pd(1e-290);
-  const __m256i x0 = _mm256_set1_epi32(m.x0), y0 = _mm256_set1_epi32(m.y0);
-  const __m256i bw = _mm256_set1_epi32(m.x1 - m.x0), bh = _mm256_set1_epi32(m.y1 - m.y0);
-  const __m256i tilesX = _mm256_set1_epi32(m.tilesX), seven = _mm256_set1_epi32(7);
-  auto index = [&](__m512d q) { return pixelIndex8(q, lo, hi, half); };
+  const Verdicts8 verdicts(m);
   uint64_t result = 0;
   for (uint64_t todo = lanes; todo;) {
     const int q = __builtin_ctzll(todo) >> 3;
@@ -468,30 +517,41 @@ DOME_AVX512 uint64_t insideBatchAvx512(
     const __m512d x = _mm512_loadu_pd(X + 8 * q), y = _mm512_loadu_pd(Y + 8 * q), zz = _mm512_loadu_pd(Z + 8 * q);
     const __m512d z = dot8(p8, p9, p10, p11, x, y, zz), a = dot8(p0, p1, p2, p3, x, y, zz),
                   b = dot8(p4, p5, p6, p7, x, y, zz);
-    const __mmask8 front = _mm512_mask_cmp_pd_mask(asked, z, _mm512_setzero_pd(), _CMP_GT_OQ);
-    if (!front) continue;
-    const __m512d r = _mm512_div_pd(one, z);
-    const __m512d ua = _mm512_mul_pd(a, r), va = _mm512_mul_pd(b, r);
-    const __m512d du = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(ua), rel), tiny);
-    const __m512d dv = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(va), rel), tiny);
-    __m512d fu = index(_mm512_sub_pd(ua, du)), fv = index(_mm512_sub_pd(va, dv));
-    const __mmask8 sure = _mm512_cmp_pd_mask(fu, index(_mm512_add_pd(ua, du)), _CMP_EQ_OQ) &
-                          _mm512_cmp_pd_mask(fv, index(_mm512_add_pd(va, dv)), _CMP_EQ_OQ);
-    if (const __mmask8 redo = front & ~sure) {
-      fu = _mm512_mask_mov_pd(fu, redo, index(_mm512_maskz_div_pd(redo, a, z)));
-      fv = _mm512_mask_mov_pd(fv, redo, index(_mm512_maskz_div_pd(redo, b, z)));
-    }
-    // Word and bit in the view's bit mask; pixels outside its bounds are outside.
-    const __m256i ix = _mm256_sub_epi32(_mm512_cvttpd_epi32(fu), x0);
-    const __m256i iy = _mm256_sub_epi32(_mm512_cvttpd_epi32(fv), y0);
-    const __mmask8 ok = front & _mm256_cmple_epu32_mask(ix, bw) & _mm256_cmple_epu32_mask(iy, bh);
-    if (!ok) continue;
-    const __m256i word = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_srli_epi32(iy, 3), tilesX), _mm256_srli_epi32(ix, 3));
-    const __m256i bit = _mm256_or_si256(_mm256_slli_epi32(_mm256_and_si256(iy, seven), 3), _mm256_and_si256(ix, seven));
-    const __m512i words = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), ok, word, m.bits, 8);
-    const __m512i bits = _mm512_srlv_epi64(words, _mm512_cvtepu32_epi64(bit));
-    const __mmask8 in = _mm512_mask_test_epi64_mask(ok, bits, _mm512_set1_epi64(1));
-    result |= uint64_t(in) << (8 * q);
+    result |= uint64_t(verdicts(z, a, b, asked)) << (8 * q);
+  }
+  return result;
+}
+
+// The same for the centres of a 4 x 4 x 4 block (lane i + 4 j + 16 k at
+// xs[i], ys[j], zs[k]): a product like P[0] * X takes only 4 values over
+// the block, so each is computed once (the same product, the same bits)
+// and only the sums are per point, in inside()'s order.
+DOME_AVX512 uint64_t insideBlockAvx512(const double* P, const SilhouetteViews::MaskBits& m, const double* xs,
+                                       const double* ys, const double* zs, uint64_t lanes) {
+  if (m.x1 < m.x0) return 0;
+  const Verdicts8 verdicts(m);
+  // Lane n of vector q: i = n % 4, j = 2 (q % 2) + n / 4, k = q / 2.
+  const __m512d X = _mm512_broadcast_f64x4(_mm256_loadu_pd(xs));
+  const __m512d Y0 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_set1_pd(ys[0])), _mm256_set1_pd(ys[1]), 1);
+  const __m512d Y1 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_set1_pd(ys[2])), _mm256_set1_pd(ys[3]), 1);
+  __m512d tx[3], ty[3][2], tz[3][4], td[3];
+  for (int o = 0; o < 3; ++o) {  // rows of P: 2 (depth), 0 (u), 1 (v)
+    const double* row = P + 4 * (o == 0 ? 2 : o - 1);
+    tx[o] = _mm512_mul_pd(_mm512_set1_pd(row[0]), X);
+    ty[o][0] = _mm512_mul_pd(_mm512_set1_pd(row[1]), Y0);
+    ty[o][1] = _mm512_mul_pd(_mm512_set1_pd(row[1]), Y1);
+    for (int k = 0; k < 4; ++k) tz[o][k] = _mm512_mul_pd(_mm512_set1_pd(row[2]), _mm512_set1_pd(zs[k]));
+    td[o] = _mm512_set1_pd(row[3]);
+  }
+  uint64_t result = 0;
+  for (uint64_t todo = lanes; todo;) {
+    const int q = __builtin_ctzll(todo) >> 3;
+    const __mmask8 asked = __mmask8(lanes >> (8 * q));
+    todo &= ~(uint64_t(0xff) << (8 * q));
+    const int h = q & 1, k = q >> 1;
+    __m512d t[3];
+    for (int o = 0; o < 3; ++o) t[o] = _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(tx[o], ty[o][h]), tz[o][k]), td[o]);
+    result |= uint64_t(verdicts(t[0], t[1], t[2], asked)) << (8 * q);
   }
   return result;
 }
@@ -571,6 +631,18 @@ uint64_t SilhouetteViews::insideBatch(size_t v, const double* X, const double* Y
   if (hasAvx512()) return insideBatchAvx512(projections_[v].P, maskBits(v), X, Y, Z, lanes);
 #endif
   return insideBatchVectorised(v, X, Y, Z, lanes);
+}
+
+uint64_t SilhouetteViews::insideBlock(size_t v, const double* xs, const double* ys, const double* zs,
+                                      uint64_t lanes) const {
+  if (!lanes) return 0;
+#if defined(DOME_INSIDE_BATCH_AVX512)
+  if (!projections_[v].distorted && hasAvx512())
+    return insideBlockAvx512(projections_[v].P, maskBits(v), xs, ys, zs, lanes);
+#endif
+  double X[64], Y[64], Z[64];
+  for (int n = 0; n < 64; ++n) X[n] = xs[n & 3], Y[n] = ys[(n >> 2) & 3], Z[n] = zs[n >> 4];
+  return insideBatch(v, X, Y, Z, lanes);
 }
 
 // The undistorted case without AVX-512: inside()'s very expressions, in the

@@ -139,7 +139,7 @@ TEST(SilhouetteViews, PyramidAnswersEqualBruteForce) {
 }
 
 TEST(SilhouetteViews, InsideBatchEqualsInsideAlsoAtPixelEdges) {
-  // Every lane of insideBatch against inside(): random points (some behind
+  // Every lane of insideBatch (and insideBlock) against inside(): random points (some behind
   // the camera, some off the frame) and points whose centre projects within
   // 1e-13 to 1e-8 px of a pixel edge (where an estimate of the quotient could
   // round to the neighbouring pixel), on random masks, for random lane sets.
@@ -184,6 +184,28 @@ TEST(SilhouetteViews, InsideBatchEqualsInsideAlsoAtPixelEdges) {
     }
   }
   EXPECT_GT(edgePoints, 10000u);
+
+  // insideBlock: a 4 x 4 x 4 lattice whose diagonal points (i = j = k) are
+  // such edge points, against inside() point by point.
+  for (size_t v = 0; v < views.size(); ++v) {
+    const Camera& camera = views.camera(v);
+    for (int trial = 0; trial < 40; ++trial) {
+      double xs[4], ys[4], zs[4];
+      for (int a = 0; a < 4; ++a) {
+        const double u = int(rng.uniformInt(uint32_t(camera.width))) + 0.5 + offsets[rng.uniformInt(7)];
+        const double w = int(rng.uniformInt(uint32_t(camera.height))) + 0.5 + offsets[rng.uniformInt(7)];
+        const Ray ray = worldRayFromPixel(camera, Eigen::Vector2d(u, w));
+        const Eigen::Vector3d p = ray.origin + (0.3 + 1.5 * rng.uniformDouble()) * ray.direction;
+        xs[a] = p.x(), ys[a] = p.y(), zs[a] = p.z();
+      }
+      const uint64_t lanes = trial % 2 ? ~uint64_t(0) : rng.uniformInt(~0u) | uint64_t(rng.uniformInt(~0u)) << 32;
+      uint64_t expected = 0;
+      for (int n = 0; n < 64; ++n)
+        if ((lanes >> n) & 1)
+          expected |= uint64_t(views.inside(v, Eigen::Vector3d(xs[n & 3], ys[(n >> 2) & 3], zs[n >> 4]))) << n;
+      ASSERT_EQ(views.insideBlock(v, xs, ys, zs, lanes), expected) << "view " << v << " trial " << trial;
+    }
+  }
 }
 
 TEST(SilhouetteViews, ClassifyCentersBatchEqualsClassifyCenters) {

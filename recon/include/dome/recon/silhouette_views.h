@@ -116,6 +116,10 @@ class SilhouetteViews {
   // 8, are read): bit n is point n's verdict, for the points whose bit is set
   // in `lanes` (the others' bits are 0).
   uint64_t insideBatch(size_t v, const double* X, const double* Y, const double* Z, uint64_t lanes) const;
+  // insideBatch for the centres of a 4 x 4 x 4 block: point n = i + 4 j + 16 k
+  // is (xs[i], ys[j], zs[k]) (4 entries each). The same verdicts, cheaper: a
+  // product of P with a coordinate is computed once per value.
+  uint64_t insideBlock(size_t v, const double* xs, const double* ys, const double* zs, uint64_t lanes) const;
   // The mask at a pixel index (false outside the frame), from the bit-packed
   // copy over the inside bounds (outside them the mask is 0).
   bool maskBit(size_t v, int ix, int iy) const {
