@@ -16,6 +16,7 @@
 #include <immintrin.h>
 #endif
 #include <stdexcept>
+#include <string>
 
 namespace dome::recon {
 
@@ -201,6 +202,9 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     phase[n] = std::chrono::duration<double>(now - phaseStart).count();
     phaseStart = now;
   };
+  if (grid.dims.maxCoeff() > EdgeVertex::kMaxSide)
+    throw std::invalid_argument("marchingCubes: grids are limited to " + std::to_string(EdgeVertex::kMaxSide) +
+                                " voxels per side");
   Extractor ex(occ);
   const BitVolume& vol = ex.volume();
   const int nz = vol.nz, ny = vol.ny, words = vol.words, stride = ex.stride();

@@ -23,7 +23,7 @@ EdgeBricks groupIntoBricks(const VoxelGrid& grid, const EdgeVertex* edges, const
   std::vector<uint32_t>& brickStart = eb.start;
   brickStart.assign(bricks + 1, 0);
   eb.order.resize(edgeVertexCount);
-  eb.records.resize(edgeVertexCount);
+  eb.codes.resize(edgeVertexCount);
   const size_t slabBricks = size_t(bdx) * bdy;
   auto slabVertices = [&](int s, size_t& first, size_t& last) {
     const int L0 = std::min(s * B, layers), L1 = std::min(s * B + B, layers);
@@ -44,7 +44,7 @@ EdgeBricks groupIntoBricks(const VoxelGrid& grid, const EdgeVertex* edges, const
     for (size_t n = first; n < last; ++n) {
       const uint32_t at = fillPos[brickOf(edges[n]) - s * slabBricks]++;
       eb.order[at] = uint32_t(n);
-      eb.records[at] = edges[n];
+      eb.codes[at] = EdgeBricks::code(edges[n]);
     }
   }
   std::vector<uint32_t>& busyBricks = eb.busy;
@@ -77,7 +77,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
   const int bdx = eb.bdx, bdy = eb.bdy;
   const std::vector<uint32_t>& brickStart = eb.start;
   const Scratch<uint32_t>& order = eb.order;
-  const Scratch<EdgeVertex>& records = eb.records;
+  const Scratch<uint16_t>& codes = eb.codes;
   const std::vector<uint32_t>& busyBricks = eb.busy;
   const std::vector<uint32_t>& groupStart = eb.groupStart;
   const size_t maxBrickVertices = eb.maxVertices;
@@ -169,7 +169,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
         px.clear(), py.clear(), pz.clear();
         setIds.clear(), pointSet.clear();
         for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
-          const EdgeVertex& ev = records[o];
+          const EdgeVertex ev = EdgeBricks::local(codes[o], bi, bj, bk);
           const int oi = ev.i + (ev.insideLow && ev.axis == 0), oj = ev.j + (ev.insideLow && ev.axis == 1),
                     ok = ev.k + (ev.insideLow && ev.axis == 2);
           const size_t at = (size_t(ok + 1 - B * bk) * (B + 1) + (oj + 1 - B * bj)) * (B + 1) + (oi + 1 - B * bi);
@@ -183,9 +183,12 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
                 sets = false;  // an end in the padding: no cell, derive the brick's views
               } else {
                 const uint32_t id = viewSets->setOfVoxel(oi, oj, ok);
-                size_t q = 0;
-                while (q < setIds.size() && setIds[q] != id) ++q;
-                if (q == setIds.size()) setIds.push_back(id);
+                size_t q = pointSet.empty() ? 0 : pointSet.back();  // mostly the last end's
+                if (q >= setIds.size() || setIds[q] != id) {
+                  q = 0;
+                  while (q < setIds.size() && setIds[q] != id) ++q;
+                  if (q == setIds.size()) setIds.push_back(id);
+                }
                 pointSet.push_back(uint8_t(q));
               }
             }
@@ -194,7 +197,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
         }
         points = px.size(), groups = (points + 63) / 64;
         px.resize(groups * 64, 0.0), py.resize(groups * 64, 0.0), pz.resize(groups * 64, 0.0);
-        // (at most 27 cells, so at most 27 distinct sets)
+        // (the ends span at most 18 voxels, so 6 cells, per axis: at most 216 distinct sets)
         if (sets) {
           // Candidates: the union of the ends' sets; each view is asked only
           // about the ends whose set holds it (the others it accepts).
@@ -241,7 +244,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
         fillAt.assign(pointEdgeStart.begin(), pointEdgeStart.end() - 1);
         for (size_t lo = 0; lo < nv; ++lo) pointEdges[fillAt[vertexPoint[lo]]++] = uint32_t(lo);
         for (size_t lo = 0; lo < nv; ++lo) {
-          const EdgeVertex& ev = records[brickStart[b] + lo];
+          const EdgeVertex ev = EdgeBricks::local(codes[brickStart[b] + lo], bi, bj, bk);
           const Eigen::Vector3d lowEnd = grid.center(ev.i, ev.j, ev.k);
           const Eigen::Vector3d highEnd =
               grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
@@ -291,7 +294,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
       }
       for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
         const uint32_t id = order[o];
-        const EdgeVertex& ev = records[o];
+        const EdgeVertex ev = EdgeBricks::local(codes[o], bi, bj, bk);
         Eigen::Vector3d lo = grid.center(ev.i, ev.j, ev.k);
         Eigen::Vector3d hi = grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
         Eigen::Vector3d pin = ev.insideLow ? lo : hi, pout = ev.insideLow ? hi : lo;

@@ -18,20 +18,39 @@ struct EdgeVertex {
   // so the serial zeroing of a value-initialised vector would be wasted.
   EdgeVertex() {}
   EdgeVertex(int i_, int j_, int k_, uint8_t axis_, uint8_t insideLow_)
-      : i(i_), j(j_), k(k_), axis(axis_), insideLow(insideLow_) {}
-  int i, j, k;  // the lower sample (padded grid: -1 .. n)
+      : i(int16_t(i_)), j(int16_t(j_)), k(int16_t(k_)), axis(axis_), insideLow(insideLow_) {}
+  // The lower sample (padded grid: -1 .. n; marchingCubes takes grids under
+  // kMaxSide per side). 8 bytes: these arrays are written fresh each run and
+  // their page faults cost about as much as their work.
+  int16_t i, j, k;
   uint8_t axis;
   uint8_t insideLow;
+  static constexpr int kMaxSide = 32000;
 };
 
 // The edge vertices grouped by bricks of kSize^3 lower samples, so that each
 // brick finds its candidate views once.
 struct EdgeBricks {
-  static constexpr int kSize = 8;
+  // 16^3: 8^3 bricks made ~10% more work per vertex (more calls and
+  // fewer lanes per batch test for the same tests).
+  static constexpr int kBits = 4, kSize = 1 << kBits;
+  static_assert(3 * kBits + 3 <= 16, "the codes below: kBits per local coordinate, axis and side in 16 bits");
   int bdx = 0, bdy = 0, bdz = 0;
   std::vector<uint32_t> start;  // per brick, its first entry of `order` (bricks + 1 entries)
   Scratch<uint32_t> order;      // vertex ids, brick by brick, in id order within a brick
-  Scratch<EdgeVertex> records;  // their records, in the same order (read in sequence, not scattered)
+  // Their records relative to the brick, in the same order (read in
+  // sequence, not scattered, and 2 bytes instead of 8): see local().
+  Scratch<uint16_t> codes;
+  static uint16_t code(const EdgeVertex& v) {
+    return uint16_t(((v.i + 1) & (kSize - 1)) | ((v.j + 1) & (kSize - 1)) << kBits |
+                    ((v.k + 1) & (kSize - 1)) << 2 * kBits | v.axis << 3 * kBits | v.insideLow << (3 * kBits + 2));
+  }
+  // The record of entry `code` of brick (bi, bj, bk).
+  static EdgeVertex local(uint16_t code, int bi, int bj, int bk) {
+    const int m = kSize - 1;
+    return {kSize * bi - 1 + (code & m), kSize * bj - 1 + (code >> kBits & m), kSize * bk - 1 + (code >> 2 * kBits & m),
+            uint8_t(code >> 3 * kBits & 3), uint8_t(code >> (3 * kBits + 2) & 1)};
+  }
   std::vector<uint32_t> busy;   // bricks with a vertex, by group of 4^3 bricks, then of 2^3
   std::vector<uint32_t> groupStart;  // per group of 4^3 bricks, its first entry of `busy` (+ end)
   size_t maxVertices = 0;            // in one brick
