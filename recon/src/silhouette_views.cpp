@@ -192,6 +192,20 @@ void packRow(const uint8_t* row, int width, uint64_t* out) {
   }
 }
 
+// Transposes 8 x 8 bytes: afterwards byte i of r[c] is what byte c of r[i] was.
+inline void transposeBytes8(uint64_t r[8]) {
+  constexpr uint64_t kMask[3] = {0x00ff00ff00ff00ffull, 0x0000ffff0000ffffull, 0x00000000ffffffffull};
+  for (int s = 0; s < 3; ++s) {
+    const int d = 1 << s;
+    for (int i = 0; i < 8; ++i)
+      if (!(i & d)) {
+        const uint64_t t = ((r[i] >> (8 * d)) ^ r[i + d]) & kMask[s];
+        r[i + d] ^= t;
+        r[i] ^= t << (8 * d);
+      }
+  }
+}
+
 // Even bits of x, compacted into the low 32 bits.
 inline uint64_t compactEven(uint64_t x) {
   x &= 0x5555555555555555ull;
@@ -216,43 +230,65 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
   const int n = int(cameras_.size());
   pyramids_.resize(n);
   // Pass 1: pack every mask into full-frame bit rows (the one pass over the
-  // mask bytes) and find the inside bounds from the bits.
-  std::vector<std::vector<uint64_t>> frames(n);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int v = 0; v < n; ++v) {
-    const Mask& m = masks_[v];
-    const int words = (m.width + 63) / 64;
-    std::vector<uint64_t>& bits = frames[v];
-    bits.resize(size_t(words) * m.height);
-    PixelRect b{m.width, m.height, -1, -1};
-    for (int y = 0; y < m.height; ++y) {
-      uint64_t* row = &bits[size_t(y) * words];
-      packRow(&m.pixels[size_t(y) * m.width], m.width, row);
-      int first = -1, last = -1;
-      for (int w = 0; w < words; ++w)
-        if (row[w]) {
-          first = 64 * w + __builtin_ctzll(row[w]);
-          break;
+  // mask bytes; into one reused buffer per thread, so no fresh pages), find
+  // the inside bounds from the bits and keep the rows cropped to them (level 0).
+  std::vector<std::unique_ptr<uint64_t[]>> crops(n);
+#pragma omp parallel
+  {
+    std::vector<uint64_t> frame;
+#pragma omp for schedule(dynamic, 1)
+    for (int v = 0; v < n; ++v) {
+      const Mask& m = masks_[v];
+      const int frameWords = (m.width + 63) / 64;
+      if (frame.size() < size_t(frameWords) * m.height) frame.resize(size_t(frameWords) * m.height);
+      PixelRect b{m.width, m.height, -1, -1};
+      for (int y = 0; y < m.height; ++y) {
+        uint64_t* row = &frame[size_t(y) * frameWords];
+        packRow(&m.pixels[size_t(y) * m.width], m.width, row);
+        int first = -1, last = -1;
+        for (int w = 0; w < frameWords; ++w)
+          if (row[w]) {
+            first = 64 * w + __builtin_ctzll(row[w]);
+            break;
+          }
+        if (first < 0) continue;
+        for (int w = frameWords - 1; w >= 0; --w)
+          if (row[w]) {
+            last = 64 * w + 63 - __builtin_clzll(row[w]);
+            break;
+          }
+        b.x0 = std::min(b.x0, first), b.x1 = std::max(b.x1, last);
+        b.y0 = std::min(b.y0, y), b.y1 = std::max(b.y1, y);
+      }
+      Pyramid& p = pyramids_[v];
+      p.bounds = b;
+      if (b.empty()) continue;
+      int w = b.x1 - b.x0 + 1, h = b.y1 - b.y0 + 1;
+      p.levels = 0;
+      while (p.levels < kMaxLevels) {
+        Pyramid::Level& L = p.level[p.levels++];
+        L.w = w, L.h = h, L.tilesX = (w + 7) / 8, L.tilesY = (h + 7) / 8;
+        if (w <= 1 && h <= 1) break;
+        w = (w + 1) / 2, h = (h + 1) / 2;
+      }
+      const Pyramid::Level& L0 = p.level[0];
+      const int words0 = (L0.w + 63) / 64;
+      const int shift = b.x0 & 63, first = b.x0 >> 6;
+      const uint64_t lastMask = (L0.w & 63) ? (uint64_t(1) << (L0.w & 63)) - 1 : ~uint64_t(0);
+      crops[v].reset(new uint64_t[size_t(words0) * L0.h + 1]);
+      uint64_t* crop = crops[v].get();
+      for (int y = 0; y < L0.h; ++y) {
+        const uint64_t* src = &frame[size_t(y + b.y0) * frameWords];
+        uint64_t* dst = crop + size_t(y) * words0;
+        for (int w = 0; w < words0; ++w) {
+          int s = first + w;
+          uint64_t word = src[s] >> shift;
+          if (shift && s + 1 < frameWords) word |= src[s + 1] << (64 - shift);
+          dst[w] = word;
         }
-      if (first < 0) continue;
-      for (int w = words - 1; w >= 0; --w)
-        if (row[w]) {
-          last = 64 * w + 63 - __builtin_clzll(row[w]);
-          break;
-        }
-      b.x0 = std::min(b.x0, first), b.x1 = std::max(b.x1, last);
-      b.y0 = std::min(b.y0, y), b.y1 = std::max(b.y1, y);
-    }
-    Pyramid& p = pyramids_[v];
-    p.bounds = b;
-    if (b.empty()) continue;
-    int w = b.x1 - b.x0 + 1, h = b.y1 - b.y0 + 1;
-    p.levels = 0;
-    while (p.levels < kMaxLevels) {
-      Pyramid::Level& L = p.level[p.levels++];
-      L.w = w, L.h = h, L.tilesX = (w + 7) / 8, L.tilesY = (h + 7) / 8;
-      if (w <= 1 && h <= 1) break;
-      w = (w + 1) / 2, h = (h + 1) / 2;
+        dst[words0 - 1] &= lastMask;
+      }
+      crop[size_t(words0) * L0.h] = 0;
     }
   }
   size_t total = 0;
@@ -264,34 +300,16 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
     }
   storage_.reset(static_cast<uint64_t*>(allocateLarge((total + 1) * sizeof(uint64_t))));
   uint64_t* store = storage_.get();
-  // Pass 2: crop the bits to the bounds (level 0) and reduce 2 x 2 cells per
-  // level, in row-major bit planes; then cut each level into tiles.
+  // Pass 2: reduce 2 x 2 cells per level, in row-major bit planes (level 0's
+  // "all" plane is its "any" plane); then cut each level into tiles.
 #pragma omp parallel
   {
-    std::vector<uint64_t> any[2], all[2];  // row-major planes of this level and the last
+    std::vector<uint64_t> anyPlane[2], allPlane[2];  // this level's and the last's, from level 1
 #pragma omp for schedule(dynamic, 1)
     for (int v = 0; v < n; ++v) {
       const Pyramid& p = pyramids_[v];
       if (p.bounds.empty()) continue;
-      const int frameWords = (masks_[v].width + 63) / 64;
-      const Pyramid::Level& L0 = p.level[0];
-      const int words0 = (L0.w + 63) / 64;
-      const int shift = p.bounds.x0 & 63, first = p.bounds.x0 >> 6;
-      const uint64_t lastMask = (L0.w & 63) ? (uint64_t(1) << (L0.w & 63)) - 1 : ~uint64_t(0);
-      any[0].assign(size_t(words0) * L0.h + 1, 0);
-      for (int y = 0; y < L0.h; ++y) {
-        const uint64_t* src = &frames[v][size_t(y + p.bounds.y0) * frameWords];
-        uint64_t* dst = &any[0][size_t(y) * words0];
-        for (int w = 0; w < words0; ++w) {
-          int s = first + w;
-          uint64_t word = src[s] >> shift;
-          if (shift && s + 1 < frameWords) word |= src[s + 1] << (64 - shift);
-          dst[w] = word;
-        }
-        dst[words0 - 1] &= lastMask;
-      }
-      std::vector<uint64_t>().swap(frames[v]);
-      all[0] = any[0];
+      const uint64_t *any = crops[v].get(), *all = any;
       for (int l = 0; l < p.levels; ++l) {
         const int cur = l & 1;
         const Pyramid::Level& L = p.level[l];
@@ -299,9 +317,13 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
         if (l > 0) {
           const Pyramid::Level& A = p.level[l - 1];
           const int wordsA = (A.w + 63) / 64;
-          const std::vector<uint64_t>&anyA = any[cur ^ 1], &allA = all[cur ^ 1];
-          any[cur].assign(size_t(words) * L.h + 1, 0);
-          all[cur].assign(size_t(words) * L.h + 1, 0);
+          const uint64_t *anyA = any, *allA = all;
+          // Every word is written below (the one past the end too).
+          if (anyPlane[cur].size() < size_t(words) * L.h + 1) {
+            anyPlane[cur].resize(size_t(words) * L.h + 1);
+            allPlane[cur].resize(size_t(words) * L.h + 1);
+          }
+          uint64_t *anyL = anyPlane[cur].data(), *allL = allPlane[cur].data();
           for (int y = 0; y < L.h; ++y) {
             const bool pair = 2 * y + 1 < A.h;  // a missing row holds outside pixels
             const uint64_t* any0 = &anyA[size_t(2 * y) * wordsA];
@@ -316,25 +338,32 @@ SilhouetteViews::SilhouetteViews(std::vector<Camera> camerasIn, std::vector<Mask
                 anyWord |= compactEven(a | (a >> 1)) << (32 * half);
                 allWord |= compactEven(b & (b >> 1)) << (32 * half);
               }
-              any[cur][size_t(y) * words + w] = anyWord;
-              all[cur][size_t(y) * words + w] = allWord;
+              anyL[size_t(y) * words + w] = anyWord;
+              allL[size_t(y) * words + w] = allWord;
             }
           }
+          anyL[size_t(words) * L.h] = allL[size_t(words) * L.h] = 0;
+          any = anyL, all = allL;
         }
-        // Tiles: byte r of a tile is row 8 ty + r, bits 8 tx .. 8 tx + 7.
+        // Tiles: byte r of a tile is row 8 ty + r, bits 8 tx .. 8 tx + 7;
+        // word w of 8 rows holds 8 tiles (an 8 x 8 byte transpose).
         const int perTile = l == 0 ? 1 : 2;
         for (int ty = 0; ty < L.tilesY; ++ty)
-          for (int tx = 0; tx < L.tilesX; ++tx) {
-            uint64_t tileAny = 0, tileAll = 0;
-            for (int r = 0; r < 8 && 8 * ty + r < L.h; ++r) {
-              const size_t at = size_t(8 * ty + r) * words + (tx >> 3);
-              const int sh = (tx & 7) * 8;
-              tileAny |= ((any[cur][at] >> sh) & 0xff) << (8 * r);
-              tileAll |= ((all[cur][at] >> sh) & 0xff) << (8 * r);
+          for (int w = 0; w < words; ++w) {
+            uint64_t rowsAny[8], rowsAll[8];
+            for (int r = 0; r < 8; ++r) {
+              const bool in = 8 * ty + r < L.h;
+              const size_t at = size_t(8 * ty + r) * words + w;
+              rowsAny[r] = in ? any[at] : 0;
+              rowsAll[r] = in ? all[at] : 0;
             }
-            uint64_t* t = store + L.offset + (size_t(ty) * L.tilesX + tx) * perTile;
-            t[0] = tileAny;
-            if (l > 0) t[1] = tileAll;
+            transposeBytes8(rowsAny);
+            if (l > 0) transposeBytes8(rowsAll);
+            uint64_t* t = store + L.offset + (size_t(ty) * L.tilesX + 8 * w) * perTile;
+            for (int c = 0; c < 8 && 8 * w + c < L.tilesX; ++c) {
+              t[c * perTile] = rowsAny[c];
+              if (l > 0) t[c * perTile + 1] = rowsAll[c];
+            }
           }
       }
     }
