@@ -483,33 +483,40 @@ DOME_AVX512 inline void storeIndex8(int32_t* out, __m512d q, __m512d lo, __m512d
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm512_cvttpd_epi32(pixelIndex8(q, lo, hi, half)));
 }
 // The verdicts of 8 points from inside()'s z, a and b (their bits), for the
-// lanes in `asked`. The quotients a / z, b / z are first estimated as
-// a * (1 / z) (one division for both; within 3 ulps of the correctly
-// rounded quotient); since clamping, adding 0.5 (rounded) and floor are all
-// monotone, when the estimate +- a bound far above that error gives the same
-// pixel, the correctly rounded quotient gives it too. Lanes where it does
-// not (a centre within ~1e-9 px of a pixel edge) are redone with the true
+// lanes in `asked`. The quotients q = a / z (and b / z) are first estimated
+// as e = a * (1 / z) (one division for both): |e - q| <= 3 ulps of q, which
+// is <= 3.5e-10 while |q| <= 1e6 (beyond, both clamp to the same bound).
+// Clamping moves no two values further apart and the rounded + 0.5 adds at
+// most an ulp of y (<= 1.2e-10) either way, so fl(clamp(q) + 0.5) lies
+// within 1e-9 of y = fl(clamp(e) + 0.5): when y is farther than that from an
+// integer, both have the same floor. Lanes where it is not (a centre within
+// ~1e-9 px of a pixel edge; 1 / z not finite) are redone with the true
 // divisions, so the pixel index is inside()'s in every case.
 struct Verdicts8 {
-  __m512d lo, hi, half, one, rel, tiny;
+  __m512d lo, hi, half, one, tolerance, below1, infinity;
   __m256i x0, y0, bw, bh, tilesX, seven;
   const uint64_t* bits;
   DOME_AVX512 explicit Verdicts8(const SilhouetteViews::MaskBits& m)
       : lo(_mm512_set1_pd(-1e6)), hi(_mm512_set1_pd(1e6)), half(_mm512_set1_pd(0.5)), one(_mm512_set1_pd(1.0)),
-        rel(_mm512_set1_pd(0x1p-40)), tiny(_mm512_set1_pd(1e-290)), x0(_mm256_set1_epi32(m.x0)),
-        y0(_mm256_set1_epi32(m.y0)), bw(_mm256_set1_epi32(m.x1 - m.x0)), bh(_mm256_set1_epi32(m.y1 - m.y0)),
-        tilesX(_mm256_set1_epi32(m.tilesX)), seven(_mm256_set1_epi32(7)), bits(m.bits) {}
+        tolerance(_mm512_set1_pd(1e-9)), below1(_mm512_set1_pd(1.0 - 1e-9)),
+        infinity(_mm512_set1_pd(__builtin_inf())), x0(_mm256_set1_epi32(m.x0)), y0(_mm256_set1_epi32(m.y0)),
+        bw(_mm256_set1_epi32(m.x1 - m.x0)), bh(_mm256_set1_epi32(m.y1 - m.y0)), tilesX(_mm256_set1_epi32(m.tilesX)),
+        seven(_mm256_set1_epi32(7)), bits(m.bits) {}
+  // The floor of fl(clamp(e) + 0.5), and whether it is sure to be that of the true quotient.
+  DOME_AVX512 __m512d floorOf(__m512d e, __mmask8& sure) const {
+    const __m512d y = _mm512_add_pd(_mm512_min_pd(hi, _mm512_max_pd(lo, e)), half);
+    const __m512d f = _mm512_roundscale_pd(y, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m512d frac = _mm512_sub_pd(y, f);
+    sure &= _mm512_cmp_pd_mask(frac, tolerance, _CMP_GT_OQ) & _mm512_cmp_pd_mask(frac, below1, _CMP_LT_OQ);
+    return f;
+  }
   DOME_AVX512 __mmask8 operator()(__m512d z, __m512d a, __m512d b, __mmask8 asked) const {
     const __mmask8 front = _mm512_mask_cmp_pd_mask(asked, z, _mm512_setzero_pd(), _CMP_GT_OQ);
     if (!front) return 0;
     const __m512d r = _mm512_div_pd(one, z);
-    const __m512d ua = _mm512_mul_pd(a, r), va = _mm512_mul_pd(b, r);
-    const __m512d du = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(ua), rel), tiny);
-    const __m512d dv = _mm512_add_pd(_mm512_mul_pd(_mm512_abs_pd(va), rel), tiny);
-    __m512d fu = pixelIndex8(_mm512_sub_pd(ua, du), lo, hi, half);
-    __m512d fv = pixelIndex8(_mm512_sub_pd(va, dv), lo, hi, half);
-    const __mmask8 sure = _mm512_cmp_pd_mask(fu, pixelIndex8(_mm512_add_pd(ua, du), lo, hi, half), _CMP_EQ_OQ) &
-                          _mm512_cmp_pd_mask(fv, pixelIndex8(_mm512_add_pd(va, dv), lo, hi, half), _CMP_EQ_OQ);
+    __mmask8 sure = _mm512_cmp_pd_mask(r, infinity, _CMP_LT_OQ);
+    __m512d fu = floorOf(_mm512_mul_pd(a, r), sure);
+    __m512d fv = floorOf(_mm512_mul_pd(b, r), sure);
     if (const __mmask8 redo = front & ~sure) {
       fu = _mm512_mask_mov_pd(fu, redo, pixelIndex8(_mm512_maskz_div_pd(redo, a, z), lo, hi, half));
       fv = _mm512_mask_mov_pd(fv, redo, pixelIndex8(_mm512_maskz_div_pd(redo, b, z), lo, hi, half));
