@@ -112,6 +112,8 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
     std::vector<uint16_t> viewCandidate(fromSets ? views->size() : 0);  // view -> its place in candidates
     std::vector<uint8_t> pointSet;  // per point: its set's place in setIds
     std::vector<double> ends[6], best(maxBrickVertices);
+    // The brick's voxel centres per axis, indices B b - 1 .. B b + B (grid.center's own values).
+    double centre[3][B + 2];
     for (int d = 0; d < 6; ++d) ends[d].resize(maxBrickVertices);
     const double* const endPtrs[6] = {ends[0].data(), ends[1].data(), ends[2].data(),
                                       ends[3].data(), ends[4].data(), ends[5].data()};
@@ -141,6 +143,18 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
       const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
       candidates.clear();
       int preRejected = 0;
+      for (int l = 0; l < B + 2; ++l) {
+        const Eigen::Vector3d c = grid.center(B * bi - 1 + l, B * bj - 1 + l, B * bk - 1 + l);
+        for (int d = 0; d < 3; ++d) centre[d][l] = c[d];
+      }
+      // Local indices (0 .. B + 1) of an edge's ends.
+      auto endsOf = [&](const EdgeVertex& ev, int lin[3], int lout[3]) {
+        const int low[3] = {ev.i + 1 - B * bi, ev.j + 1 - B * bj, ev.k + 1 - B * bk};
+        for (int d = 0; d < 3; ++d) {
+          const int high = low[d] + (ev.axis == d);
+          lin[d] = ev.insideLow ? low[d] : high, lout[d] = ev.insideLow ? high : low[d];
+        }
+      };
       // The brick's candidate views, classified from the groups down.
       auto derive = [&] {
         ++derivedBricks;
@@ -170,14 +184,18 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
         setIds.clear(), pointSet.clear();
         for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
           const EdgeVertex ev = EdgeBricks::local(codes[o], bi, bj, bk);
-          const int oi = ev.i + (ev.insideLow && ev.axis == 0), oj = ev.j + (ev.insideLow && ev.axis == 1),
-                    ok = ev.k + (ev.insideLow && ev.axis == 2);
-          const size_t at = (size_t(ok + 1 - B * bk) * (B + 1) + (oj + 1 - B * bj)) * (B + 1) + (oi + 1 - B * bi);
+          int lin[3], lout[3];
+          endsOf(ev, lin, lout);
+          const size_t lo = o - brickStart[b];
+          for (int d = 0; d < 3; ++d) ends[d][lo] = centre[d][lin[d]], ends[3 + d][lo] = centre[d][lout[d]];
+          best[lo] = 2.0;  // no view yet (every exit is <= 1)
+          const int oi = B * bi - 1 + lout[0], oj = B * bj - 1 + lout[1], ok = B * bk - 1 + lout[2];
+          // (outside ends have local indices 0 .. B: an edge's lower sample is in the brick)
+          const size_t at = (size_t(lout[2]) * (B + 1) + lout[1]) * (B + 1) + lout[0];
           if (slot[at] < 0) {
             slot[at] = int(px.size());
             usedSlots.push_back(uint16_t(at));
-            const Eigen::Vector3d c = grid.center(oi, oj, ok);
-            px.push_back(c.x()), py.push_back(c.y()), pz.push_back(c.z());
+            px.push_back(ends[3][lo]), py.push_back(ends[4][lo]), pz.push_back(ends[5][lo]);
             if (sets) {
               if (oi < 0 || oj < 0 || ok < 0 || oi >= grid.dims.x() || oj >= grid.dims.y() || ok >= grid.dims.z()) {
                 sets = false;  // an end in the padding: no cell, derive the brick's views
@@ -193,7 +211,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
               }
             }
           }
-          vertexPoint[o - brickStart[b]] = uint32_t(slot[at]);
+          vertexPoint[lo] = uint32_t(slot[at]);
         }
         points = px.size(), groups = (points + 63) / 64;
         px.resize(groups * 64, 0.0), py.resize(groups * 64, 0.0), pz.resize(groups * 64, 0.0);
@@ -243,16 +261,6 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
         for (size_t q = 0; q < points; ++q) pointEdgeStart[q + 1] += pointEdgeStart[q];
         fillAt.assign(pointEdgeStart.begin(), pointEdgeStart.end() - 1);
         for (size_t lo = 0; lo < nv; ++lo) pointEdges[fillAt[vertexPoint[lo]]++] = uint32_t(lo);
-        for (size_t lo = 0; lo < nv; ++lo) {
-          const EdgeVertex ev = EdgeBricks::local(codes[brickStart[b] + lo], bi, bj, bk);
-          const Eigen::Vector3d lowEnd = grid.center(ev.i, ev.j, ev.k);
-          const Eigen::Vector3d highEnd =
-              grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
-          const Eigen::Vector3d& pin = ev.insideLow ? lowEnd : highEnd;
-          const Eigen::Vector3d& pout = ev.insideLow ? highEnd : lowEnd;
-          for (int d = 0; d < 3; ++d) ends[d][lo] = pin[d], ends[3 + d][lo] = pout[d];
-          best[lo] = 2.0;  // no view yet (every exit is <= 1)
-        }
         // View by view: the outside ends it rejects (batches of 64), then the
         // first exit of every edge ending in one of them, walked in one
         // batch (bisected where the walk cannot decide). Each edge keeps the
@@ -294,10 +302,10 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
       }
       for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
         const uint32_t id = order[o];
-        const EdgeVertex ev = EdgeBricks::local(codes[o], bi, bj, bk);
-        Eigen::Vector3d lo = grid.center(ev.i, ev.j, ev.k);
-        Eigen::Vector3d hi = grid.center(ev.i + (ev.axis == 0), ev.j + (ev.axis == 1), ev.k + (ev.axis == 2));
-        Eigen::Vector3d pin = ev.insideLow ? lo : hi, pout = ev.insideLow ? hi : lo;
+        int lin[3], lout[3];
+        endsOf(EdgeBricks::local(codes[o], bi, bj, bk), lin, lout);
+        const Eigen::Vector3d pin(centre[0][lin[0]], centre[1][lin[1]], centre[2][lin[2]]);
+        const Eigen::Vector3d pout(centre[0][lout[0]], centre[1][lout[1]], centre[2][lout[2]]);
         double t = 0.5;
         if (fast) {
           // The first exit over the views that reject the outside end.
