@@ -25,6 +25,18 @@ void Btf::setRgb(size_t texel, size_t view, size_t light, const Eigen::Vector3f&
   for (int c = 0; c < 3; ++c) v[c] = floatToHalf(rgb[c]);
 }
 
+const char* missingReasonName(MissingReason reason) {
+  switch (reason) {
+    case MissingReason::Present: return "present";
+    case MissingReason::Unspecified: return "unspecified";
+    case MissingReason::Uncovered: return "uncovered";
+    case MissingReason::Occluded: return "occluded";
+    case MissingReason::Shadowed: return "shadowed";
+    case MissingReason::NoImage: return "no_image";
+  }
+  return "unknown";
+}
+
 bool Btf::hasMissing() const { return std::any_of(missing.begin(), missing.end(), [](uint8_t m) { return m != 0; }); }
 
 size_t Btf::missingCount() const { return size_t(std::count_if(missing.begin(), missing.end(), [](uint8_t m) { return m != 0; })); }

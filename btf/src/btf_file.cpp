@@ -2,6 +2,7 @@
 
 #include "dome/datasets/error.h"
 
+#include <array>
 #include <cstring>
 
 namespace fs = std::filesystem;
@@ -238,6 +239,7 @@ json btfFileInfo(const fs::path& path, bool verify) {
     size_t n = size_t(reader.width()) * size_t(reader.height()), e = reader.lights().size() * reader.views().size();
     // Count missing entries and incomplete texels chunk by chunk.
     size_t missing = 0, incomplete = 0, chunk = std::max<size_t>(1, (size_t(64) << 20) / std::max<size_t>(1, e));
+    std::array<size_t, 256> byByte{};
     std::vector<uint8_t> mask;
     for (size_t first = 0; first < n; first += chunk) {
       size_t count = std::min(chunk, n - first);
@@ -245,7 +247,7 @@ json btfFileInfo(const fs::path& path, bool verify) {
       archive.readRows("missing", first, count, mask.data());
       for (size_t t = 0; t < count; ++t) {
         size_t m = 0;
-        for (size_t i = 0; i < e; ++i) m += mask[t * e + i] != 0;
+        for (size_t i = 0; i < e; ++i) m += mask[t * e + i] != 0, ++byByte[mask[t * e + i]];
         missing += m;
         incomplete += m > 0;
       }
@@ -253,6 +255,14 @@ json btfFileInfo(const fs::path& path, bool verify) {
     info["missing_entries"] = missing;
     info["missing_fraction"] = n * e > 0 ? double(missing) / double(n * e) : 0.0;
     info["incomplete_texels"] = incomplete;
+    // By reason (btf.h); a byte no reason names counts as "unknown".
+    nlohmann::json byReason = nlohmann::json::object();
+    for (size_t b = 1; b < byByte.size(); ++b) {
+      if (!byByte[b]) continue;
+      const std::string name = b < size_t(kMissingReasonCount) ? missingReasonName(MissingReason(b)) : "unknown";
+      byReason[name] = byReason.value(name, size_t(0)) + byByte[b];
+    }
+    info["missing_by_reason"] = byReason;
     info["completed"] = reader.completed();
   }
   return info;

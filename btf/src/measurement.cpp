@@ -6,6 +6,7 @@
 #include "dome/datasets/ray_caster.h"
 
 #include <Eigen/Dense>
+#include <array>
 #include <omp.h>
 
 #include <algorithm>
@@ -164,6 +165,9 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
   const size_t rowBytes = (nCameras * nTargetLights + 7) / 8;
   std::vector<uint8_t> presentBits(n * rowBytes, 0);
   auto isPresent = [&](size_t i, size_t bit) { return (presentBits[i * rowBytes + bit / 8] >> (bit % 8)) & 1; };
+  // For the missing entries' reasons: which cameras see each texel, which
+  // (camera, light) images exist.
+  std::vector<uint8_t> seen(n * nCameras, 0), imageExists(nCameras * nLights, 0);
   size_t imagesRead = 0;
   for (size_t c = 0; c < nCameras; ++c) {
     const Camera& camera = rig.cameras[c];
@@ -174,6 +178,7 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
       if (!capture.hasImage(camera.id, rig.lights[l].id)) continue;
       images[l] = capture.loadImage(camera.id, rig.lights[l].id);
       present[l] = 1;
+      imageExists[c * nLights + l] = 1;
       ++imagesRead;
     }
     const Eigen::Vector3f eye = camera.center().cast<float>();
@@ -190,6 +195,7 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
           pixel->y() > camera.height - 0.5)
         continue;
       if (caster.occluded(p + options.rayOffset * nrm, toEye / dist, 0.f, dist)) continue;
+      seen[size_t(i) * nCameras + c] = 1;
       // Raw reflectance under each light.
       float raw[3 * 1024];
       std::vector<float> rawHeap;
@@ -234,18 +240,46 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
   // Pass 2: interpolate over cameras onto the common view directions, a
   // chunk of texels at a time, handed to the sink in atlas order.
   const size_t entries = nTargetViews * nTargetLights;
+  // Why entry (view blend vb, common light k) of covered texel i is missing:
+  // the first of the reasons (btf.h's order) that holds for any camera of
+  // the view blend whose light-interpolated value is absent.
+  auto reasonOf = [&](size_t i, const Blend& vb, size_t k) {
+    const Blend& lb = lightBlends[i * nTargetLights + k];
+    if (!vb.valid || !lb.valid) return MissingReason::Uncovered;
+    bool occluded = false, shadowed = false, noImage = false;
+    for (int j = 0; j < 3; ++j) {
+      const size_t c = size_t(vb.index[j]);
+      if (vb.weight[j] == 0 || isPresent(i, c * nTargetLights + k)) continue;
+      if (!seen[i * nCameras + c]) {
+        occluded = true;
+        continue;
+      }
+      for (int jl = 0; jl < 3; ++jl) {
+        if (lb.weight[jl] == 0) continue;
+        const size_t l = size_t(lb.index[jl]);
+        shadowed |= !lit[i * nLights + l];
+        noImage |= !imageExists[c * nLights + l];
+      }
+    }
+    return occluded ? MissingReason::Occluded
+                    : shadowed ? MissingReason::Shadowed : noImage ? MissingReason::NoImage : MissingReason::Unspecified;
+  };
   size_t missingEntries = 0, complete = 0;
+  std::array<size_t, kMissingReasonCount> byReason{};
   std::vector<size_t> coveredIndex(nTexels, size_t(-1));
   for (size_t i = 0; i < n; ++i) coveredIndex[texels[i]] = i;
   const size_t chunk = std::max<size_t>(1, std::min<size_t>(nTexels, (size_t(256) << 20) / (entries * 7 + 1)));
   for (size_t first = 0; first < nTexels; first += chunk) {
     size_t count = std::min(chunk, nTexels - first);
     Btf part = makeBtf(int(count), 1, options.lights, options.views);
-    part.missing.assign(count * entries, 1);
+    // Empty texels (outside every chart) are Uncovered: no camera sees them.
+    part.missing.assign(count * entries, uint8_t(MissingReason::Uncovered));
+    std::array<size_t, kMissingReasonCount> partReasons{};
     #pragma omp parallel for schedule(dynamic, 16) reduction(+ : missingEntries, complete)
     for (long local = 0; local < long(count); ++local) {
       size_t t = first + size_t(local), i = coveredIndex[t];
       if (i == size_t(-1)) continue;
+      std::array<size_t, kMissingReasonCount> reasons{};
       const Eigen::Vector3f p = surface.position(t);
       TexelFrame f = frameOf(surface.normal(t), surface.tangent(t));
       std::vector<Eigen::Vector3f> fromTexel(nCameras);
@@ -263,17 +297,24 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
             if (ok)
               for (int ch = 0; ch < 3; ++ch) value[ch] += b.weight[j] * halfToFloat(buffer[3 * e + size_t(ch)]);
           }
+          uint8_t& mask = part.missing[part.entryIndex(size_t(local), v, k)];
           if (ok) {
             part.setRgb(size_t(local), v, k, value);
-            part.missing[part.entryIndex(size_t(local), v, k)] = 0;
+            mask = 0;
           } else {
+            const MissingReason reason = reasonOf(i, b, k);
+            mask = uint8_t(reason);
+            ++reasons[size_t(reason)];
             ++missingHere;
           }
         }
       }
       missingEntries += missingHere;
       complete += missingHere == 0;
+      #pragma omp critical(dome_measurement_reasons)
+      for (size_t r = 0; r < reasons.size(); ++r) partReasons[r] += reasons[r];
     }
+    for (size_t r = 0; r < byReason.size(); ++r) byReason[r] += partReasons[r];
     sink(first, part);
   }
   if (report) {
@@ -282,6 +323,7 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
     report->completeTexels = complete;
     report->entries = n * entries;
     report->missingEntries = missingEntries;
+    report->missingByReason = byReason;
     report->imagesRead = imagesRead;
     report->bufferBytes = buffer.size() * sizeof(uint16_t) + presentBits.size();
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -291,6 +291,8 @@ int runBtfTool(int argc, char** argv) {
     if (j.contains("missing_entries"))
       text << "  missing entries: " << j["missing_entries"] << " (" << j["missing_fraction"].get<double>() * 100 << "%), incomplete texels: "
            << j["incomplete_texels"] << "\n";
+    if (j.contains("missing_by_reason"))
+      for (auto& [reason, count] : j["missing_by_reason"].items()) text << "    " << reason << ": " << count << "\n";
     if (j.contains("completed"))
       text << "  completed: " << (j["completed"].get<bool>() ? "yes (missing entries filled by `dome-btf complete`; the mask records which)" : "no")
            << "\n";

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -51,6 +52,10 @@ void runFit(FitArgs& a) {
   measureBtfToFile(capture, hull, atlas.texels, a.measurement, a.output, &report, &progress);
   progress.finish();
 
+  // Missing entries of covered texels by reason (btf.h), the reasons that occur.
+  nlohmann::json byReason = nlohmann::json::object();
+  for (int r = 1; r < kMissingReasonCount; ++r)
+    if (report.missingByReason[size_t(r)]) byReason[missingReasonName(MissingReason(r))] = report.missingByReason[size_t(r)];
   nlohmann::json figures{
       {"btf", a.output},
       {"parameterisation", reportToJson(atlas.report)},
@@ -61,6 +66,7 @@ void runFit(FitArgs& a) {
         {"entries", report.entries},
         {"missing_entries", report.missingEntries},
         {"missing_fraction", report.entries ? double(report.missingEntries) / double(report.entries) : 0.0},
+        {"missing_by_reason", byReason},
         {"images_read", report.imagesRead},
         {"buffer_bytes", report.bufferBytes},
         {"seconds", report.seconds}}},
@@ -77,10 +83,12 @@ void runFit(FitArgs& a) {
   } else {
     std::printf("btf               %s\natlas             %d x %d texels, %d charts\n", a.output.c_str(),
                 atlas.report.width, atlas.report.height, atlas.report.charts);
-    std::printf("covered texels    %zu (%zu complete)\nmissing entries   %.2f%%\nseconds           %.2f\n",
-                report.coveredTexels, report.completeTexels,
-                report.entries ? 100.0 * double(report.missingEntries) / double(report.entries) : 0.0,
-                figures["seconds"].get<double>());
+    std::printf("covered texels    %zu (%zu complete)\nmissing entries   %.2f%%\n", report.coveredTexels,
+                report.completeTexels,
+                report.entries ? 100.0 * double(report.missingEntries) / double(report.entries) : 0.0);
+    for (const auto& [reason, count] : byReason.items())
+      std::printf("  %-15s %.2f%%\n", reason.c_str(), 100.0 * count.get<double>() / double(std::max<size_t>(1, report.entries)));
+    std::printf("seconds           %.2f\n", figures["seconds"].get<double>());
   }
 }
 

@@ -10,6 +10,7 @@
 #include "dome/render/materials.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <optional>
@@ -308,6 +309,8 @@ json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& tex
   // The missing set splits in two: entries of texels the capture saw at least once (hidden by occlusion,
   // shadowing or the dome's coverage) and texels it never saw (no entry to complete from).
   EntryErrorSum completedMissingSeen, completedUnseen;
+  // And the seen texels' missing entries by the reason the mask records (btf.h: uncovered, occluded, ...).
+  std::array<EntryErrorSum, btf::kMissingReasonCount> completedByReason;
   size_t unseenTexels = 0;
   const size_t chunk = std::max<size_t>(1, in.chunkTexels);
   for (size_t first = 0; first < N; first += chunk) {
@@ -331,6 +334,14 @@ json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& tex
         unseenTexels += usedUnseen[i];
       }
       accumulate(t, c, selectEntries(count, E, m.missing, usedSeen, EntrySet::Missing), completedMissingSeen);
+      if (!m.missing.empty())
+        for (int r = 1; r < btf::kMissingReasonCount; ++r) {
+          std::vector<uint8_t> ofReason(count * E, 0);
+          for (size_t i = 0; i < count; ++i)
+            if (usedSeen[i])
+              for (size_t e = i * E; e < (i + 1) * E; ++e) ofReason[e] = m.missing[e] == r;
+          accumulate(t, c, ofReason, completedByReason[size_t(r)]);
+        }
       accumulate(t, c, selectEntries(count, E, m.missing, usedUnseen, EntrySet::Missing), completedUnseen);
       accumulate(t, c, present, completedPresent);
       accumulate(t, c, selectEntries(count, E, m.missing, chunkUsed, EntrySet::All), completedAll);
@@ -359,6 +370,11 @@ json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& tex
     out["completed_vs_truth_missing"] = toJson(completedMissing.result());
     out["completed_vs_truth_missing_seen"] = toJson(completedMissingSeen.result());
     out["completed_vs_truth_unseen"] = toJson(completedUnseen.result());
+    json byReason = json::object();
+    for (int r = 1; r < btf::kMissingReasonCount; ++r)
+      if (completedByReason[size_t(r)].count() > 0)
+        byReason[btf::missingReasonName(btf::MissingReason(r))] = toJson(completedByReason[size_t(r)].result());
+    out["completed_vs_truth_missing_seen_by_reason"] = byReason;
     out["truth"]["unseen_texels"] = unseenTexels;
     out["completed_vs_truth_present"] = toJson(completedPresent.result());
     out["completed_vs_truth"] = toJson(completedAll.result());

@@ -262,6 +262,12 @@ fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
       << number(1e3 * value(btfError, {"truth", "surface_distance_mean"})) << " mm from the truth on average.</p>";
     h << "<table><tr><th>stage</th><th>entries</th><th>RMSE</th><th>relative error</th><th>PSNR (dB)</th>"
          "<th>mean truth / test</th></tr>";
+    auto row = [&](const json& e, const std::string& label) {
+      h << "<tr><td>" << label << "</td><td>" << number(value(&e, {"entries"}), 10) << "</td><td>"
+        << number(value(&e, {"rmse"})) << "</td><td>" << number(value(&e, {"relative_error"})) << "</td><td>"
+        << number(value(&e, {"psnr"})) << "</td><td>" << number(value(&e, {"mean_reference"})) << " / "
+        << number(value(&e, {"mean_test"})) << "</td></tr>";
+    };
     for (auto [key, label] : std::vector<std::pair<const char*, const char*>>{
              {"measured_vs_truth", "measured vs truth (present entries)"},
              {"completed_vs_truth_missing", "completed vs truth (entries the measurement misses)"},
@@ -271,11 +277,12 @@ fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
              {"compressed_vs_measured", "compressed (LPCA decoded) vs measured (present entries)"},
              {"compressed_vs_truth", "compressed vs truth (all entries)"}}) {
       if (!btfError->contains(key)) continue;
-      h << "<tr><td>" << label << "</td><td>" << number(value(btfError, {key, "entries"}), 10) << "</td><td>"
-        << number(value(btfError, {key, "rmse"})) << "</td><td>" << number(value(btfError, {key, "relative_error"}))
-        << "</td><td>" << number(value(btfError, {key, "psnr"})) << "</td><td>"
-        << number(value(btfError, {key, "mean_reference"})) << " / " << number(value(btfError, {key, "mean_test"}))
-        << "</td></tr>";
+      row((*btfError)[key], label);
+      // The seen texels' missing entries by why the measurement missed them.
+      if (std::string(key) == "completed_vs_truth_missing_seen" &&
+          btfError->contains("completed_vs_truth_missing_seen_by_reason"))
+        for (const auto& [reason, e] : (*btfError)["completed_vs_truth_missing_seen_by_reason"].items())
+          row(e, "&nbsp;&nbsp;&nbsp;&nbsp;" + reason);
     }
     h << "</table>";
   }

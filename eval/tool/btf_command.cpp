@@ -96,6 +96,8 @@ void runBtf(const BtfArgs& a) {
   if (figures.contains("completed_vs_truth_missing")) {
     printError("completed vs truth (missing)", figures["completed_vs_truth_missing"]);
     printError("  of them in seen texels", figures["completed_vs_truth_missing_seen"]);
+    for (const auto& [reason, e] : figures["completed_vs_truth_missing_seen_by_reason"].items())
+      printError(("    " + reason).c_str(), e);
     printError("  in unseen texels", figures["completed_vs_truth_unseen"]);
     printError("completed vs truth (present)", figures["completed_vs_truth_present"]);
     printError("completed vs truth (all)", figures["completed_vs_truth"]);

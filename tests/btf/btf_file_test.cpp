@@ -3,6 +3,8 @@
 #include "support/temp_dir.h"
 
 #include <gtest/gtest.h>
+
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include <cstdlib>
@@ -157,6 +159,30 @@ TEST(BtfFile, InfoReportsContents) {
     for (size_t v = 0; v < 7; ++v)
       for (size_t l = 0; l < 7; ++l) expected += (t + v + l) % 5 == 0;
   EXPECT_EQ(info["missing_entries"], expected);
+  EXPECT_EQ(info["missing_by_reason"], nlohmann::json({{"unspecified", expected}}));
+}
+
+// The mask's bytes say why an entry is missing (btf.h); they round-trip,
+// every non-zero byte counts as missing, and info counts them by reason.
+TEST(BtfFile, MissingReasonsRoundTripAndAreCounted) {
+  dome::test::TempDir dir;
+  Btf btf = patternBtf(3, 2, 2);
+  std::map<std::string, size_t> want;
+  for (size_t e = 0; e < btf.missing.size(); ++e) {
+    if (!btf.missing[e]) continue;
+    btf.missing[e] = uint8_t(1 + e % 5);  // every reason, Unspecified to NoImage
+    want[missingReasonName(MissingReason(btf.missing[e]))]++;
+  }
+  btf.missing[1] = 200;  // a byte no reason names: still missing
+  want["unknown"]++;
+  writeBtf(dir / "r.btf", btf);
+  Btf back = readBtf(dir / "r.btf");
+  EXPECT_EQ(back.missing, btf.missing);
+  EXPECT_TRUE(back.isMissing(0, 0, 1));
+  nlohmann::json info = btfFileInfo(dir / "r.btf", false);
+  EXPECT_EQ(info["missing_entries"].get<size_t>(), back.missingCount());
+  EXPECT_EQ(info["missing_by_reason"], nlohmann::json(want));
+  EXPECT_STREQ(missingReasonName(MissingReason::Occluded), "occluded");
 }
 
 TEST(BtfFile, PythonWithNumpyReadsIt) {

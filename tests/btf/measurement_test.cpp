@@ -57,6 +57,7 @@ TEST(BtfMeasurement, LambertSampleMeasuresItsAlbedoTimesCosine) {
   EXPECT_EQ(report.coveredTexels, 30u);
   // Flat and unoccluded: nothing is missing (every common direction is above the horizon).
   EXPECT_EQ(report.missingEntries, 0u);
+  for (size_t count : report.missingByReason) EXPECT_EQ(count, 0u);
   EXPECT_EQ(report.completeTexels, 30u);
   double worst = 0;
   for (size_t t = 0; t < btf.texelCount(); ++t)
@@ -93,8 +94,12 @@ TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
   Rig rig = buildDomeRig(rigSpec);
   rig.images.pattern = "images/c{camera:03}/l{light:03}.exr";
   Capture capture{dir.path(), rig};
+  // One (camera, light) image is left out: its entry goes missing as NoImage.
+  const size_t noImageView = 2, noImageLight = 3;
   for (const Camera& c : rig.cameras)
-    for (const Light& l : rig.lights) writeExr(capture.imagePath(c.id, l.id), Image(16, 16, 1.f));
+    for (const Light& l : rig.lights)
+      if (!(c.id == rig.cameras[noImageView].id && l.id == rig.lights[noImageLight].id))
+        writeExr(capture.imagePath(c.id, l.id), Image(16, 16, 1.f));
   writeRig(dir.path(), rig);
   capture = readCapture(dir.path(), {false});
 
@@ -104,7 +109,8 @@ TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
   // Texels under the bump are not on the visible surface: leave them out.
   for (size_t t = 0; t < texels.size(); ++t)
     if ((texels.position(t).cast<double>() - bump).norm() < R + 1e-3) texels.kind[t] = uint8_t(TexelKind::Empty);
-  Btf btf = measureBtf(capture, hull, texels, options);
+  MeasurementReport report;
+  Btf btf = measureBtf(capture, hull, texels, options, &report);
 
   auto blocked = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& d, double* margin) {
     // Analytic ray-sphere test: the ray p + s d (s > 0) passes within R of the centre.
@@ -113,9 +119,13 @@ TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
     *margin = std::abs(dist - R);
     return s > 0 && dist < R;
   };
-  size_t missing = 0, checked = 0;
+  size_t missing = 0, checked = 0, occluded = 0, shadowed = 0, noImage = 0;
+  auto reason = [&](size_t t, size_t v, size_t l) { return MissingReason(btf.missing[btf.entryIndex(t, v, l)]); };
   for (size_t t = 0; t < btf.texelCount(); ++t) {
-    if (texels.kindOf(t) == TexelKind::Empty) continue;
+    if (texels.kindOf(t) == TexelKind::Empty) {
+      ASSERT_EQ(reason(t, 0, 0), MissingReason::Uncovered);  // outside every chart
+      continue;
+    }
     Eigen::Vector3d p = texels.position(t).cast<double>();
     for (size_t v = 0; v < btf.viewCount(); ++v)
       for (size_t l = 0; l < btf.lightCount(); ++l) {
@@ -127,11 +137,30 @@ TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
         // Skip rays that graze the sphere: visibility rays start rayOffset
         // (0.1 mm) off the surface, which moves them sideways by up to that.
         if (std::min(mv, ml) < 2 * options.rayOffset) continue;
-        EXPECT_EQ(btf.isMissing(t, v, l), hidden) << "texel " << t << " view " << v << " light " << l << " mv " << mv << " ml " << ml;
+        const bool viewBlocked = blocked(p, btf.views.directions[v].cast<double>(), &mv);
+        const bool noImageHere = v == noImageView && l == noImageLight;
+        EXPECT_EQ(btf.isMissing(t, v, l), hidden || noImageHere)
+            << "texel " << t << " view " << v << " light " << l << " mv " << mv << " ml " << ml;
+        // Why: the view ray blocked, else the light ray, else the image left out.
+        const MissingReason want = viewBlocked ? MissingReason::Occluded
+                                   : hidden    ? MissingReason::Shadowed
+                                   : noImageHere ? MissingReason::NoImage : MissingReason::Present;
+        EXPECT_EQ(int(reason(t, v, l)), int(want)) << "texel " << t << " view " << v << " light " << l;
         missing += hidden;
+        occluded += want == MissingReason::Occluded, shadowed += want == MissingReason::Shadowed;
+        noImage += want == MissingReason::NoImage;
         ++checked;
       }
   }
   EXPECT_GT(missing, 1000u);
   EXPECT_GT(checked, 100000u);
+  EXPECT_GT(occluded, 100u);
+  EXPECT_GT(shadowed, 100u);
+  EXPECT_GT(noImage, 10u);
+  // The report counts the covered texels' missing entries by reason.
+  size_t sum = 0;
+  for (size_t r = 1; r < report.missingByReason.size(); ++r) sum += report.missingByReason[r];
+  EXPECT_EQ(sum, report.missingEntries);
+  EXPECT_EQ(report.missingByReason[size_t(MissingReason::Unspecified)], 0u);
+  EXPECT_GE(report.missingByReason[size_t(MissingReason::Occluded)], occluded);
 }

@@ -38,11 +38,26 @@ struct DirectionLayout {
 // The first `rings` rings of the Bonn dome (rings = 10: the 151 directions).
 DirectionLayout bonnLayout(int rings = 10);
 
+// Why an entry is missing: the byte the missing mask holds (0: present).
+// Every reader treats any non-zero byte as missing, so masks written before
+// reasons were recorded (all 1) read as Unspecified. Measurement records the
+// first that applies, in this order: Uncovered, Occluded, Shadowed, NoImage.
+enum class MissingReason : uint8_t {
+  Present = 0,
+  Unspecified = 1,  // hidden by a tool that says no more (completion benchmarks, older files)
+  Uncovered = 2,    // no camera or light of the rig near the direction in the texel's frame (or below its horizon)
+  Occluded = 3,     // a camera the view interpolation needs does not see the point (faces away, out of frame, hidden)
+  Shadowed = 4,     // a light the light interpolation needs does not reach the point (below its horizon, shadowed)
+  NoImage = 5,      // the capture has no image of a (camera, light) pair the interpolation needs
+};
+constexpr int kMissingReasonCount = 6;
+const char* missingReasonName(MissingReason reason);  // "present", "unspecified", "uncovered", ...
+
 struct Btf {
   int width = 0, height = 0;
   DirectionLayout lights, views;
   std::vector<uint16_t> values;   // half floats, texelCount() * dimension()
-  std::vector<uint8_t> missing;   // 1 = missing; empty means nothing is missing
+  std::vector<uint8_t> missing;   // non-zero = missing (a MissingReason); empty means nothing is missing
   // Every missing entry has been filled (by completion): the mask is kept as
   // provenance, and the values may be used everywhere.
   bool completed = false;

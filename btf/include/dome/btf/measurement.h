@@ -17,7 +17,9 @@
 // rig's triangulated directions (the directions from the texel itself, so
 // the dome's finite size is accounted for), 3 lights x 3 views per entry.
 // A common direction is missing when its interpolation needs a missing
-// measurement, or when no measured direction lies within maxGapDeg of it.
+// measurement, or when no measured direction lies within maxGapDeg of it;
+// the mask records why (MissingReason: uncovered, occluded, shadowed, no
+// image; texels outside every chart are uncovered).
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/texel_surface.h"
@@ -26,6 +28,7 @@
 #include "dome/datasets/progress.h"
 
 #include <Eigen/Core>
+#include <array>
 #include <filesystem>
 #include <functional>
 #include <vector>
@@ -42,6 +45,7 @@ struct MeasurementOptions {
 struct MeasurementReport {
   size_t texels = 0, coveredTexels = 0, completeTexels = 0;
   size_t entries = 0, missingEntries = 0;  // over covered texels
+  std::array<size_t, kMissingReasonCount> missingByReason{};  // the same by MissingReason (btf.h)
   size_t imagesRead = 0;
   double seconds = 0;
   size_t bufferBytes = 0;  // the intermediate light-resampled buffer

@@ -93,6 +93,7 @@ class EntryErrorSum {
   }
   void merge(const EntryErrorSum& other);
   EntryError result() const;
+  size_t count() const { return values_; }  // values added (3 per entry)
 
  private:
   double sumSquaredError_ = 0, sumSquaredReference_ = 0, sumReference_ = 0, sumTest_ = 0;
