@@ -49,6 +49,17 @@ const json* stepOutput(const json& metrics, const std::string& name) {
   return nullptr;
 }
 
+// The fit step's missing entries by reason (btf.h), as shares of all entries.
+std::vector<std::pair<std::string, double>> missingShares(const json* fit) {
+  std::vector<std::pair<std::string, double>> out;
+  if (!fit || !fit->contains("measurement")) return out;
+  const json& m = (*fit)["measurement"];
+  if (!m.contains("missing_by_reason") || !m.contains("entries") || m["entries"].get<double>() <= 0) return out;
+  for (const auto& [reason, count] : m["missing_by_reason"].items())
+    out.emplace_back(reason, count.get<double>() / m["entries"].get<double>());
+  return out;
+}
+
 double value(const json* j, const std::vector<const char*>& path) {
   if (!j) return std::nan("");
   const json* at = j;
@@ -140,6 +151,8 @@ void printDemoSummary(const json& metrics, FILE* out) {
   std::fprintf(out, "%-44s %.3f\n", "hull F-score", value(geom, {"f_score"}));
   std::fprintf(out, "%-44s %.1f %%\n", "BTF entries missing (occlusion, coverage)",
                100 * value(fit, {"measurement", "missing_fraction"}));
+  for (const auto& [reason, share] : missingShares(fit))
+    std::fprintf(out, "%-44s %.2f %%\n", ("  " + reason).c_str(), 100 * share);
   std::fprintf(out, "%-44s %.4g\n", "LPCA completion fit RMSE", value(complete, {"lpca_rmse"}));
   std::fprintf(out, "%-44s %.4g (ratio %.1f)\n", "LPCA compression RMSE", value(compress, {"rmse"}),
                value(compress, {"ratio"}));
@@ -250,6 +263,8 @@ fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
   h << "<tr><td>covered texels</td><td>" << number(value(fit, {"measurement", "covered_texels"}), 8) << "</td></tr>";
   h << "<tr><td>complete texels (nothing hidden)</td><td>" << number(value(fit, {"measurement", "complete_texels"}), 8) << "</td></tr>";
   h << "<tr><td>entries missing</td><td>" << number(100 * value(fit, {"measurement", "missing_fraction"})) << " %</td></tr>";
+  for (const auto& [reason, share] : missingShares(fit))
+    h << "<tr><td>&nbsp;&nbsp;" << reason << "</td><td>" << number(100 * share) << " %</td></tr>";
   h << "<tr><td>LPCA completion: fit RMSE on complete texels</td><td>" << number(value(complete, {"lpca_rmse"})) << "</td></tr>";
   h << "<tr><td>LPCA compression: RMSE / PSNR / ratio</td><td>" << number(value(compress, {"rmse"})) << " / "
     << number(value(compress, {"psnr"})) << " dB / " << number(value(compress, {"ratio"})) << "</td></tr></table>";
