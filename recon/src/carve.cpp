@@ -121,31 +121,27 @@ struct Carver {
       }
   }
 
-  // Per view, the nodes of a chunk whose bit is set (a counting sort of the
-  // chunk's node/view pairs), so that the view-by-view passes visit only
-  // those instead of scanning every node for every view.
+  // Per view, the nodes of a chunk whose bit is set (one pass over the
+  // chunk's node/view pairs into a slot of `count` entries per view), so that
+  // the view-by-view passes visit only those instead of scanning every node
+  // for every view.
   struct ViewLists {
-    std::vector<uint32_t> start;  // per view, the first entry of its list; start[views]: all
-    std::vector<uint32_t> cursor;
-    std::vector<uint16_t> nodes;
+    std::vector<uint16_t> nodes;  // view v's list: nodes[v * stride, v * stride + length[v])
+    std::vector<uint32_t> length;
+    size_t stride = 0;
     void build(const uint64_t* bits, size_t count, int words, size_t views) {
-      start.assign(views + 1, 0);
+      stride = count;
+      if (nodes.size() < views * count) nodes.resize(views * count);
+      length.assign(views, 0);
       for (size_t n = 0; n < count; ++n)
         for (int w = 0; w < words; ++w)
-          for (uint64_t b = bits[n * words + w]; b; b &= b - 1) ++start[64 * w + __builtin_ctzll(b)];
-      uint32_t total = 0;
-      for (size_t v = 0; v <= views; ++v) {
-        const uint32_t c = v < views ? start[v] : 0;
-        start[v] = total;
-        total += c;
-      }
-      cursor.assign(start.begin(), start.end());
-      nodes.resize(total);
-      for (size_t n = 0; n < count; ++n)
-        for (int w = 0; w < words; ++w)
-          for (uint64_t b = bits[n * words + w]; b; b &= b - 1)
-            nodes[cursor[64 * w + __builtin_ctzll(b)]++] = uint16_t(n);
+          for (uint64_t b = bits[n * words + w]; b; b &= b - 1) {
+            const size_t v = 64 * w + __builtin_ctzll(b);
+            nodes[v * stride + length[v]++] = uint16_t(n);
+          }
     }
+    const uint16_t* begin(size_t v) const { return &nodes[v * stride]; }
+    const uint16_t* end(size_t v) const { return &nodes[v * stride] + length[v]; }
   };
 
   struct Scratch {
@@ -179,8 +175,8 @@ struct Carver {
       const size_t w = v >> 6;
       const uint64_t bit = uint64_t(1) << (v & 63);
       size_t m = 0;
-      for (uint32_t e = sc.lists.start[v]; e < sc.lists.start[v + 1]; ++e) {
-        const uint16_t n = sc.lists.nodes[e];
+      for (const uint16_t* e = sc.lists.begin(v); e != sc.lists.end(v); ++e) {
+        const uint16_t n = *e;
         sc.idx[m] = n;
         m += nodes[n].alive;
       }
@@ -259,8 +255,8 @@ struct Carver {
     sc.lists.build(bits, count, words, views.size());
     for (const size_t v : order) {
       const bool batchView = batch;
-      for (uint32_t e = sc.lists.start[v]; e < sc.lists.start[v + 1]; ++e) {
-        const size_t n = sc.lists.nodes[e];
+      for (const uint16_t* e = sc.lists.begin(v); e != sc.lists.end(v); ++e) {
+        const size_t n = *e;
         if (!sc.alive[n]) continue;
         const Node& node = leaves[n];
         const int nx = node.hi[0] - node.lo[0], ny = node.hi[1] - node.lo[1];
