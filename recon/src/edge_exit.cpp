@@ -116,88 +116,117 @@ DOME_AVX512 __m512d dot4(const __m512d* P, int r, __m512d x, __m512d y, __m512d 
       P[r + 3]);
 }
 
+// One batch of 8 segments walked in step: the lanes still walking, those
+// decided (exit in t) and those left undecided.
+struct Walk8 {
+  __m256i q, cx, cy, ex, ey, sx, sy, guard;
+  __m512d z0, z1, nextX, nextY, stepX, stepY, t;
+  __mmask8 active, decided, fail;
+};
+
+struct WalkConstants {
+  __m512d P[12];
+  Mask8 m;
+};
+
+DOME_AVX512 void walkStart(const WalkConstants& w, const uint32_t* list, int count, const double* const e[6], Walk8& s) {
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5);
+  const __m512d inf = _mm512_set1_pd(std::numeric_limits<double>::infinity());
+  const __m256i one32 = _mm256_set1_epi32(1), minusOne32 = _mm256_set1_epi32(-1);
+  const __mmask8 lanes = count >= 8 ? 0xff : __mmask8((1u << count) - 1);
+  s.q = _mm256_maskz_loadu_epi32(lanes, list);
+  __m512d c[6];
+  for (int d = 0; d < 6; ++d) c[d] = _mm512_mask_i32gather_pd(zero, lanes, s.q, e[d], 8);
+  const __m512d* P = w.P;
+  s.z0 = dot4(P, 8, c[0], c[1], c[2]), s.z1 = dot4(P, 8, c[3], c[4], c[5]);
+  const __mmask8 front =
+      _mm512_mask_cmp_pd_mask(lanes, s.z0, zero, _CMP_GT_OQ) & _mm512_cmp_pd_mask(s.z1, zero, _CMP_GT_OQ);
+  s.fail = lanes & ~front;
+  const __m512d r0 = _mm512_div_pd(one, s.z0), r1 = _mm512_div_pd(one, s.z1);
+  const __m512d u0 = _mm512_mul_pd(dot4(P, 0, c[0], c[1], c[2]), r0), v0 = _mm512_mul_pd(dot4(P, 4, c[0], c[1], c[2]), r0);
+  const __m512d u1 = _mm512_mul_pd(dot4(P, 0, c[3], c[4], c[5]), r1), v1 = _mm512_mul_pd(dot4(P, 4, c[3], c[4], c[5]), r1);
+  s.cx = indexOfPixel8(u0), s.cy = indexOfPixel8(v0);
+  s.ex = indexOfPixel8(u1), s.ey = indexOfPixel8(v1);
+  const __mmask8 in0 = maskAt8(w.m, front, s.cx, s.cy);
+  s.decided = front & ~in0;  // t = 0
+  s.t = zero;
+  s.active = in0;
+  const __m512d du = _mm512_sub_pd(u1, u0), dv = _mm512_sub_pd(v1, v0);
+  const __mmask8 px = _mm512_cmp_pd_mask(du, zero, _CMP_GT_OQ), py = _mm512_cmp_pd_mask(dv, zero, _CMP_GT_OQ);
+  const __m512d sxd = _mm512_mask_blend_pd(px, _mm512_set1_pd(-1.0), one);
+  const __m512d syd = _mm512_mask_blend_pd(py, _mm512_set1_pd(-1.0), one);
+  s.sx = _mm256_mask_blend_epi32(px, minusOne32, one32), s.sy = _mm256_mask_blend_epi32(py, minusOne32, one32);
+  const __mmask8 nzx = _mm512_cmp_pd_mask(du, zero, _CMP_NEQ_UQ), nzy = _mm512_cmp_pd_mask(dv, zero, _CMP_NEQ_UQ);
+  const __m512d signBit = _mm512_set1_pd(-0.0);
+  s.stepX = _mm512_mask_div_pd(inf, nzx, one, _mm512_andnot_pd(signBit, du));
+  s.stepY = _mm512_mask_div_pd(inf, nzy, one, _mm512_andnot_pd(signBit, dv));
+  // (c + 0.5 s - u0) * s * step
+  s.nextX = _mm512_mask_mul_pd(
+      inf, nzx, _mm512_mul_pd(_mm512_sub_pd(_mm512_add_pd(_mm512_cvtepi32_pd(s.cx), _mm512_mul_pd(half, sxd)), u0), sxd),
+      s.stepX);
+  s.nextY = _mm512_mask_mul_pd(
+      inf, nzy, _mm512_mul_pd(_mm512_sub_pd(_mm512_add_pd(_mm512_cvtepi32_pd(s.cy), _mm512_mul_pd(half, syd)), v0), syd),
+      s.stepY);
+  s.guard = _mm256_add_epi32(
+      _mm256_add_epi32(_mm256_abs_epi32(_mm256_sub_epi32(s.ex, s.cx)), _mm256_abs_epi32(_mm256_sub_epi32(s.ey, s.cy))),
+      _mm256_set1_epi32(2));
+}
+
+// One step of walkExit's loop on the active lanes (none: no effect).
+DOME_AVX512 void walkStep(const WalkConstants& w, Walk8& s) {
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
+  const __mmask8 go = _mm256_mask_cmpgt_epi32_mask(s.active, s.guard, _mm256_setzero_si256()) &
+                      (_mm256_cmpneq_epi32_mask(s.cx, s.ex) | _mm256_cmpneq_epi32_mask(s.cy, s.ey));
+  s.fail |= s.active & ~go;
+  const __mmask8 xs = _mm512_mask_cmp_pd_mask(go, s.nextX, s.nextY, _CMP_LT_OQ), ys = go & ~xs;
+  const __m512d step = _mm512_mask_blend_pd(xs, s.nextY, s.nextX);
+  s.cx = _mm256_mask_add_epi32(s.cx, xs, s.cx, s.sx), s.nextX = _mm512_mask_add_pd(s.nextX, xs, s.nextX, s.stepX);
+  s.cy = _mm256_mask_add_epi32(s.cy, ys, s.cy, s.sy), s.nextY = _mm512_mask_add_pd(s.nextY, ys, s.nextY, s.stepY);
+  const __mmask8 within = _mm512_mask_cmp_pd_mask(go, step, one, _CMP_LE_OQ);
+  s.fail |= go & ~within;
+  const __mmask8 stays = maskAt8(w.m, within, s.cx, s.cy), leaves = within & ~stays;
+  // std::clamp(s, 0, 1) (s <= 1 here), then s z0 / ((1 - s) z1 + s z0).
+  const __m512d sc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(step, zero, _CMP_LT_OQ), step, zero);
+  const __m512d sz0 = _mm512_mul_pd(sc, s.z0);
+  s.t = _mm512_mask_div_pd(s.t, leaves, sz0, _mm512_add_pd(_mm512_mul_pd(_mm512_sub_pd(one, sc), s.z1), sz0));
+  s.decided |= leaves;
+  s.active = stays;
+  s.guard = _mm256_sub_epi32(s.guard, _mm256_set1_epi32(1));
+}
+
+// best = std::min(best, t) where decided (replaced where t < best); the undecided appended.
+DOME_AVX512 int walkFinish(const Walk8& s, double* best, uint32_t* undecided) {
+  const __m512d b = _mm512_mask_i32gather_pd(_mm512_setzero_pd(), s.decided, s.q, best, 8);
+  _mm512_mask_i32scatter_pd(best, s.decided & _mm512_cmp_pd_mask(s.t, b, _CMP_LT_OQ), s.q, s.t, 8);
+  _mm256_mask_compressstoreu_epi32(undecided, s.fail, s.q);
+  return __builtin_popcount(unsigned(s.fail));
+}
+
 __attribute__((target("avx512f,avx512vl,avx512dq"))) int walkSegmentsAvx512(
     const ViewProjection& p, const SilhouetteViews::MaskBits& mb, const uint32_t* list, int n, const double* const e[6],
     double* best, uint32_t* undecided) {
-  __m512d P[12];
-  for (int r = 0; r < 12; ++r) P[r] = _mm512_set1_pd(p.P[r]);
-  Mask8 m;
+  WalkConstants w;
+  for (int r = 0; r < 12; ++r) w.P[r] = _mm512_set1_pd(p.P[r]);
+  Mask8& m = w.m;
   m.bits = mb.bits;
   m.x0 = _mm256_set1_epi32(mb.x0), m.y0 = _mm256_set1_epi32(mb.y0);
   m.bw = _mm256_set1_epi32(int(unsigned(mb.x1 - mb.x0))), m.bh = _mm256_set1_epi32(int(unsigned(mb.y1 - mb.y0)));
   m.tilesX = _mm256_set1_epi32(mb.tilesX);
   m.any = mb.x1 < mb.x0 ? 0 : 0xff;
-  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5);
-  const __m512d inf = _mm512_set1_pd(std::numeric_limits<double>::infinity());
-  const __m512d signBit = _mm512_set1_pd(-0.0);
-  const __m256i one32 = _mm256_set1_epi32(1), minusOne32 = _mm256_set1_epi32(-1);
   int count = 0;
-  for (int k = 0; k < n; k += 8) {
-    const __mmask8 lanes = n - k >= 8 ? 0xff : __mmask8((1u << (n - k)) - 1);
-    const __m256i q = _mm256_maskz_loadu_epi32(lanes, list + k);
-    __m512d c[6];
-    for (int d = 0; d < 6; ++d) c[d] = _mm512_mask_i32gather_pd(zero, lanes, q, e[d], 8);
-    const __m512d z0 = dot4(P, 8, c[0], c[1], c[2]), z1 = dot4(P, 8, c[3], c[4], c[5]);
-    const __mmask8 front = _mm512_mask_cmp_pd_mask(lanes, z0, zero, _CMP_GT_OQ) & _mm512_cmp_pd_mask(z1, zero, _CMP_GT_OQ);
-    __mmask8 fail = lanes & ~front;
-    const __m512d r0 = _mm512_div_pd(one, z0), r1 = _mm512_div_pd(one, z1);
-    const __m512d u0 = _mm512_mul_pd(dot4(P, 0, c[0], c[1], c[2]), r0), v0 = _mm512_mul_pd(dot4(P, 4, c[0], c[1], c[2]), r0);
-    const __m512d u1 = _mm512_mul_pd(dot4(P, 0, c[3], c[4], c[5]), r1), v1 = _mm512_mul_pd(dot4(P, 4, c[3], c[4], c[5]), r1);
-    __m256i cx = indexOfPixel8(u0), cy = indexOfPixel8(v0);
-    const __m256i ex = indexOfPixel8(u1), ey = indexOfPixel8(v1);
-    const __mmask8 in0 = maskAt8(m, front, cx, cy);
-    __mmask8 decided = front & ~in0;  // t = 0
-    __m512d t = zero;
-    __mmask8 active = in0;
-    if (active) {
-      const __m512d du = _mm512_sub_pd(u1, u0), dv = _mm512_sub_pd(v1, v0);
-      const __mmask8 px = _mm512_cmp_pd_mask(du, zero, _CMP_GT_OQ), py = _mm512_cmp_pd_mask(dv, zero, _CMP_GT_OQ);
-      const __m512d sxd = _mm512_mask_blend_pd(px, _mm512_set1_pd(-1.0), one);
-      const __m512d syd = _mm512_mask_blend_pd(py, _mm512_set1_pd(-1.0), one);
-      const __m256i sx = _mm256_mask_blend_epi32(px, minusOne32, one32), sy = _mm256_mask_blend_epi32(py, minusOne32, one32);
-      const __mmask8 nzx = _mm512_cmp_pd_mask(du, zero, _CMP_NEQ_UQ), nzy = _mm512_cmp_pd_mask(dv, zero, _CMP_NEQ_UQ);
-      const __m512d stepX = _mm512_mask_div_pd(inf, nzx, one, _mm512_andnot_pd(signBit, du));
-      const __m512d stepY = _mm512_mask_div_pd(inf, nzy, one, _mm512_andnot_pd(signBit, dv));
-      // (c + 0.5 s - u0) * s * step
-      __m512d nextX = _mm512_mask_mul_pd(
-          inf, nzx,
-          _mm512_mul_pd(_mm512_sub_pd(_mm512_add_pd(_mm512_cvtepi32_pd(cx), _mm512_mul_pd(half, sxd)), u0), sxd), stepX);
-      __m512d nextY = _mm512_mask_mul_pd(
-          inf, nzy,
-          _mm512_mul_pd(_mm512_sub_pd(_mm512_add_pd(_mm512_cvtepi32_pd(cy), _mm512_mul_pd(half, syd)), v0), syd), stepY);
-      __m256i guard = _mm256_add_epi32(_mm256_add_epi32(_mm256_abs_epi32(_mm256_sub_epi32(ex, cx)),
-                                                        _mm256_abs_epi32(_mm256_sub_epi32(ey, cy))),
-                                       _mm256_set1_epi32(2));
-      while (active) {
-        const __mmask8 go = _mm256_mask_cmpgt_epi32_mask(active, guard, _mm256_setzero_si256()) &
-                            (_mm256_cmpneq_epi32_mask(cx, ex) | _mm256_cmpneq_epi32_mask(cy, ey));
-        fail |= active & ~go;
-        active = go;
-        if (!active) break;
-        const __mmask8 xs = _mm512_mask_cmp_pd_mask(active, nextX, nextY, _CMP_LT_OQ), ys = active & ~xs;
-        const __m512d s = _mm512_mask_blend_pd(xs, nextY, nextX);
-        cx = _mm256_mask_add_epi32(cx, xs, cx, sx), nextX = _mm512_mask_add_pd(nextX, xs, nextX, stepX);
-        cy = _mm256_mask_add_epi32(cy, ys, cy, sy), nextY = _mm512_mask_add_pd(nextY, ys, nextY, stepY);
-        const __mmask8 within = _mm512_mask_cmp_pd_mask(active, s, one, _CMP_LE_OQ);
-        fail |= active & ~within;
-        active = within;
-        const __mmask8 stays = maskAt8(m, active, cx, cy), leaves = active & ~stays;
-        if (leaves) {
-          // std::clamp(s, 0, 1) (s <= 1 here), then s z0 / ((1 - s) z1 + s z0).
-          const __m512d sc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(s, zero, _CMP_LT_OQ), s, zero);
-          const __m512d sz0 = _mm512_mul_pd(sc, z0);
-          t = _mm512_mask_div_pd(t, leaves, sz0, _mm512_add_pd(_mm512_mul_pd(_mm512_sub_pd(one, sc), z1), sz0));
-          decided |= leaves;
-        }
-        active = stays;
-        guard = _mm256_sub_epi32(guard, one32);
-      }
+  // Two batches at a time: their look-ups (gathers, the walk's latency) overlap.
+  for (int k = 0; k < n; k += 16) {
+    Walk8 a, b;
+    walkStart(w, list + k, n - k, e, a);
+    if (n - k > 8) {
+      walkStart(w, list + k + 8, n - k - 8, e, b);
+      while (a.active | b.active) walkStep(w, a), walkStep(w, b);
+      count += walkFinish(a, best, undecided + count);
+      count += walkFinish(b, best, undecided + count);
+    } else {
+      while (a.active) walkStep(w, a);
+      count += walkFinish(a, best, undecided + count);
     }
-    // best = std::min(best, t): replaced where t < best.
-    const __m512d b = _mm512_mask_i32gather_pd(zero, decided, q, best, 8);
-    _mm512_mask_i32scatter_pd(best, decided & _mm512_cmp_pd_mask(t, b, _CMP_LT_OQ), q, t, 8);
-    _mm256_mask_compressstoreu_epi32(undecided + count, fail, q);
-    count += __builtin_popcount(unsigned(fail));
   }
   return count;
 }

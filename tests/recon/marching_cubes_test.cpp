@@ -224,10 +224,12 @@ TEST(MarchingCubes, BatchedWalkEqualsTheScalarWalk) {
   for (int k = 0; k < n; ++k) list[k] = uint32_t(k);
   size_t decided = 0, walked = 0, multiStep = 0, undecidedTotal = 0;
   for (size_t v = 0; v < views.size(); ++v) {
-    // Every segment, and (from an offset, so that lanes shift) every third.
-    for (int pass = 0; pass < 2; ++pass) {
+    // Every segment; (from an offset, so that lanes shift) every third; and
+    // counts that leave 5 and 13 segments for the last two batches of 8.
+    for (int pass = 0; pass < 4; ++pass) {
       std::vector<uint32_t> sub;
-      for (int k = pass; k < n; k += pass ? 3 : 1) sub.push_back(list[k]);
+      const int count = pass == 2 ? 1013 : pass == 3 ? 1021 : n;
+      for (int k = pass == 1; k < count; k += pass == 1 ? 3 : 1) sub.push_back(list[k]);
       std::vector<double> bestVector(n, 2.0), bestScalar(n, 2.0);
       std::vector<uint32_t> undecidedVector(n), undecidedScalar(n);
       const ViewProjection& p = views.projection(v);
