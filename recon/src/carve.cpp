@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 namespace dome::recon {
 
@@ -114,11 +116,19 @@ struct Carver {
   }
 
   void fill(const int lo[3], const int hi[3], uint8_t value) const {
-    for (int k = lo[2]; k < hi[2]; ++k)
-      for (int j = lo[1]; j < hi[1]; ++j) {
-        uint8_t* row = &out.inside[grid.index(0, j, k)];
-        std::fill(row + lo[0], row + hi[0], value);
-      }
+    // Rows of a node's usual widths with a fixed length (stores inlined, not a
+    // memset call per row: there are ~10^6 rows per 256^3 carving).
+    auto rows = [&](auto width) {
+      for (int k = lo[2]; k < hi[2]; ++k)
+        for (int j = lo[1]; j < hi[1]; ++j) std::memset(&out.inside[grid.index(lo[0], j, k)], value, width);
+    };
+    switch (hi[0] - lo[0]) {
+      case 32: rows(std::integral_constant<size_t, 32>{}); break;
+      case 16: rows(std::integral_constant<size_t, 16>{}); break;
+      case 8: rows(std::integral_constant<size_t, 8>{}); break;
+      case 4: rows(std::integral_constant<size_t, 4>{}); break;
+      default: rows(size_t(hi[0] - lo[0]));
+    }
   }
 
   // Per view, the nodes of a chunk whose bit is set (one pass over the
@@ -288,6 +298,16 @@ struct Carver {
     }
     for (size_t n = 0; n < count; ++n) {
       const Node& node = leaves[n];
+      if (fullLeaf(node)) {
+        // A row of 4 voxels at a time: bits 4 r .. 4 r + 3 of the mask as 4 bytes.
+        for (int r = 0; r < 16; ++r) {
+          const unsigned nibble = unsigned(sc.alive[n] >> (4 * r));
+          const uint8_t bytes[4] = {uint8_t(nibble & 1), uint8_t((nibble >> 1) & 1), uint8_t((nibble >> 2) & 1),
+                                    uint8_t((nibble >> 3) & 1)};
+          std::memcpy(&out.inside[grid.index(node.lo[0], node.lo[1] + (r & 3), node.lo[2] + (r >> 2))], bytes, 4);
+        }
+        continue;
+      }
       int l = 0;
       for (int k = node.lo[2]; k < node.hi[2]; ++k)
         for (int j = node.lo[1]; j < node.hi[1]; ++j)
