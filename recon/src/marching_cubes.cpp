@@ -344,6 +344,8 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     stats->refinedVertices = refineStats.refinedVertices;
     stats->refinedBricks = refineStats.refinedBricks, stats->derivedBricks = refineStats.derivedBricks;
     stats->candidateViews = refineStats.candidateViews;
+    stats->endTests = refineStats.endTests, stats->endRejections = refineStats.endRejections;
+    stats->walks = refineStats.walks, stats->bisections = refineStats.bisections;
   }
   return mesh;
 }

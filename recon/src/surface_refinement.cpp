@@ -98,7 +98,9 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
                         viewSets->words == int((views->size() + 63) / 64);
   const Eigen::AlignedBox3d gridBox = grid.box();
   size_t refined = 0, refinedBricks = 0, derivedBricks = 0, candidateViews = 0;
-#pragma omp parallel reduction(+ : refined, refinedBricks, derivedBricks, candidateViews)
+  size_t endTests = 0, endRejections = 0, walks = 0, bisections = 0;
+#pragma omp parallel reduction(+ : refined, refinedBricks, derivedBricks, candidateViews, endTests, endRejections, \
+                                   walks, bisections)
   {
     std::vector<uint16_t> candidates;
     std::vector<double> exits;
@@ -279,12 +281,14 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
               valid = count == 64 ? ~uint64_t(0) : (uint64_t(1) << count) - 1;
             }
             const uint64_t rejected = ~views->insideBatch(v, &px[64 * g], &py[64 * g], &pz[64 * g], valid) & valid;
+            endTests += size_t(__builtin_popcountll(valid)), endRejections += size_t(__builtin_popcountll(rejected));
             for (uint64_t m = rejected; m; m &= m - 1) {
               const size_t q = 64 * g + __builtin_ctzll(m);
               for (uint32_t r = pointEdgeStart[q]; r < pointEdgeStart[q + 1]; ++r) list[K++] = pointEdges[r];
             }
           }
           if (K == 0) continue;
+          walks += size_t(K);
           const ViewProjection& p = views->projection(v);
           int nu = K;
           const uint32_t* bisect = list.data();
@@ -292,6 +296,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
             nu = walkSegments(p, views->maskBits(v), list.data(), K, endPtrs, best.data(), undecided.data());
             bisect = undecided.data();
           }
+          bisections += size_t(nu);
           for (int k = 0; k < nu; ++k) {
             const uint32_t lo = bisect[k];
             const double t = bisectExit(*views, v, Eigen::Vector3d(ends[0][lo], ends[1][lo], ends[2][lo]),
@@ -339,6 +344,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
   }
   stats.refinedVertices = refined;
   stats.refinedBricks = refinedBricks, stats.derivedBricks = derivedBricks, stats.candidateViews = candidateViews;
+  stats.endTests = endTests, stats.endRejections = endRejections, stats.walks = walks, stats.bisections = bisections;
 }
 
 }  // namespace dome::recon::mc

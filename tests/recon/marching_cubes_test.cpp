@@ -291,6 +291,11 @@ TEST(MarchingCubes, CarverViewSetsGiveTheSameMesh) {
         if (given == &sets) {
           // Only bricks with an edge into the padding classify their views.
           EXPECT_LT(stats.derivedBricks, stats.refinedBricks / 2);
+          // Fewer outside-end tests, yet the same rejections found and the same walks.
+          EXPECT_LT(stats.endTests, derivedStats.endTests);
+          EXPECT_EQ(stats.endRejections, derivedStats.endRejections);
+          EXPECT_EQ(stats.walks, derivedStats.walks);
+          EXPECT_GT(stats.walks, stats.edgeVertices / 2);
         } else {
           EXPECT_EQ(stats.derivedBricks, stats.refinedBricks);
         }

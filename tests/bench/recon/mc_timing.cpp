@@ -79,10 +79,11 @@ int main(int argc, char** argv) {
   for (const MarchingCubesStats* p : {&refinedPhases, &derivePhases})
     std::fprintf(stderr,
                  "refined phases%s (wall s): extract %.4f, group %.4f, refine %.4f, finish %.4f, normals %.4f; "
-                 "%zu bricks (%zu classified here), %zu candidate views\n",
+                 "%zu bricks (%zu classified here), %zu candidate views; %zu outside-end tests (%zu rejected), "
+                 "%zu walks (%zu bisected)\n",
                  p == &refinedPhases ? " with view sets" : ", views classified", p->extractSeconds, p->groupSeconds,
                  p->refineSeconds, p->finishSeconds, p->normalSeconds, p->refinedBricks, p->derivedBricks,
-                 p->candidateViews);
+                 p->candidateViews, p->endTests, p->endRejections, p->walks, p->bisections);
   std::printf("{\"dims\": [%d, %d, %d], \"inside\": %zu, \"triangles\": %zu, \"refinedSeconds\": %.4f, "
               "\"refinedCpuSeconds\": %.4f, \"refinedDeriveSeconds\": %.4f, \"refinedDeriveCpuSeconds\": %.4f, "
               "\"midpointSeconds\": %.4f, \"midpointCpuSeconds\": %.4f, "

@@ -31,6 +31,9 @@ struct MarchingCubesStats {
   size_t refinedVertices = 0;  // vertices some view moved off the midpoint
   size_t refinedBricks = 0, derivedBricks = 0;  // 8^3 bricks refined; of them, candidate views classified here
   size_t candidateViews = 0;                    // summed over the bricks
+  // Batched refinement (no tolerance): outside-end tests (end, view), those
+  // that rejected, pixel walks (edge, view) and the bisections among them.
+  size_t endTests = 0, endRejections = 0, walks = 0, bisections = 0;
   // Wall seconds per phase: bit packing and cells, grouping edges into
   // bricks, refinement, centroids and triangles, normals.
   double extractSeconds = 0, groupSeconds = 0, refineSeconds = 0, finishSeconds = 0, normalSeconds = 0;
