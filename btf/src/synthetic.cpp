@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <stdexcept>
 #include <cmath>
 
 namespace dome::btf {
@@ -103,6 +104,24 @@ Btf syntheticBtf(const SyntheticBtfSpec& spec) {
 }  // namespace dome::btf
 
 namespace dome::btf {
+
+void hideByMasks(Btf& btf, const std::vector<std::vector<uint8_t>>& masks, double texelFraction, uint64_t seed) {
+  const size_t e = btf.entriesPerTexel();
+  if (masks.empty()) throw std::invalid_argument("hideByMasks: no masks");
+  for (const auto& m : masks)
+    if (m.size() != e)
+      throw std::invalid_argument("hideByMasks: a mask of " + std::to_string(m.size()) + " entries for texels of " +
+                                  std::to_string(e));
+  if (btf.missing.empty()) btf.missing.assign(btf.texelCount() * e, 0);
+  for (size_t t = 0; t < btf.texelCount(); ++t) {
+    Rng rng(hashSeed(seed, 0x68696465ULL, t));  // the texels hideEntries picks
+    if (rng.uniformDouble() >= texelFraction) continue;
+    const std::vector<uint8_t>& m = masks[rng.uniformInt(uint32_t(masks.size()))];
+    uint8_t* mask = &btf.missing[t * e];
+    for (size_t i = 0; i < e; ++i)
+      if (m[i]) mask[i] = m[i];
+  }
+}
 
 void hideEntries(Btf& btf, HidePattern pattern, double fraction, double texelFraction, uint64_t seed) {
   size_t e = btf.entriesPerTexel(), nl = btf.lightCount();

@@ -10,11 +10,13 @@
 #include "dome/cli/tool.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/progress.h"
+#include "dome/datasets/random.h"
 
 #include <nlohmann/json.hpp>
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
@@ -91,7 +93,8 @@ struct BenchArgs {
   int size = 128, rings = 7, materials = 4, plainIterations = 0;
   std::string codecs = "lpca,pca,perview,fmf,analytic";
   std::string input;
-  std::string save;  // rd: folder for the reference and every compressed BTF
+  std::string masks;  // completion: a measured BTF whose incomplete texels' masks are hidden too
+  std::string save;   // rd: folder for the reference and every compressed BTF
 };
 
 Btf benchBtf(const BenchArgs& b, uint64_t seed) {
@@ -161,40 +164,96 @@ std::vector<std::string> splitList(const std::string& s) {
   return out;
 }
 
+// The missing masks of a measured BTF's texels that have both present and
+// missing entries (at most `cap`, a seeded reservoir sample in atlas order),
+// read mask rows only, in chunks.
+std::vector<std::vector<uint8_t>> measuredMasks(const std::string& path, const Btf& like, size_t cap, uint64_t seed) {
+  BtfReader reader(path);
+  auto same = [](const DirectionLayout& a, const DirectionLayout& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+      if ((a.directions[i] - b.directions[i]).norm() > 1e-5f) return false;
+    return true;
+  };
+  if (!same(reader.lights(), like.lights) || !same(reader.views(), like.views))
+    throw InputError(path + ": --masks: its light and view layouts differ from the benchmark BTF's");
+  const size_t n = size_t(reader.width()) * size_t(reader.height()), e = like.entriesPerTexel();
+  const size_t chunk = std::max<size_t>(1, (size_t(32) << 20) / std::max<size_t>(1, e));
+  std::vector<std::vector<uint8_t>> masks;
+  std::vector<uint8_t> rows;
+  Rng rng(hashSeed(seed, 0x6d61736bULL));
+  size_t seen = 0;
+  for (size_t first = 0; first < n; first += chunk) {
+    const size_t count = std::min(chunk, n - first);
+    rows.resize(count * e);
+    reader.archive().readRows("missing", first, count, rows.data());
+    for (size_t t = 0; t < count; ++t) {
+      const uint8_t* m = &rows[t * e];
+      const size_t missing = size_t(std::count_if(m, m + e, [](uint8_t x) { return x != 0; }));
+      if (missing == 0 || missing == e) continue;
+      if (masks.size() < cap) {
+        masks.emplace_back(m, m + e);
+      } else if (size_t j = rng.uniformInt(uint32_t(seen + 1)); j < cap) {
+        masks[j].assign(m, m + e);
+      }
+      ++seen;
+    }
+  }
+  if (masks.empty()) throw InputError(path + ": --masks: no texel has both present and missing entries");
+  return masks;
+}
+
 // Completion benchmark: CSV rows pattern,fraction,method,rmse_hidden,seconds
 void benchCompletion(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions& common) {
   Btf truth = benchBtf(b, common.seed);
+  std::vector<std::vector<uint8_t>> masks;
+  if (!b.masks.empty()) masks = measuredMasks(b.masks, truth, 4096, common.seed);
+  // (pattern, fraction): the synthetic patterns over a sweep, then the
+  // measured masks once (their fraction is whatever they hide).
+  std::vector<std::pair<std::string, double>> runs;
+  for (const char* pattern : {"random", "cones"})
+    for (double fraction : {0.1, 0.2, 0.4, 0.6, 0.8}) runs.emplace_back(pattern, fraction);
+  if (!masks.empty()) runs.emplace_back("measured", 0.0);
   std::cout << "pattern,fraction,method,hidden_entries,rmse_hidden,relative_rmse_hidden,seconds\n";
-  for (HidePattern pattern : {HidePattern::Random, HidePattern::Cones})
-    for (double fraction : {0.1, 0.2, 0.4, 0.6, 0.8})
-      for (const char* method : {"lpca", "zero", "mean", "nearest"}) {
-        Btf btf = truth;
-        btf.missing.clear();
-        hideEntries(btf, pattern, fraction, 0.5, common.seed);
-        std::vector<uint8_t> hidden = btf.missing;
-        CompletionOptions options;
-        options.method = completionMethodFromName(method);
-        options.lpca.clusters = a.clusters;
-        options.lpca.components = a.components;
-        options.lpca.seed = common.seed;
-        auto t = std::chrono::steady_clock::now();
-        completeBtf(btf, options);
-        double seconds = secondsSince(t);
-        double sum = 0, ref = 0;
-        size_t n = 0;
-        for (size_t i = 0; i < hidden.size(); ++i)
-          if (hidden[i]) {
-            for (int c = 0; c < 3; ++c) {
-              double d = halfToFloat(btf.values[3 * i + size_t(c)]) - halfToFloat(truth.values[3 * i + size_t(c)]);
-              sum += d * d;
-              ref += std::pow(halfToFloat(truth.values[3 * i + size_t(c)]), 2);
-            }
-            ++n;
-          }
-        std::printf("%s,%.2f,%s,%zu,%.6g,%.6g,%.3f\n", pattern == HidePattern::Random ? "random" : "cones", fraction, method, n,
-                    std::sqrt(sum / double(3 * std::max<size_t>(1, n))), std::sqrt(sum / std::max(1e-30, ref)), seconds);
-        std::fflush(stdout);
+  for (const auto& [pattern, sweepFraction] : runs)
+    for (const char* method : {"lpca", "zero", "mean", "nearest"}) {
+      Btf btf = truth;
+      btf.missing.clear();
+      double fraction = sweepFraction;
+      if (pattern == "measured") {
+        hideByMasks(btf, masks, 0.5, common.seed);
+        size_t chosen = 0;
+        for (size_t t = 0; t < btf.texelCount(); ++t)
+          chosen += std::any_of(btf.missing.begin() + long(t * btf.entriesPerTexel()),
+                                btf.missing.begin() + long((t + 1) * btf.entriesPerTexel()), [](uint8_t x) { return x != 0; });
+        fraction = double(btf.missingCount()) / double(std::max<size_t>(1, chosen * btf.entriesPerTexel()));
+      } else {
+        hideEntries(btf, pattern == "random" ? HidePattern::Random : HidePattern::Cones, fraction, 0.5, common.seed);
       }
+      std::vector<uint8_t> hidden = btf.missing;
+      CompletionOptions options;
+      options.method = completionMethodFromName(method);
+      options.lpca.clusters = a.clusters;
+      options.lpca.components = a.components;
+      options.lpca.seed = common.seed;
+      auto t = std::chrono::steady_clock::now();
+      completeBtf(btf, options);
+      double seconds = secondsSince(t);
+      double sum = 0, ref = 0;
+      size_t n = 0;
+      for (size_t i = 0; i < hidden.size(); ++i)
+        if (hidden[i]) {
+          for (int c = 0; c < 3; ++c) {
+            double d = halfToFloat(btf.values[3 * i + size_t(c)]) - halfToFloat(truth.values[3 * i + size_t(c)]);
+            sum += d * d;
+            ref += std::pow(halfToFloat(truth.values[3 * i + size_t(c)]), 2);
+          }
+          ++n;
+        }
+      std::printf("%s,%.3f,%s,%zu,%.6g,%.6g,%.3f\n", pattern.c_str(), fraction, method, n,
+                  std::sqrt(sum / double(3 * std::max<size_t>(1, n))), std::sqrt(sum / std::max(1e-30, ref)), seconds);
+      std::fflush(stdout);
+    }
 }
 
 // Rate-distortion: CSV rows codec,params,bytes,ratio,rmse,psnr,encode_s,decode_s
@@ -462,6 +521,9 @@ int runBtfTool(int argc, char** argv) {
   CLI::App* benchCmd = app.add_subcommand("bench", "Benchmarks: lpca (fast vs plain speed), completion (CSV), rd (rate-distortion CSV)");
   benchCmd->add_option("--what", bench.what, "lpca | completion | rd")->check(CLI::IsMember({"lpca", "completion", "rd"}));
   benchCmd->add_option("--input", bench.input, "BTF file to use instead of a synthetic one");
+  benchCmd->add_option("--masks", bench.masks,
+                       "completion: also hide the missing masks of this measured BTF's incomplete texels (pattern "
+                       "'measured'; same layouts)");
   benchCmd->add_option("--size", bench.size, "Synthetic atlas width = height")->check(CLI::PositiveNumber);
   benchCmd->add_option("--rings", bench.rings, "Synthetic: Bonn dome rings (7: 79 directions)")->check(CLI::Range(2, 10));
   benchCmd->add_option("--materials", bench.materials, "Synthetic: base materials")->check(CLI::PositiveNumber);

@@ -147,9 +147,10 @@ void runDemoPipeline(const DemoArgs& a) {
   if (a.completionBench) btfError.insert(btfError.end(), {"--complete-texels-out", (btfDir / "complete_texels.btf").string()});
   const json& errors = step("btf-error", withQuiet(btfError));
   if (a.completionBench) {
-    // Known entries of the measured complete texels hidden (randomly and in
-    // cones, in half of them) and completed by each method; LPCA fits on the
-    // other half, so k (c + 1) must fit in it.
+    // Known entries of the measured complete texels hidden (randomly, in
+    // cones, and by the masks of the measurement's incomplete texels, in half
+    // of them) and completed by each method; LPCA fits on the other half, so
+    // k (c + 1) must fit in it.
     size_t complete = errors.contains("complete_texels") ? errors["complete_texels"]["count"].get<size_t>() : 0;
     int c = std::max(1, std::min(a.components, int(complete / 2) - 1));
     int k = std::max(1, std::min(a.clusters, int(complete / 2) / (c + 1)));
@@ -158,7 +159,8 @@ void runDemoPipeline(const DemoArgs& a) {
     } else {
       fs::create_directories(out / "bench");
       step("completion-bench", {"btf", "bench", "--what", "completion", "--input", (btfDir / "complete_texels.btf").string(),
-                                "-k", std::to_string(k), "-c", std::to_string(c), "--seed", seed, "-q"});
+                                "--masks", (btfDir / "measured.btf").string(), "-k", std::to_string(k), "-c",
+                                std::to_string(c), "--seed", seed, "-q"});
       writeFileAtomically(out / "bench" / "completion.csv", steps.back().text);
     }
   }

@@ -6,6 +6,9 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <set>
+
 using namespace dome::btf;
 
 namespace {
@@ -252,4 +255,43 @@ TEST(Completion, RidgeFromDataIsExactOnSubspacesAndShrinksOnNoisyData) {
   completeBtf(fromData, options);
   double fixedError = hiddenRmse(truth, fixedRidge, hidden), dataError = hiddenRmse(truth, fromData, hidden);
   EXPECT_LT(dataError, fixedError) << "fixed " << fixedError << " data " << dataError;
+}
+
+// hideByMasks hides, in the texels hideEntries would pick, exactly one of the
+// given masks per texel (reason bytes kept), and nothing elsewhere; a mask of
+// the wrong size, or none, is refused.
+TEST(Completion, HideByMasksCopiesAGivenMaskIntoThePickedTexels) {
+  SyntheticBtfSpec spec;
+  spec.width = 6, spec.height = 5;
+  spec.lights = spec.views = bonnLayout(2);
+  const Btf truth = syntheticBtf(spec);
+  const size_t e = truth.entriesPerTexel();
+  std::vector<std::vector<uint8_t>> masks(3, std::vector<uint8_t>(e, 0));
+  for (size_t i = 0; i < e; ++i) {
+    masks[0][i] = i % 2 ? uint8_t(MissingReason::Occluded) : 0;
+    masks[1][i] = i < e / 3 ? uint8_t(MissingReason::Shadowed) : 0;
+    masks[2][i] = i % 5 == 0 ? uint8_t(MissingReason::Uncovered) : 0;
+  }
+  Btf btf = truth, picked = truth;
+  hideByMasks(btf, masks, 0.5, 21);
+  hideEntries(picked, HidePattern::Random, 1.0, 0.5, 21);  // every entry of the same texels
+  std::set<size_t> used;
+  size_t chosen = 0;
+  for (size_t t = 0; t < btf.texelCount(); ++t) {
+    const std::vector<uint8_t> got(btf.missing.begin() + long(t * e), btf.missing.begin() + long((t + 1) * e));
+    if (!picked.isMissing(t, 0, 0)) {
+      EXPECT_TRUE(std::all_of(got.begin(), got.end(), [](uint8_t x) { return x == 0; })) << t;
+      continue;
+    }
+    ++chosen;
+    const auto it = std::find(masks.begin(), masks.end(), got);
+    ASSERT_NE(it, masks.end()) << "texel " << t << " holds no given mask";
+    used.insert(size_t(it - masks.begin()));
+  }
+  EXPECT_GT(chosen, 5u);
+  EXPECT_GT(used.size(), 1u);
+  EXPECT_EQ(btf.values, truth.values);
+  Btf other = truth;
+  EXPECT_THROW(hideByMasks(other, {}, 0.5, 1), std::invalid_argument);
+  EXPECT_THROW(hideByMasks(other, {std::vector<uint8_t>(e + 1, 1)}, 0.5, 1), std::invalid_argument);
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Completion benchmark: hide known entries of complete texels of a synthetic
-BTF (randomly and in light/view cones, 10% to 80%, in half of the texels),
+BTF (randomly and in light/view cones, 10% to 80%, in half of the texels;
+with --masks also by the masks a measurement left in its incomplete texels),
 complete them with every method and report the error on the hidden entries
 against the truth. Writes CSV and a plot (matplotlib).
 
@@ -22,6 +23,7 @@ def main():
     p.add_argument("--clusters", type=int, default=8)
     p.add_argument("--components", type=int, default=8)
     p.add_argument("--input", default="", help="a BTF file instead of the synthetic one")
+    p.add_argument("--masks", default="", help="a measured BTF: also hide its incomplete texels' masks (pattern 'measured')")
     a = p.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -29,14 +31,18 @@ def main():
            "-k", str(a.clusters), "-c", str(a.components), "--quiet"]
     if a.input:
         cmd += ["--input", a.input]
+    if a.masks:
+        cmd += ["--masks", a.masks]
     text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     (out / "completion.csv").write_text(text)
     rows = list(csv.DictReader(io.StringIO(text)))
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for ax, pattern in zip(axes, ["random", "cones"]):
+    patterns = [p for p in ["random", "cones", "measured"] if any(x["pattern"] == p for x in rows)]
+    fig, axes = plt.subplots(1, len(patterns), figsize=(5 * len(patterns), 4), sharey=True, squeeze=False)
+    axes = axes[0]
+    for ax, pattern in zip(axes, patterns):
         for method in ["lpca", "zero", "mean", "nearest"]:
             r = [x for x in rows if x["pattern"] == pattern and x["method"] == method]
             ax.plot([float(x["fraction"]) for x in r], [float(x["relative_rmse_hidden"]) for x in r], "o-", label=method)

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 namespace dome::btf {
 
@@ -43,5 +44,11 @@ namespace dome::btf {
 // view axis, the cones grown until `fraction` of the entries are hidden.
 enum class HidePattern { Random, Cones };
 void hideEntries(Btf& btf, HidePattern pattern, double fraction, double texelFraction, uint64_t seed);
+// The shapes a real measurement leaves: in the same texels, each gets the
+// missing mask (reasons kept) of masks[hash(seed, t) mod size] (e.g. the
+// incomplete texels of a measured BTF, measuredMasks). Each mask holds one
+// byte per (view, light) entry; throws std::invalid_argument when the sizes
+// differ or there is none.
+void hideByMasks(Btf& btf, const std::vector<std::vector<uint8_t>>& masks, double texelFraction, uint64_t seed);
 
 }  // namespace dome::btf
