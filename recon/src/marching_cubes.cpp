@@ -166,12 +166,6 @@ class Extractor {
     }
   }
 
-  size_t countLayer(int k) const {
-    size_t n = 0;
-    enumerateXY(k, [&](int, int, int, int) { ++n; });
-    enumerateZ(k, [&](int, int, int, int) { ++n; });
-    return n;
-  }
 
   const BitVolume& volume() const { return vol_; }
   int stride() const { return stride_; }
@@ -210,14 +204,12 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   const int nz = vol.nz, ny = vol.ny, words = vol.words, stride = ex.stride();
   const int layers = nz + 1;  // sample layers -1 .. nz - 1 own vertices
 
-  std::vector<size_t> layerCount(layers + 1, 0);
-#pragma omp parallel for schedule(dynamic, 4)
-  for (int L = 0; L < layers; ++L) layerCount[L] = ex.countLayer(L - 1);
-  std::vector<size_t> layerOffset(layers + 2, 0);
-  for (int L = 0; L <= layers; ++L) layerOffset[L + 1] = layerOffset[L] + layerCount[L];
-  const size_t edgeVertexCount = layerOffset[layers];
-
-  Scratch<EdgeVertex> edgeVertices(edgeVertexCount);
+  // Each layer numbers its own vertices from 0 (x and y edges, then z
+  // edges) and the next layer's x and y vertices likewise, flagged by
+  // kNextLayer; centroids are -1 - n. The layer offsets, known after the
+  // pass, make them global (vertex ids run layer by layer).
+  constexpr int kNextLayer = 1 << 30;
+  std::vector<std::vector<EdgeVertex>> layerEdges(layers);
   std::vector<std::vector<Eigen::Vector3i>> layerTriangles(layers);
   std::vector<std::vector<int>> layerCentroids(layers);  // per centroid: count, then vertex ids
   std::vector<size_t> layerCentroidCount(layers, 0), layerActive(layers, 0);
@@ -233,23 +225,25 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
       const int ck = L - 1;
       // Own vertices (sample layer ck) get their records; layer ck + 1's x/y
       // vertices are only indexed (they belong to the next work item).
-      size_t id = layerOffset[L];
+      std::vector<EdgeVertex>& edges = layerEdges[L];
+      edges.reserve(L > 0 && !layerEdges[L - 1].empty() ? layerEdges[L - 1].size() + 64 : 256);
+      int id = 0;
       ex.enumerateXY(ck, [&](int axis, int c, int j, int insideLow) {
-        (axis == 0 ? maps.x[0] : maps.y[0])[size_t(j + 1) * stride + c] = int(id);
-        edgeVertices[id++] = {axis == 0 ? c - 1 : c - 1, j, ck, uint8_t(axis), uint8_t(insideLow)};
+        (axis == 0 ? maps.x[0] : maps.y[0])[size_t(j + 1) * stride + c] = id++;
+        edges.emplace_back(c - 1, j, ck, uint8_t(axis), uint8_t(insideLow));
       });
       ex.enumerateZ(ck, [&](int axis, int c, int j, int insideLow) {
-        maps.z[size_t(j + 1) * stride + c] = int(id);
-        edgeVertices[id++] = {c - 1, j, ck, uint8_t(axis), uint8_t(insideLow)};
+        maps.z[size_t(j + 1) * stride + c] = id++;
+        edges.emplace_back(c - 1, j, ck, uint8_t(axis), uint8_t(insideLow));
       });
-      size_t nextId = layerOffset[L + 1];
+      int nextId = kNextLayer;
       ex.enumerateXY(ck + 1, [&](int axis, int c, int j, int) {
-        (axis == 0 ? maps.x[1] : maps.y[1])[size_t(j + 1) * stride + c] = int(nextId++);
+        (axis == 0 ? maps.x[1] : maps.y[1])[size_t(j + 1) * stride + c] = nextId++;
       });
 
       const int* mapOf[5] = {maps.x[0].data(), maps.x[1].data(), maps.y[0].data(), maps.y[1].data(), maps.z.data()};
       std::vector<Eigen::Vector3i>& tris = layerTriangles[L];
-      tris.reserve(2 * (layerOffset[L + 1] - layerOffset[L]) + 64);  // a closed mesh has ~2 triangles per vertex
+      tris.reserve(2 * edges.size() + 64);  // a closed mesh has ~2 triangles per vertex
       std::vector<int>& centroids = layerCentroids[L];
       size_t centroidCount = 0, active = 0;
       for (int cj = -1; cj < ny; ++cj) {
@@ -292,8 +286,12 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     }
   }
 
+  std::vector<size_t> layerOffset(layers + 2, 0);
+  for (int L = 0; L < layers; ++L) layerOffset[L + 1] = layerOffset[L] + layerEdges[L].size();
+  layerOffset[layers + 1] = layerOffset[layers];
+  const size_t edgeVertexCount = layerOffset[layers];
   endPhase(0);
-  // Refine the edge vertices, grouped by 8^3 bricks of lower samples so that
+  // Refine the edge vertices, grouped by 16^3 bricks of lower samples so that
   // each brick classifies the views once and each vertex tests only the
   // views that can reject a point of its brick.
   TriangleMesh mesh;
@@ -302,7 +300,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   const size_t centroidTotal = centroidOffset[layers];
   mesh.positions.resize(edgeVertexCount + centroidTotal);
 
-  const EdgeBricks bricks = groupIntoBricks(grid, edgeVertices.data(), layerOffset);
+  const EdgeBricks bricks = groupIntoBricks(grid, layerEdges, layerOffset);
   endPhase(1);
   MarchingCubesStats refineStats;
   refineEdgeVertices(grid, bricks, views, carve, options, viewSets, mesh.positions.data(),
@@ -318,14 +316,19 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
 #pragma omp parallel for schedule(dynamic, 4)
   for (int L = 0; L < layers; ++L) {
     const std::vector<int>& cents = layerCentroids[L];
+    auto resolveEdge = [&](int id) {
+      return id >= kNextLayer ? int(layerOffset[L + 1]) + (id - kNextLayer) : int(layerOffset[L]) + id;
+    };
     size_t local = 0;
     for (size_t p = 0; p < cents.size(); ++local) {
       int count = cents[p++];
       Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-      for (int m = 0; m < count; ++m) sum += mesh.positions[cents[p++]];
+      for (int m = 0; m < count; ++m) sum += mesh.positions[resolveEdge(cents[p++])];
       mesh.positions[edgeVertexCount + centroidOffset[L] + local] = sum / float(count);
     }
-    auto resolve = [&](int id) { return id >= 0 ? id : int(edgeVertexCount + centroidOffset[L]) + (-1 - id); };
+    auto resolve = [&](int id) {
+      return id >= 0 ? resolveEdge(id) : int(edgeVertexCount + centroidOffset[L]) + (-1 - id);
+    };
     for (size_t n = 0; n < layerTriangles[L].size(); ++n) {
       const Eigen::Vector3i& t = layerTriangles[L][n];
       mesh.triangles[triangleOffset[L] + n] = {resolve(t[0]), resolve(t[1]), resolve(t[2])};

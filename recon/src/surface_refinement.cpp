@@ -6,7 +6,8 @@
 
 namespace dome::recon::mc {
 
-EdgeBricks groupIntoBricks(const VoxelGrid& grid, const EdgeVertex* edges, const std::vector<size_t>& layerOffset) {
+EdgeBricks groupIntoBricks(const VoxelGrid& grid, const std::vector<std::vector<EdgeVertex>>& layerEdges,
+                           const std::vector<size_t>& layerOffset) {
   EdgeBricks eb;
   const int B = EdgeBricks::kSize;
   const int layers = int(layerOffset.size()) - 2;
@@ -25,27 +26,27 @@ EdgeBricks groupIntoBricks(const VoxelGrid& grid, const EdgeVertex* edges, const
   eb.order.resize(edgeVertexCount);
   eb.codes.resize(edgeVertexCount);
   const size_t slabBricks = size_t(bdx) * bdy;
-  auto slabVertices = [&](int s, size_t& first, size_t& last) {
-    const int L0 = std::min(s * B, layers), L1 = std::min(s * B + B, layers);
-    first = layerOffset[L0], last = layerOffset[L1];
-  };
+  auto slabLayers = [&](int s, int& L0, int& L1) { L0 = std::min(s * B, layers), L1 = std::min(s * B + B, layers); };
 #pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < bdz; ++s) {
-    size_t first, last;
-    slabVertices(s, first, last);
-    for (size_t n = first; n < last; ++n) ++brickStart[brickOf(edges[n]) + 1];
+    int L0, L1;
+    slabLayers(s, L0, L1);
+    for (int L = L0; L < L1; ++L)
+      for (const EdgeVertex& e : layerEdges[L]) ++brickStart[brickOf(e) + 1];
   }
   for (size_t b = 0; b < bricks; ++b) brickStart[b + 1] += brickStart[b];
 #pragma omp parallel for schedule(dynamic, 1)
   for (int s = 0; s < bdz; ++s) {
-    size_t first, last;
-    slabVertices(s, first, last);
+    int L0, L1;
+    slabLayers(s, L0, L1);
     std::vector<uint32_t> fillPos(brickStart.begin() + s * slabBricks, brickStart.begin() + (s + 1) * slabBricks);
-    for (size_t n = first; n < last; ++n) {
-      const uint32_t at = fillPos[brickOf(edges[n]) - s * slabBricks]++;
-      eb.order[at] = uint32_t(n);
-      eb.codes[at] = EdgeBricks::code(edges[n]);
-    }
+    for (int L = L0; L < L1; ++L)
+      for (size_t n = 0; n < layerEdges[L].size(); ++n) {
+        const EdgeVertex& e = layerEdges[L][n];
+        const uint32_t at = fillPos[brickOf(e) - s * slabBricks]++;
+        eb.order[at] = uint32_t(layerOffset[L] + n);
+        eb.codes[at] = EdgeBricks::code(e);
+      }
   }
   std::vector<uint32_t>& busyBricks = eb.busy;
   for (size_t b = 0; b < bricks; ++b)

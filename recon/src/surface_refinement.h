@@ -14,14 +14,12 @@ template <typename T>
 using Scratch = std::vector<T, UninitializedAllocator<T>>;
 
 struct EdgeVertex {
-  // Left uninitialised: the cell pass writes every record (in parallel),
-  // so the serial zeroing of a value-initialised vector would be wasted.
-  EdgeVertex() {}
+  EdgeVertex() {}  // uninitialised
   EdgeVertex(int i_, int j_, int k_, uint8_t axis_, uint8_t insideLow_)
       : i(int16_t(i_)), j(int16_t(j_)), k(int16_t(k_)), axis(axis_), insideLow(insideLow_) {}
-  // The lower sample (padded grid: -1 .. n; marchingCubes takes grids under
-  // kMaxSide per side). 8 bytes: these arrays are written fresh each run and
-  // their page faults cost about as much as their work.
+  // The lower sample (padded grid: -1 .. n; marchingCubes takes grids up to
+  // kMaxSide per side). 8 bytes: there is one per vertex, written fresh
+  // each run.
   int16_t i, j, k;
   uint8_t axis;
   uint8_t insideLow;
@@ -57,7 +55,9 @@ struct EdgeBricks {
 };
 
 // Vertex ids run layer by layer (layerOffset[L]: the first of sample layer L - 1).
-EdgeBricks groupIntoBricks(const VoxelGrid& grid, const EdgeVertex* edges, const std::vector<size_t>& layerOffset);
+// Layer L's records are layerEdges[L], vertex ids layerOffset[L] + n.
+EdgeBricks groupIntoBricks(const VoxelGrid& grid, const std::vector<std::vector<EdgeVertex>>& layerEdges,
+                           const std::vector<size_t>& layerOffset);
 
 // positions[id] for every edge vertex: refined when `views` are given and
 // options.refineSteps > 0, else the edge midpoint. Fills the refinement

@@ -29,7 +29,7 @@ struct MarchingCubesStats {
   size_t activeCells = 0;
   size_t edgeVertices = 0, centroidVertices = 0;
   size_t refinedVertices = 0;  // vertices some view moved off the midpoint
-  size_t refinedBricks = 0, derivedBricks = 0;  // 8^3 bricks refined; of them, candidate views classified here
+  size_t refinedBricks = 0, derivedBricks = 0;  // 16^3 bricks refined; of them, candidate views classified here
   size_t candidateViews = 0;                    // summed over the bricks
   // Batched refinement (no tolerance): outside-end tests (end, view), those
   // that rejected, pixel walks (edge, view) and the bisections among them.
