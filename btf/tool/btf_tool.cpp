@@ -94,6 +94,8 @@ struct BenchArgs {
   std::string codecs = "lpca,pca,perview,fmf,analytic";
   std::string input;
   std::string masks;  // completion: a measured BTF whose incomplete texels' masks are hidden too
+  double ridge = CompletionOptions{}.ridge;  // completion: LPCA's ridge weight
+  bool ridgeFromData = false;
   std::string save;   // rd: folder for the reference and every compressed BTF
 };
 
@@ -236,6 +238,8 @@ void benchCompletion(const BenchArgs& b, const CodecArgs& a, const cli::CommonOp
       options.lpca.clusters = a.clusters;
       options.lpca.components = a.components;
       options.lpca.seed = common.seed;
+      options.ridge = b.ridge;
+      options.ridgeFromData = b.ridgeFromData;
       auto t = std::chrono::steady_clock::now();
       completeBtf(btf, options);
       double seconds = secondsSince(t);
@@ -524,6 +528,8 @@ int runBtfTool(int argc, char** argv) {
   benchCmd->add_option("--masks", bench.masks,
                        "completion: also hide the missing masks of this measured BTF's incomplete texels (pattern "
                        "'measured'; same layouts)");
+  benchCmd->add_option("--ridge", bench.ridge, "completion: LPCA ridge weight (as dome-btf complete)")->capture_default_str();
+  benchCmd->add_flag("--ridge-from-data", bench.ridgeFromData, "completion: LPCA's probabilistic-PCA ridge (as dome-btf complete)");
   benchCmd->add_option("--size", bench.size, "Synthetic atlas width = height")->check(CLI::PositiveNumber);
   benchCmd->add_option("--rings", bench.rings, "Synthetic: Bonn dome rings (7: 79 directions)")->check(CLI::Range(2, 10));
   benchCmd->add_option("--materials", bench.materials, "Synthetic: base materials")->check(CLI::PositiveNumber);

@@ -35,6 +35,13 @@ struct DemoArgs {
   int hullResolution = 128, hullFaces = 20000;
   int atlas = 128, layoutRings = 5;
   int clusters = 16, components = 8;
+  // Measured BTFs want a stronger completion ridge than the library's 1e-3
+  // (which keeps completion exact on data that lies in the subspaces): on the
+  // demo's complete texels with entries hidden at random, in cones and by the
+  // measurement's own masks, 0.1 is within 4% of the best of 1e-3, 0.1, 10
+  // and the per-data ridge on each, where 1e-3 is 24% off on the masks and
+  // 10 is 21% off on random holes (btf/README.md, "Completion with the masks").
+  double completionRidge = 0.1;
   int renderWidth = 256, renderHeight = 192, spp = 32;
   std::string environment;  // empty: the built-in sky (a blender-data map when present is used as a second one)
   bool completionBench = false;
@@ -133,7 +140,7 @@ void runDemoPipeline(const DemoArgs& a) {
                              "--atlas", std::to_string(a.atlas), "--rings", std::to_string(a.layoutRings), "--json"}));
   step("btf-complete", withQuiet({"btf", "complete", (btfDir / "measured.btf").string(), (btfDir / "completed.btf").string(),
                         "--method", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
-                        "--json"}));
+                        "--ridge", std::to_string(a.completionRidge), "--json"}));
   step("btf-compress", withQuiet({"btf", "compress", (btfDir / "completed.btf").string(), (btfDir / "lpca.btf").string(),
                         "--codec", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
                         "--json"}));
@@ -230,6 +237,10 @@ int runDemo(int argc, char** argv) {
       ->check(CLI::Range(1, 10));
   app.add_option("-k,--clusters", a->clusters, "LPCA clusters");
   app.add_option("-c,--components", a->components, "LPCA components per cluster");
+  app.add_option("--completion-ridge", a->completionRidge,
+                 "Ridge weight of the LPCA completion (dome-btf complete --ridge; measured BTFs want more than its 1e-3)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--render-width", a->renderWidth, "Render width");
   app.add_option("--render-height", a->renderHeight, "Render height");
   app.add_option("--spp", a->spp, "Render samples per pixel");
