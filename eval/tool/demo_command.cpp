@@ -39,7 +39,7 @@ struct DemoArgs {
   // (which keeps completion exact on data that lies in the subspaces): on the
   // demo's complete texels with entries hidden at random, in cones and by the
   // measurement's own masks, 0.1 is within 4% of the best of 1e-3, 0.1, 10
-  // and the per-data ridge on each, where 1e-3 is 24% off on the masks and
+  // and the per-data ridge on each, where 1e-3 is 23% off on the masks and
   // 10 is 21% off on random holes (btf/README.md, "Completion with the masks").
   double completionRidge = 0.1;
   int renderWidth = 256, renderHeight = 192, spp = 32;
