@@ -94,8 +94,8 @@ struct ViewProjection {
 class SilhouetteViews {
  public:
   SilhouetteViews() = default;
-  // Builds the summed-area tables (OpenMP over views); pass the masks by
-  // rvalue to avoid a copy.
+  // Builds the mask pyramids (OpenMP over views); pass the masks by rvalue
+  // to avoid a copy.
   SilhouetteViews(std::vector<Camera> cameras, std::vector<Mask> masks);
 
   size_t size() const { return projections_.size(); }
