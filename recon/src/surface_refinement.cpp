@@ -56,17 +56,10 @@ EdgeBricks groupIntoBricks(const VoxelGrid& grid, const std::vector<std::vector<
     }
 
   // Busy bricks ordered by group of 4^3 bricks, then by group of 2^3.
-  auto groupOf = [&](uint32_t b) {
-    const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
-    return (size_t(bk >> 2) * ((bdy + 3) >> 2) + (bj >> 2)) * ((bdx + 3) >> 2) + (bi >> 2);
-  };
-  auto halfOf = [&](uint32_t b) {
-    const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
-    return groupOf(b) * 8 + ((bk >> 1) & 1) * 4 + ((bj >> 1) & 1) * 2 + ((bi >> 1) & 1);
-  };
-  std::stable_sort(busyBricks.begin(), busyBricks.end(), [&](uint32_t a, uint32_t b) { return halfOf(a) < halfOf(b); });
+  std::stable_sort(busyBricks.begin(), busyBricks.end(),
+                   [&](uint32_t a, uint32_t b) { return eb.halfOf(a) < eb.halfOf(b); });
   for (uint32_t n = 0; n < busyBricks.size(); ++n)
-    if (n == 0 || groupOf(busyBricks[n]) != groupOf(busyBricks[n - 1])) eb.groupStart.push_back(n);
+    if (n == 0 || eb.groupOf(busyBricks[n]) != eb.groupOf(busyBricks[n - 1])) eb.groupStart.push_back(n);
   eb.groupStart.push_back(uint32_t(busyBricks.size()));
   return eb;
 }
@@ -82,14 +75,6 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
   const std::vector<uint32_t>& busyBricks = eb.busy;
   const std::vector<uint32_t>& groupStart = eb.groupStart;
   const size_t maxBrickVertices = eb.maxVertices;
-  auto groupOf = [&](uint32_t b) {
-    const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
-    return (size_t(bk >> 2) * ((bdy + 3) >> 2) + (bj >> 2)) * ((bdx + 3) >> 2) + (bi >> 2);
-  };
-  auto halfOf = [&](uint32_t b) {
-    const int bi = int(b % bdx), bj = int((b / bdx) % bdy), bk = int(b / (size_t(bdx) * bdy));
-    return groupOf(b) * 8 + ((bk >> 1) & 1) * 4 + ((bj >> 1) & 1) * 2 + ((bi >> 1) & 1);
-  };
 
   const bool refine = views && views->size() > 0 && options.refineSteps > 0;
   // The carver's view sets, when they belong to this grid and these views
@@ -161,13 +146,13 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
       // The brick's candidate views, classified from the groups down.
       auto derive = [&] {
         ++derivedBricks;
-        if (groupDone != groupOf(b)) {
+        if (groupDone != eb.groupOf(b)) {
           classify(bi & ~3, bj & ~3, bk & ~3, 4, nullptr, groupViews, groupRejected);
-          groupDone = groupOf(b), halfDone = ~size_t(0);
+          groupDone = eb.groupOf(b), halfDone = ~size_t(0);
         }
-        if (halfDone != halfOf(b)) {
+        if (halfDone != eb.halfOf(b)) {
           classify(bi & ~1, bj & ~1, bk & ~1, 2, &groupViews, halfViews, halfRejected);
-          halfDone = halfOf(b);
+          halfDone = eb.halfOf(b);
         }
         classify(bi, bj, bk, 1, &halfViews, candidates, preRejected);
         preRejected += groupRejected + halfRejected;

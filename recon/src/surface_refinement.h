@@ -49,6 +49,18 @@ struct EdgeBricks {
     return {kSize * bi - 1 + (code & m), kSize * bj - 1 + (code >> kBits & m), kSize * bk - 1 + (code >> 2 * kBits & m),
             uint8_t(code >> 3 * kBits & 3), uint8_t(code >> (3 * kBits + 2) & 1)};
   }
+  // Brick b's group of 4^3 bricks, and its group of 2^3 within that (as
+  // group * 8 + octant): the orders of `busy` and of the refinement.
+  size_t groupOf(uint32_t b) const {
+    const int bi = int(b % uint32_t(bdx)), bj = int((b / uint32_t(bdx)) % uint32_t(bdy)),
+              bk = int(b / (uint32_t(bdx) * uint32_t(bdy)));
+    return (size_t(bk >> 2) * size_t((bdy + 3) >> 2) + size_t(bj >> 2)) * size_t((bdx + 3) >> 2) + size_t(bi >> 2);
+  }
+  size_t halfOf(uint32_t b) const {
+    const int bi = int(b % uint32_t(bdx)), bj = int((b / uint32_t(bdx)) % uint32_t(bdy)),
+              bk = int(b / (uint32_t(bdx) * uint32_t(bdy)));
+    return groupOf(b) * 8 + size_t(((bk >> 1) & 1) * 4 + ((bj >> 1) & 1) * 2 + ((bi >> 1) & 1));
+  }
   std::vector<uint32_t> busy;   // bricks with a vertex, by group of 4^3 bricks, then of 2^3
   std::vector<uint32_t> groupStart;  // per group of 4^3 bricks, its first entry of `busy` (+ end)
   size_t maxVertices = 0;            // in one brick
