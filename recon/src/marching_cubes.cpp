@@ -1,5 +1,6 @@
 #include "dome/recon/marching_cubes.h"
 
+#include "byte_bits.h"
 #include "marching_cubes_table.h"
 #include "surface_refinement.h"
 
@@ -50,16 +51,11 @@ inline int packRuns(const uint8_t* in, int nx, uint64_t* out, Word64 word64) {
   }
   return i;
 }
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(DOME_RECON_BYTE_BITS_AVX2)
 __attribute__((target("avx2"))) int packRow64Avx2(const uint8_t* in, int nx, uint64_t* out) {
-  const __m256i zero = _mm256_setzero_si256();
   int i = 0;
   for (; i + 64 <= nx; i += 64) {
-    const uint64_t lo = uint32_t(_mm256_movemask_epi8(
-        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(in + i)), zero)));
-    const uint64_t hi = uint32_t(_mm256_movemask_epi8(
-        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(in + i + 32)), zero)));
-    const uint64_t bits = ~(lo | hi << 32);
+    const uint64_t bits = detail::nonzeroBits64Avx2(in + i);
     out[i >> 6] |= bits << 1;
     out[(i >> 6) + 1] |= bits >> 63;
   }
@@ -67,20 +63,12 @@ __attribute__((target("avx2"))) int packRow64Avx2(const uint8_t* in, int nx, uin
 }
 #endif
 inline int packRow64(const uint8_t* in, int nx, uint64_t* out) {
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(DOME_RECON_BYTE_BITS_AVX2)
   static const bool avx2 = __builtin_cpu_supports("avx2");
   if (avx2) return packRow64Avx2(in, nx, out);
 #endif
 #if defined(__SSE2__)
-  return packRuns(in, nx, out, [](const uint8_t* p) {
-    const __m128i zero = _mm_setzero_si128();
-    uint64_t outside = 0;
-    for (int q = 0; q < 4; ++q)
-      outside |= uint64_t(uint32_t(_mm_movemask_epi8(
-                     _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * q)), zero))))
-                 << (16 * q);
-    return ~outside;
-  });
+  return packRuns(in, nx, out, detail::nonzeroBits64Sse2);
 #else
   return 0;
 #endif

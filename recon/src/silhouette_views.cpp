@@ -15,6 +15,7 @@
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
+#include "byte_bits.h"
 #include "silhouette_avx512.h"
 
 namespace dome::recon {
@@ -152,39 +153,23 @@ bool ViewProjection::boundRect(const double c[3], const double s[3], double marg
 namespace {
 
 // Bits of one mask row: bit x of word x / 64 is pixel x (inside = nonzero byte).
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
-// Whole words, 32 bytes per compare (chosen at run time where the CPU has AVX2).
+#if defined(DOME_RECON_BYTE_BITS_AVX2)
+// Whole words (chosen at run time where the CPU has AVX2).
 __attribute__((target("avx2"))) int packWordsAvx2(const uint8_t* row, int width, uint64_t* out) {
-  const __m256i zero = _mm256_setzero_si256();
   int x = 0;
-  for (; x + 64 <= width; x += 64) {
-    const uint64_t lo = uint32_t(_mm256_movemask_epi8(
-        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + x)), zero)));
-    const uint64_t hi = uint32_t(_mm256_movemask_epi8(
-        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + x + 32)), zero)));
-    out[x >> 6] = ~(lo | hi << 32);
-  }
+  for (; x + 64 <= width; x += 64) out[x >> 6] = detail::nonzeroBits64Avx2(row + x);
   return x;
 }
 #endif
 
 void packRow(const uint8_t* row, int width, uint64_t* out) {
   int x = 0;
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(DOME_RECON_BYTE_BITS_AVX2)
   static const bool avx2 = __builtin_cpu_supports("avx2");
   if (avx2) x = packWordsAvx2(row, width, out);
 #endif
 #if defined(__SSE2__)
-  const __m128i zero = _mm_setzero_si128();
-  for (; x + 64 <= width; x += 64) {
-    uint64_t word = 0;
-    for (int q = 0; q < 4; ++q) {
-      __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(row + x + 16 * q));
-      uint64_t outsideBits = uint32_t(_mm_movemask_epi8(_mm_cmpeq_epi8(bytes, zero)));
-      word |= (~outsideBits & 0xffffu) << (16 * q);
-    }
-    out[x >> 6] = word;
-  }
+  for (; x + 64 <= width; x += 64) out[x >> 6] = detail::nonzeroBits64Sse2(row + x);
 #endif
   for (; x < width; x += 64) {
     uint64_t word = 0;
