@@ -334,14 +334,15 @@ json evaluateBtfStages(const GroundTruthBtf& truth, const btf::TexelSurface& tex
         unseenTexels += usedUnseen[i];
       }
       accumulate(t, c, selectEntries(count, E, m.missing, usedSeen, EntrySet::Missing), completedMissingSeen);
+      // One pass, each entry into its reason's sum (bytes no reason names are left out).
       if (!m.missing.empty())
-        for (int r = 1; r < btf::kMissingReasonCount; ++r) {
-          std::vector<uint8_t> ofReason(count * E, 0);
-          for (size_t i = 0; i < count; ++i)
-            if (usedSeen[i])
-              for (size_t e = i * E; e < (i + 1) * E; ++e) ofReason[e] = m.missing[e] == r;
-          accumulate(t, c, ofReason, completedByReason[size_t(r)]);
-        }
+        for (size_t i = 0; i < count; ++i)
+          if (usedSeen[i])
+            for (size_t e = i * E; e < (i + 1) * E; ++e)
+              if (const uint8_t r = m.missing[e]; r != 0 && r < btf::kMissingReasonCount)
+                for (int ch = 0; ch < 3; ++ch)
+                  completedByReason[r].add(btf::halfToFloat(t.values[3 * e + size_t(ch)]),
+                                           btf::halfToFloat(c.values[3 * e + size_t(ch)]));
       accumulate(t, c, selectEntries(count, E, m.missing, usedUnseen, EntrySet::Missing), completedUnseen);
       accumulate(t, c, present, completedPresent);
       accumulate(t, c, selectEntries(count, E, m.missing, chunkUsed, EntrySet::All), completedAll);

@@ -189,7 +189,10 @@ TEST(BtfError, StagesFromFilesStreamedInRaggedChunks) {
   btf::Btf measured = t;
   Rng rng(5);
   measured.missing.assign(t.texelCount() * t.entriesPerTexel(), 0);
-  for (auto& m : measured.missing) m = rng.uniformFloat() < 0.2f;
+  for (auto& m : measured.missing)  // missing as occluded or shadowed, half each
+    m = rng.uniformFloat() < 0.2f ? uint8_t(rng.uniformFloat() < 0.5f ? btf::MissingReason::Occluded
+                                                                       : btf::MissingReason::Shadowed)
+                                  : 0;
   const size_t E = t.entriesPerTexel();
   std::vector<uint8_t> unseen(t.texelCount(), 0);
   for (size_t k = 0; k < t.texelCount(); k += 11) {  // never seen: every entry missing
@@ -238,6 +241,21 @@ TEST(BtfError, StagesFromFilesStreamedInRaggedChunks) {
   EXPECT_EQ(j["completed_vs_truth_unseen"]["entries"].get<size_t>(), unseenErr.entries);
   EXPECT_NEAR(j["completed_vs_truth_missing_seen"]["rmse"].get<double>(), seenErr.rmse, 1e-12);
   EXPECT_NEAR(j["completed_vs_truth_unseen"]["rmse"].get<double>(), unseenErr.rmse, 1e-12);
+  // The seen texels' missing entries by reason, brute force per reason.
+  const nlohmann::json& byReason = j["completed_vs_truth_missing_seen_by_reason"];
+  EXPECT_EQ(byReason.size(), 2u);
+  size_t reasonEntries = 0;
+  for (btf::MissingReason r : {btf::MissingReason::Occluded, btf::MissingReason::Shadowed}) {
+    btf::Btf ofReason = measured;
+    for (auto& m : ofReason.missing) m = m == uint8_t(r);
+    EntryError want = compareEntries(t, completed, ofReason, EntrySet::Missing, usedSeen);
+    const nlohmann::json& got = byReason[btf::missingReasonName(r)];
+    ASSERT_GT(want.entries, 0u);
+    EXPECT_EQ(got["entries"].get<size_t>(), want.entries);
+    EXPECT_NEAR(got["rmse"].get<double>(), want.rmse, 1e-12);
+    reasonEntries += want.entries;
+  }
+  EXPECT_EQ(reasonEntries, seenErr.entries);
   EXPECT_EQ(j["completed_vs_truth_present"]["rmse"].get<double>(), 0);
   EXPECT_NEAR(j["compressed_vs_measured"]["relative_error"].get<double>(), 0.01, 1e-3);  // 1% up to half rounding
   EXPECT_EQ(j["truth"]["evaluated_texels"].get<size_t>(), size_t(std::count(used.begin(), used.end(), 1)));
