@@ -37,6 +37,13 @@ const char* missingReasonName(MissingReason reason) {
   return "unknown";
 }
 
+bool sameDirections(const DirectionLayout& a, const DirectionLayout& b, float tolerance) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if ((a.directions[i] - b.directions[i]).norm() > tolerance) return false;
+  return true;
+}
+
 bool Btf::hasMissing() const { return std::any_of(missing.begin(), missing.end(), [](uint8_t m) { return m != 0; }); }
 
 size_t Btf::missingCount() const { return size_t(std::count_if(missing.begin(), missing.end(), [](uint8_t m) { return m != 0; })); }

@@ -171,13 +171,7 @@ std::vector<std::string> splitList(const std::string& s) {
 // read mask rows only, in chunks.
 std::vector<std::vector<uint8_t>> measuredMasks(const std::string& path, const Btf& like, size_t cap, uint64_t seed) {
   BtfReader reader(path);
-  auto same = [](const DirectionLayout& a, const DirectionLayout& b) {
-    if (a.size() != b.size()) return false;
-    for (size_t i = 0; i < a.size(); ++i)
-      if ((a.directions[i] - b.directions[i]).norm() > 1e-5f) return false;
-    return true;
-  };
-  if (!same(reader.lights(), like.lights) || !same(reader.views(), like.views))
+  if (!sameDirections(reader.lights(), like.lights) || !sameDirections(reader.views(), like.views))
     throw InputError(path + ": --masks: its light and view layouts differ from the benchmark BTF's");
   const size_t n = size_t(reader.width()) * size_t(reader.height()), e = like.entriesPerTexel();
   const size_t chunk = std::max<size_t>(1, (size_t(32) << 20) / std::max<size_t>(1, e));

@@ -230,13 +230,6 @@ EntryError compareEntries(const btf::Btf& reference, const btf::Btf& test, const
 
 namespace {
 
-bool sameLayout(const btf::DirectionLayout& a, const btf::DirectionLayout& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i)
-    if ((a.directions[i] - b.directions[i]).norm() > 1e-5f) return false;
-  return true;
-}
-
 // A raw BTF file read texel range by texel range, or a compressed one decoded whole.
 class BtfSource {
  public:
@@ -267,7 +260,7 @@ class BtfSource {
       throw InputError(path_.string() + ": atlas " + std::to_string(w) + " x " + std::to_string(h) +
                        " differs from the measured BTF's " + std::to_string(like.width()) + " x " +
                        std::to_string(like.height()));
-    if (!sameLayout(lights, like.lights()) || !sameLayout(views, like.views()))
+    if (!btf::sameDirections(lights, like.lights()) || !btf::sameDirections(views, like.views()))
       throw InputError(path_.string() + ": light or view directions differ from the measured BTF's");
   }
   fs::path path_;

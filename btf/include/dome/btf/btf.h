@@ -37,6 +37,8 @@ struct DirectionLayout {
 
 // The first `rings` rings of the Bonn dome (rings = 10: the 151 directions).
 DirectionLayout bonnLayout(int rings = 10);
+// Same count and each direction within `tolerance` (names are not compared).
+bool sameDirections(const DirectionLayout& a, const DirectionLayout& b, float tolerance = 1e-5f);
 
 // Why an entry is missing: the byte the missing mask holds (0: present).
 // Every reader treats any non-zero byte as missing, so masks written before
