@@ -208,13 +208,16 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     const size_t mapSize = size_t(ny + 2) * stride;
     for (int s = 0; s < 2; ++s) maps.x[s].resize(mapSize), maps.y[s].resize(mapSize);
     maps.z.resize(mapSize);
+    size_t lastLayerEdges = 0;
 #pragma omp for schedule(dynamic, 1)
     for (int L = 0; L < layers; ++L) {
       const int ck = L - 1;
       // Own vertices (sample layer ck) get their records; layer ck + 1's x/y
       // vertices are only indexed (they belong to the next work item).
       std::vector<EdgeVertex>& edges = layerEdges[L];
-      edges.reserve(L > 0 && !layerEdges[L - 1].empty() ? layerEdges[L - 1].size() + 64 : 256);
+      // Layers change slowly: room for a quarter more than this thread's
+      // last layer (reallocations were ~1% of a 512^3 run).
+      edges.reserve(lastLayerEdges + lastLayerEdges / 4 + 256);
       int id = 0;
       ex.enumerateXY(ck, [&](int axis, int c, int j, int insideLow) {
         (axis == 0 ? maps.x[0] : maps.y[0])[size_t(j + 1) * stride + c] = id++;
@@ -231,21 +234,24 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
 
       const int* mapOf[5] = {maps.x[0].data(), maps.x[1].data(), maps.y[0].data(), maps.y[1].data(), maps.z.data()};
       std::vector<Eigen::Vector3i>& tris = layerTriangles[L];
-      tris.reserve(2 * edges.size() + 64);  // a closed mesh has ~2 triangles per vertex
+      // A closed mesh has ~2 triangles per vertex; the room left over is
+      // address space, not memory, until written.
+      tris.reserve(2 * edges.size() + edges.size() / 8 + 64);
       std::vector<int>& centroids = layerCentroids[L];
       size_t centroidCount = 0, active = 0;
       for (int cj = -1; cj < ny; ++cj) {
         const uint64_t *r00 = vol.row(cj, ck), *r10 = vol.row(cj + 1, ck), *r01 = vol.row(cj, ck + 1),
                        *r11 = vol.row(cj + 1, ck + 1);
+        // Per edge of a cell in this row, its map entry for column 0.
+        const int* edgeMap[12];
+        for (int e = 0; e < 12; ++e)
+          edgeMap[e] = mapOf[kEdgeMap[e].map] + size_t(cj + 1 + kEdgeMap[e].row) * stride + kEdgeMap[e].column;
         for (int w = 0; w < words; ++w) {
-          uint64_t any = r00[w] | r10[w] | r01[w] | r11[w];
-          uint64_t all = r00[w] & r10[w] & r01[w] & r11[w];
-          uint64_t anyNext = shiftedWord(r00, w, words) | shiftedWord(r10, w, words) | shiftedWord(r01, w, words) |
-                             shiftedWord(r11, w, words);
-          uint64_t allNext = shiftedWord(r00, w, words) & shiftedWord(r10, w, words) & shiftedWord(r01, w, words) &
-                             shiftedWord(r11, w, words);
-          uint64_t activeBits = (any | anyNext) & ~(all & allNext);
-          forEachBit(activeBits, w, [&](int c) {
+          const uint64_t s00 = shiftedWord(r00, w, words), s10 = shiftedWord(r10, w, words),
+                         s01 = shiftedWord(r01, w, words), s11 = shiftedWord(r11, w, words);
+          const uint64_t any = r00[w] | r10[w] | r01[w] | r11[w] | s00 | s10 | s01 | s11;
+          const uint64_t all = r00[w] & r10[w] & r01[w] & r11[w] & s00 & s10 & s01 & s11;
+          forEachBit(any & ~all, w, [&](int c) {
             if (c > vol.nx) return;
             int config = bitAt(r00, c) | bitAt(r00, c + 1) << 1 | bitAt(r10, c) << 2 | bitAt(r10, c + 1) << 3 |
                          bitAt(r01, c) << 4 | bitAt(r01, c + 1) << 5 | bitAt(r11, c) << 6 | bitAt(r11, c + 1) << 7;
@@ -254,10 +260,9 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
             int local[16];
             for (int n = 0; n < cs.crossingCount; ++n) {
               const int e = cs.crossing[n];
-              const EdgeMap& em = kEdgeMap[e];
-              local[e] = mapOf[em.map][size_t(cj + 1 + em.row) * stride + c + em.column];
+              local[e] = edgeMap[e][c];
             }
-            for (size_t n = 0; n < cs.centroidLoops.size(); ++n) {
+            for (int n = 0; n < cs.centroidCount; ++n) {
               // Layer-local centroid ids are encoded as -1 - id until offsets are known.
               local[12 + n] = -1 - int(centroidCount++);
               centroids.push_back(int(cs.centroidLoops[n].size()));
@@ -268,6 +273,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
           });
         }
       }
+      lastLayerEdges = edges.size();
       layerCentroidCount[L] = centroidCount;
       layerActive[L] = active;
       advance(progress);

@@ -116,6 +116,7 @@ Case buildCase(int config) {
     for (int n = 0; n < 3; ++n) result.flat[result.triangleCount][n] = t[n];
     ++result.triangleCount;
   }
+  result.centroidCount = uint8_t(result.centroidLoops.size());
   return result;
 }
 

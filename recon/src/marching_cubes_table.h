@@ -21,6 +21,7 @@ struct Case {
   // (at most 12: a loop of n edges gives n - 2 or n triangles, over <= 12 edges).
   uint8_t crossingCount = 0, crossing[12] = {};
   uint8_t triangleCount = 0, flat[12][3] = {};
+  uint8_t centroidCount = 0;  // centroidLoops.size()
 };
 
 // The 256 cases, by configuration (bit c: corner c inside).

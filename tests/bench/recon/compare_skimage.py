@@ -2,8 +2,18 @@
 """Marching cubes: dome-recon (with vertex refinement) against scikit-image's
 marching_cubes on the same occupancy volume, in one run.
 
-Usage: compare_skimage.py <build-dir> [resolution=512] [repeats=3]
+Usage: compare_skimage.py <build-dir> [resolution=512] [repeats=3] [--allocator both|warm|default]
 Needs python3-skimage (scripts/setup-debian.sh with DOME_SETUP_BENCH=1).
+
+Both programs report their best of `repeats` runs in one process. With
+glibc's default settings a freed block of more than a few MiB goes back to
+the kernel, so every repeat faults its arrays in afresh; on a VM whose host
+backs memory lazily that page provisioning is slow and erratic (tens of ms
+per run). `warm` runs both programs with glibc told to keep freed memory
+(MALLOC_MMAP_THRESHOLD_, MALLOC_TRIM_THRESHOLD_, MALLOC_TOP_PAD_): repeats
+then measure the algorithms, as a steady-state benchmark would. `both` (the
+default) runs the pair once each way and reports both; the speedups are
+always ours against scikit-image under the same allocator settings.
 """
 import json
 import os
@@ -28,10 +38,40 @@ def read_occupancy(path):
     return bits[: nx * ny * nz].reshape(nz, ny, nx)
 
 
+WARM_ALLOCATOR = {
+    "MALLOC_MMAP_THRESHOLD_": str(1 << 32),
+    "MALLOC_TRIM_THRESHOLD_": str(1 << 36),
+    "MALLOC_TOP_PAD_": str(1 << 30),
+}
+
+
 def main():
-    build = sys.argv[1] if len(sys.argv) > 1 else "build"
-    resolution = int(sys.argv[2]) if len(sys.argv) > 2 else 512
-    repeats = int(sys.argv[3]) if len(sys.argv) > 3 else 3
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    flags = sys.argv[1:]
+    allocator = "both"
+    if "--allocator" in flags:
+        allocator = flags[flags.index("--allocator") + 1]
+        args.remove(allocator)
+    if allocator not in ("both", "warm", "default", "child"):
+        sys.exit(f"compare_skimage.py: --allocator must be both, warm or default, not {allocator!r}")
+    if allocator != "child":
+        # Each setting in its own interpreter: glibc reads them at start-up.
+        modes = ["warm", "default"] if allocator == "both" else [allocator]
+        results = {}
+        for mode in modes:
+            env = dict(os.environ)
+            for key in WARM_ALLOCATOR:
+                env.pop(key, None)
+            if mode == "warm":
+                env.update(WARM_ALLOCATOR)
+            out = subprocess.check_output([sys.executable, os.path.abspath(__file__), *args, "--allocator", "child"],
+                                          env=env)
+            results[mode] = json.loads(out)
+        print(json.dumps(results if len(modes) > 1 else results[modes[0]], indent=2))
+        return
+    build = args[0] if len(args) > 0 else "build"
+    resolution = int(args[1]) if len(args) > 1 else 512
+    repeats = int(args[2]) if len(args) > 2 else 3
     timing = os.path.join(build, "tests", "bench", "recon", "dome_recon_mc_timing")
     with tempfile.TemporaryDirectory() as tmp:
         occ_path = os.path.join(tmp, "hull.occ")
@@ -47,6 +87,7 @@ def main():
         if wall < best:
             best, best_cpu = wall, time.process_time() - c0
     result = {
+        "allocator": "warm" if os.environ.get("MALLOC_TRIM_THRESHOLD_") else "default",
         "dims": ours["dims"],
         "domeRefinedSeconds": ours["refinedSeconds"],
         "domeMidpointSeconds": ours["midpointSeconds"],
