@@ -300,36 +300,60 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   refineEdgeVertices(grid, bricks, views, carve, options, viewSets, mesh.positions.data(),
                      refineStats);
   endPhase(2);
-  // Centroids, then triangles with centroid ids resolved, in layer order.
+  // Centroids, then triangles with centroid ids resolved, in layer order,
+  // and the area-weighted vertex normals. Layer L's triangles touch only its
+  // own vertices and layer L + 1's x and y edge vertices, so the even layers
+  // run in parallel, then the odd ones: no two threads add to one vertex,
+  // and each vertex sums its terms in an order fixed by the mesh alone (not
+  // the thread count). The serial computeVertexNormals sums the same terms
+  // in triangle order: equal up to rounding.
   size_t triangleTotal = 0;
   for (const auto& t : layerTriangles) triangleTotal += t.size();
-  mesh.triangles.reserve(triangleTotal);
   std::vector<size_t> triangleOffset(layers + 1, 0);
   for (int L = 0; L < layers; ++L) triangleOffset[L + 1] = triangleOffset[L] + layerTriangles[L].size();
   mesh.triangles.resize(triangleTotal);
-#pragma omp parallel for schedule(dynamic, 4)
-  for (int L = 0; L < layers; ++L) {
-    const std::vector<int>& cents = layerCentroids[L];
-    auto resolveEdge = [&](int id) {
-      return id >= kNextLayer ? int(layerOffset[L + 1]) + (id - kNextLayer) : int(layerOffset[L]) + id;
-    };
-    size_t local = 0;
-    for (size_t p = 0; p < cents.size(); ++local) {
-      int count = cents[p++];
-      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-      for (int m = 0; m < count; ++m) sum += mesh.positions[resolveEdge(cents[p++])];
-      mesh.positions[edgeVertexCount + centroidOffset[L] + local] = sum / float(count);
-    }
-    auto resolve = [&](int id) {
-      return id >= 0 ? resolveEdge(id) : int(edgeVertexCount + centroidOffset[L]) + (-1 - id);
-    };
-    for (size_t n = 0; n < layerTriangles[L].size(); ++n) {
-      const Eigen::Vector3i& t = layerTriangles[L][n];
-      mesh.triangles[triangleOffset[L] + n] = {resolve(t[0]), resolve(t[1]), resolve(t[2])};
+  mesh.normals.resize(mesh.positions.size());  // Eigen vectors: not initialised
+  const size_t vertexTotal = mesh.positions.size();
+#pragma omp parallel
+  {
+#pragma omp for schedule(static)
+    for (size_t v = 0; v < vertexTotal; ++v) mesh.normals[v].setZero();
+    for (int parity = 0; parity < 2; ++parity) {
+#pragma omp for schedule(dynamic, 2)
+      for (int half = 0; half < (layers + 1 - parity) / 2; ++half) {
+        const int L = 2 * half + parity;
+        const std::vector<int>& cents = layerCentroids[L];
+        auto resolveEdge = [&](int id) {
+          return id >= kNextLayer ? int(layerOffset[L + 1]) + (id - kNextLayer) : int(layerOffset[L]) + id;
+        };
+        size_t local = 0;
+        for (size_t p = 0; p < cents.size(); ++local) {
+          int count = cents[p++];
+          Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+          for (int m = 0; m < count; ++m) sum += mesh.positions[resolveEdge(cents[p++])];
+          mesh.positions[edgeVertexCount + centroidOffset[L] + local] = sum / float(count);
+        }
+        auto resolve = [&](int id) {
+          return id >= 0 ? resolveEdge(id) : int(edgeVertexCount + centroidOffset[L]) + (-1 - id);
+        };
+        for (size_t n = 0; n < layerTriangles[L].size(); ++n) {
+          const Eigen::Vector3i& t = layerTriangles[L][n];
+          const int a = resolve(t[0]), b = resolve(t[1]), c = resolve(t[2]);
+          mesh.triangles[triangleOffset[L] + n] = {a, b, c};
+          // The cross product's length is twice the area: area weighting for free.
+          const Eigen::Vector3f normal =
+              (mesh.positions[b] - mesh.positions[a]).cross(mesh.positions[c] - mesh.positions[a]);
+          mesh.normals[a] += normal, mesh.normals[b] += normal, mesh.normals[c] += normal;
+        }
+      }
     }
   }
   endPhase(3);
-  mesh.normals = computeVertexNormals(mesh);
+#pragma omp parallel for schedule(static)
+  for (size_t v = 0; v < vertexTotal; ++v) {
+    const float length = mesh.normals[v].norm();
+    mesh.normals[v] = length > 0 ? Eigen::Vector3f(mesh.normals[v] / length) : Eigen::Vector3f::UnitZ();
+  }
   endPhase(4);
   if (stats) {
     stats->extractSeconds = phase[0], stats->groupSeconds = phase[1], stats->refineSeconds = phase[2];

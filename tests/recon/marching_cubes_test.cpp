@@ -147,6 +147,39 @@ TEST(MarchingCubes, FullGridTouchingTheBoxIsClosedByThePadding) {
   EXPECT_EQ(r.genus, 0);
 }
 
+TEST(MarchingCubes, NormalsAreTheAreaWeightedVertexNormals) {
+  // marchingCubes sums each vertex's triangle normals layer by layer; the
+  // serial computeVertexNormals sums them in triangle order: the same up to
+  // rounding. Blobs (centroid cases included) and a genus-3 slab.
+  std::vector<Occupancy> volumes;
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    Rng rng(seed, 5);
+    std::vector<std::pair<Eigen::Vector3d, double>> balls;
+    for (int n = 0; n < 6; ++n)
+      balls.push_back({Eigen::Vector3d(0.3 + 0.4 * rng.uniformDouble(), 0.3 + 0.4 * rng.uniformDouble(),
+                                       0.3 + 0.4 * rng.uniformDouble()),
+                       0.1 + 0.1 * rng.uniformDouble()});
+    volumes.push_back(makeOccupancy(36, [&](const Eigen::Vector3d& p) {
+      for (const auto& [centre, radius] : balls)
+        if ((p - centre).norm() < radius) return true;
+      return false;
+    }));
+  }
+  volumes.push_back(makeOccupancy(40, [](const Eigen::Vector3d& p) {
+    if (p.x() < 0.1 || p.x() > 0.9 || p.y() < 0.3 || p.y() > 0.7 || p.z() < 0.4 || p.z() > 0.6) return false;
+    return std::hypot(p.x() - 0.5, p.y() - 0.5) >= 0.1;
+  }));
+  for (size_t n = 0; n < volumes.size(); ++n) {
+    TriangleMesh mesh = marchingCubes(volumes[n], nullptr);
+    ASSERT_GT(mesh.triangleCount(), 100u);
+    const std::vector<Eigen::Vector3f> expected = computeVertexNormals(mesh);
+    ASSERT_EQ(mesh.normals.size(), expected.size());
+    float worst = 0;
+    for (size_t v = 0; v < expected.size(); ++v) worst = std::max(worst, (mesh.normals[v] - expected[v]).norm());
+    EXPECT_LT(worst, 1e-5f) << "volume " << n;
+  }
+}
+
 TEST(MarchingCubes, OutputDoesNotDependOnThreadCount) {
   Rng rng(42);
   Occupancy occ = makeOccupancy(30, [&](const Eigen::Vector3d&) { return rng.uniformDouble() < 0.4; });
@@ -158,8 +191,7 @@ TEST(MarchingCubes, OutputDoesNotDependOnThreadCount) {
   omp_set_num_threads(before);
   ASSERT_EQ(a.positions.size(), b.positions.size());
   ASSERT_EQ(a.triangles.size(), b.triangles.size());
-  for (size_t i = 0; i < a.positions.size(); ++i) EXPECT_EQ(a.positions[i], b.positions[i]);
-  for (size_t i = 0; i < a.triangles.size(); ++i) EXPECT_EQ(a.triangles[i], b.triangles[i]);
+  assertSameMesh(a, b, "noise volume, 1 and 3 threads");
 }
 
 TEST(MarchingCubes, RefinedOutputDoesNotDependOnThreadCount) {
