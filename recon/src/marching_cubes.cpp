@@ -209,27 +209,46 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
     for (int s = 0; s < 2; ++s) maps.x[s].resize(mapSize), maps.y[s].resize(mapSize);
     maps.z.resize(mapSize);
     size_t lastLayerEdges = 0;
-#pragma omp for schedule(dynamic, 1)
+    // Layer L + 1's x/y records, made while indexing them for layer L: when
+    // this thread's next layer is L + 1 it takes them and the next-layer
+    // maps instead of enumerating that sample layer again. Work items are
+    // runs of 8 layers for that.
+    std::vector<EdgeVertex> nextEdges;
+    int lastLayer = -2;
+#pragma omp for schedule(dynamic, 8)
     for (int L = 0; L < layers; ++L) {
       const int ck = L - 1;
       // Own vertices (sample layer ck) get their records; layer ck + 1's x/y
-      // vertices are only indexed (they belong to the next work item).
+      // vertices are only indexed here (they belong to the next layer).
       std::vector<EdgeVertex>& edges = layerEdges[L];
       // Layers change slowly: room for a quarter more than this thread's
       // last layer (reallocations were ~1% of a 512^3 run).
-      edges.reserve(lastLayerEdges + lastLayerEdges / 4 + 256);
+      const size_t room = lastLayerEdges + lastLayerEdges / 4 + 256;
       int id = 0;
-      ex.enumerateXY(ck, [&](int axis, int c, int j, int insideLow) {
-        (axis == 0 ? maps.x[0] : maps.y[0])[size_t(j + 1) * stride + c] = id++;
-        edges.emplace_back(c - 1, j, ck, uint8_t(axis), uint8_t(insideLow));
-      });
+      if (lastLayer == L - 1) {
+        std::swap(maps.x[0], maps.x[1]), std::swap(maps.y[0], maps.y[1]);
+        edges.swap(nextEdges);
+        id = int(edges.size());
+      } else {
+        edges.reserve(room);
+        ex.enumerateXY(ck, [&](int axis, int c, int j, int insideLow) {
+          (axis == 0 ? maps.x[0] : maps.y[0])[size_t(j + 1) * stride + c] = id++;
+          edges.emplace_back(c - 1, j, ck, uint8_t(axis), uint8_t(insideLow));
+        });
+      }
+      lastLayer = L;
       ex.enumerateZ(ck, [&](int axis, int c, int j, int insideLow) {
         maps.z[size_t(j + 1) * stride + c] = id++;
         edges.emplace_back(c - 1, j, ck, uint8_t(axis), uint8_t(insideLow));
       });
-      int nextId = kNextLayer;
-      ex.enumerateXY(ck + 1, [&](int axis, int c, int j, int) {
+      // Next-layer ids are kept without their flag (kNextLayer is added when
+      // read), so that the maps serve as layer L + 1's own.
+      int nextId = 0;
+      nextEdges.clear();
+      nextEdges.reserve(room);
+      ex.enumerateXY(ck + 1, [&](int axis, int c, int j, int insideLow) {
         (axis == 0 ? maps.x[1] : maps.y[1])[size_t(j + 1) * stride + c] = nextId++;
+        nextEdges.emplace_back(c - 1, j, ck + 1, uint8_t(axis), uint8_t(insideLow));
       });
 
       const int* mapOf[5] = {maps.x[0].data(), maps.x[1].data(), maps.y[0].data(), maps.y[1].data(), maps.z.data()};
@@ -246,6 +265,8 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
         const int* edgeMap[12];
         for (int e = 0; e < 12; ++e)
           edgeMap[e] = mapOf[kEdgeMap[e].map] + size_t(cj + 1 + kEdgeMap[e].row) * stride + kEdgeMap[e].column;
+        int edgeFlag[12];  // kNextLayer on layer ck + 1's x and y edges (maps 1 and 3)
+        for (int e = 0; e < 12; ++e) edgeFlag[e] = kEdgeMap[e].map == 1 || kEdgeMap[e].map == 3 ? kNextLayer : 0;
         for (int w = 0; w < words; ++w) {
           const uint64_t s00 = shiftedWord(r00, w, words), s10 = shiftedWord(r10, w, words),
                          s01 = shiftedWord(r01, w, words), s11 = shiftedWord(r11, w, words);
@@ -260,7 +281,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
             int local[16];
             for (int n = 0; n < cs.crossingCount; ++n) {
               const int e = cs.crossing[n];
-              local[e] = edgeMap[e][c];
+              local[e] = edgeMap[e][c] + edgeFlag[e];
             }
             for (int n = 0; n < cs.centroidCount; ++n) {
               // Layer-local centroid ids are encoded as -1 - id until offsets are known.
