@@ -95,7 +95,8 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
     std::vector<double> px, py, pz;
     std::vector<uint64_t> candidateLanes, setLanes, unionBits;
     std::vector<uint32_t> vertexPoint(maxBrickVertices), pointEdgeStart, fillAt;
-    std::vector<uint32_t> pointEdges(maxBrickVertices), list(maxBrickVertices), undecided(maxBrickVertices);
+    // (pointEdges and list: one entry of slack for the two-at-once copy below)
+    std::vector<uint32_t> pointEdges(maxBrickVertices + 1), list(maxBrickVertices + 1), undecided(maxBrickVertices);
     std::vector<uint32_t> setIds;  // distinct view sets of the brick's outside ends
     std::vector<uint16_t> viewCandidate(fromSets ? views->size() : 0);  // view -> its place in candidates
     std::vector<uint8_t> pointSet;  // per point: its set's place in setIds
@@ -270,7 +271,12 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
             endTests += size_t(__builtin_popcountll(valid)), endRejections += size_t(__builtin_popcountll(rejected));
             for (uint64_t m = rejected; m; m &= m - 1) {
               const size_t q = 64 * g + __builtin_ctzll(m);
-              for (uint32_t r = pointEdgeStart[q]; r < pointEdgeStart[q + 1]; ++r) list[K++] = pointEdges[r];
+              // Most ends have one or two edges (never none): two copied
+              // without a branch on the count, any others in the loop.
+              const uint32_t r0 = pointEdgeStart[q], count = pointEdgeStart[q + 1] - r0;
+              list[K] = pointEdges[r0], list[K + 1] = pointEdges[r0 + 1];
+              for (uint32_t r = 2; r < count; ++r) list[K + r] = pointEdges[r0 + r];
+              K += int(count);
             }
           }
           if (K == 0) continue;
@@ -291,6 +297,21 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
           }
         }
       }
+      if (fast) {
+        // The first exit over the views that reject the outside end, from
+        // the ends stored above.
+        for (size_t lo = 0; lo < nv; ++lo) {
+          double t = 0.5;
+          if (best[lo] <= 1) t = best[lo], ++refined;
+          const Eigen::Vector3d pin(ends[0][lo], ends[1][lo], ends[2][lo]);
+          const Eigen::Vector3d pout(ends[3][lo], ends[4][lo], ends[5][lo]);
+          if (!gridBox.contains(pout)) t = std::min(t, 0.5);  // the box face lies halfway
+          // Never on a sample itself: vertices of neighbouring edges would meet.
+          t = std::clamp(t, 1e-3, 1 - 1e-3);
+          positions[order[brickStart[b] + lo]] = (pin + t * (pout - pin)).cast<float>();
+        }
+        continue;
+      }
       for (uint32_t o = brickStart[b]; o < brickStart[b + 1]; ++o) {
         const uint32_t id = order[o];
         int lin[3], lout[3];
@@ -298,13 +319,7 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
         const Eigen::Vector3d pin(centre[0][lin[0]], centre[1][lin[1]], centre[2][lin[2]]);
         const Eigen::Vector3d pout(centre[0][lout[0]], centre[1][lout[1]], centre[2][lout[2]]);
         double t = 0.5;
-        if (fast) {
-          // The first exit over the views that reject the outside end.
-          const size_t lo = o - brickStart[b];
-          if (best[lo] <= 1) t = best[lo], ++refined;
-          if (!gridBox.contains(pout)) t = std::min(t, 0.5);
-          t = std::clamp(t, 1e-3, 1 - 1e-3);
-        } else if (refine) {
+        if (refine) {
           exits.assign(preRejected, 0.0);
           for (uint16_t v : candidates) {
             if (views->inside(v, pout)) continue;
