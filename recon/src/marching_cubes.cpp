@@ -25,8 +25,7 @@ using namespace mc;
 
 namespace {
 // Bit rows of the padded occupancy: bit i + 1 of row (j, k) is voxel (i, j, k).
-// (Scratch arrays: not zeroed, on huge pages where allowed; their page
-// faults were ~10% of a 512^3 run.)
+// (Scratch arrays: not zeroed; see allocateLarge.)
 struct BitVolume {
   int nx, ny, nz, words;
   Scratch<uint64_t> bits;

@@ -9,7 +9,7 @@
 
 namespace dome::recon::mc {
 
-// Big scratch arrays: not zeroed unless asked, on huge pages where allowed.
+// Big scratch arrays: not zeroed unless asked (allocateLarge).
 template <typename T>
 using Scratch = std::vector<T, UninitializedAllocator<T>>;
 

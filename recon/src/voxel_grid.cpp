@@ -5,8 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include <sys/mman.h>
-
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <new>
@@ -14,13 +13,9 @@
 namespace dome::recon {
 
 void* allocateLarge(size_t bytes) {
-  const size_t hugePage = size_t(2) << 20;
-  const size_t rounded = (bytes + hugePage - 1) / hugePage * hugePage;
-  void* block = std::aligned_alloc(hugePage, rounded);
+  const size_t rounded = (std::max<size_t>(bytes, 1) + 63) / 64 * 64;
+  void* block = std::aligned_alloc(64, rounded);
   if (!block) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-  madvise(block, rounded, MADV_HUGEPAGE);
-#endif
   return block;
 }
 

@@ -191,7 +191,7 @@ class SilhouetteViews {
   std::vector<ViewProjection> projections_;
   std::vector<Mask> masks_;
   std::vector<Pyramid> pyramids_;
-  // All pyramids in one block, on huge pages where the kernel allows.
+  // All pyramids in one block (allocateLarge).
   std::unique_ptr<uint64_t[], FreeDeleter> storage_;
 };
 

@@ -32,11 +32,14 @@ VoxelGrid gridForBox(const Eigen::AlignedBox3d& box, int resolution);
 // An allocator whose resize() leaves new elements uninitialised: the
 // carvers write every voxel themselves, in parallel, so zeroing the grid
 // first would be a serial pass over it (and its page faults on one thread).
-// Blocks of 4 MiB and more are 2 MiB-aligned and offered to the kernel as
-// transparent huge pages (a 512^3 grid is 128 MiB: 64 faults instead of
-// 32 768, where THP is enabled for madvise()d memory).
-// 2 MiB-aligned, rounded up to whole huge pages and madvise()d as such (also
-// the silhouette pyramids: their lookups are scattered); freed by std::free.
+// Blocks of 4 MiB and more come from allocateLarge.
+// Large blocks, 64-byte aligned, freed by std::free. Not advised as
+// transparent huge pages (sessions 3-5 did): with THP's defrag set to
+// `madvise` (Debian's default) a huge-page fault may stall on compaction
+// for tens of ms once memory is fragmented, and the fewer TLB misses did
+// not show (session 6, same machine, same code otherwise: 512^3 carving
+// 0.23-0.27 s with the advice, 0.20 s without; 256^3 0.071-0.072 s either
+// way; refined marching cubes 0.22-0.31 s against 0.12-0.13 s).
 void* allocateLarge(size_t bytes);
 template <typename T>
 struct UninitializedAllocator : std::allocator<T> {
