@@ -14,10 +14,11 @@
 //
 // The decode is bound by memory (9 direction blocks per cluster anywhere in
 // K x V x L blocks), so blocks are stored as half floats (C <= 8: 32 values,
-// one 64-byte line), all blocks of a query are prefetched before any is
-// used, and the blend runs 16 wide (AVX-512) or 8 wide (AVX2 + F16C) when the
-// CPU has them (runtime check; the portable loop gives the same values up to
-// rounding order). Float storage is kept as an option (exact decode, twice
+// one 64-byte line), every block address of a query is known before the
+// first block is read (no load waits on another, so the CPU overlaps the
+// misses; there is no software prefetch), and the blend runs 16 wide
+// (AVX-512) or 8 wide (AVX2 + F16C) when the CPU has them (runtime check;
+// the portable loop gives the same values up to rounding order). Float storage is kept as an option (exact decode, twice
 // the memory; portable loop).
 //
 // Texel filtering (TexelFilter):
