@@ -12,7 +12,7 @@
 
 namespace dome::recon::detail {
 
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GNUC__) && defined(__x86_64__)
 #define DOME_RECON_BYTE_BITS_AVX2 1
 __attribute__((target("avx2"), always_inline)) inline uint64_t nonzeroBits64Avx2(const uint8_t* p) {
   const __m256i zero = _mm256_setzero_si256();

@@ -8,7 +8,7 @@
 #pragma once
 #include "dome/recon/silhouette_views.h"
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define DOME_INSIDE_BATCH_AVX512 1
 #include <immintrin.h>
 
