@@ -467,7 +467,7 @@ uint64_t SilhouetteViews::insideBlock(size_t v, const double* xs, const double* 
 // The undistorted case without AVX-512: inside()'s very expressions, in the
 // same order, over arrays so that the compiler vectorises them (IEEE +, *, /
 // give the same bits in a vector lane as in a scalar register).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 __attribute__((target_clones("avx2", "default")))
 #endif
 uint64_t SilhouetteViews::insideBatchVectorised(size_t v, const double* X, const double* Y, const double* Z,
