@@ -50,7 +50,10 @@ def main():
     flags = sys.argv[1:]
     allocator = "both"
     if "--allocator" in flags:
-        allocator = flags[flags.index("--allocator") + 1]
+        at = flags.index("--allocator") + 1
+        if at >= len(flags):
+            sys.exit("compare_skimage.py: --allocator needs a value: both, warm or default")
+        allocator = flags[at]
         args.remove(allocator)
     if allocator not in ("both", "warm", "default", "child"):
         sys.exit(f"compare_skimage.py: --allocator must be both, warm or default, not {allocator!r}")
