@@ -95,6 +95,14 @@ struct EdgeMap {
 };
 constexpr EdgeMap kEdgeMap[12] = {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {1, 1, 0}, {2, 0, 0}, {2, 0, 1},
                                   {3, 0, 0}, {3, 0, 1}, {4, 0, 0}, {4, 0, 1}, {4, 1, 0}, {4, 1, 1}};
+// Vertex ids of layer ck + 1's x and y edges (maps 1 and 3) carry this flag;
+// the maps keep them without it, so that they serve as the next layer's own.
+constexpr int kNextLayer = 1 << 30;
+constexpr std::array<int, 12> kEdgeFlag = [] {
+  std::array<int, 12> flag{};
+  for (int e = 0; e < 12; ++e) flag[size_t(e)] = kEdgeMap[e].map == 1 || kEdgeMap[e].map == 3 ? kNextLayer : 0;
+  return flag;
+}();
 
 struct LayerMaps {
   std::vector<int> x[2], y[2], z;
@@ -195,7 +203,6 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   // edges) and the next layer's x and y vertices likewise, flagged by
   // kNextLayer; centroids are -1 - n. The layer offsets, known after the
   // pass, make them global (vertex ids run layer by layer).
-  constexpr int kNextLayer = 1 << 30;
   std::vector<std::vector<EdgeVertex>> layerEdges(layers);
   std::vector<std::vector<Eigen::Vector3i>> layerTriangles(layers);
   std::vector<std::vector<int>> layerCentroids(layers);  // per centroid: count, then vertex ids
@@ -240,9 +247,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
         maps.z[size_t(j + 1) * stride + c] = id++;
         edges.emplace_back(c - 1, j, ck, uint8_t(axis), uint8_t(insideLow));
       });
-      // Next-layer ids are kept without their flag (kNextLayer is added when
-      // read), so that the maps serve as layer L + 1's own.
-      int nextId = 0;
+      int nextId = 0;  // without kNextLayer (added when read)
       nextEdges.clear();
       nextEdges.reserve(room);
       ex.enumerateXY(ck + 1, [&](int axis, int c, int j, int insideLow) {
@@ -264,8 +269,6 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
         const int* edgeMap[12];
         for (int e = 0; e < 12; ++e)
           edgeMap[e] = mapOf[kEdgeMap[e].map] + size_t(cj + 1 + kEdgeMap[e].row) * stride + kEdgeMap[e].column;
-        int edgeFlag[12];  // kNextLayer on layer ck + 1's x and y edges (maps 1 and 3)
-        for (int e = 0; e < 12; ++e) edgeFlag[e] = kEdgeMap[e].map == 1 || kEdgeMap[e].map == 3 ? kNextLayer : 0;
         for (int w = 0; w < words; ++w) {
           const uint64_t s00 = shiftedWord(r00, w, words), s10 = shiftedWord(r10, w, words),
                          s01 = shiftedWord(r01, w, words), s11 = shiftedWord(r11, w, words);
@@ -280,7 +283,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
             int local[16];
             for (int n = 0; n < cs.crossingCount; ++n) {
               const int e = cs.crossing[n];
-              local[e] = edgeMap[e][c] + edgeFlag[e];
+              local[e] = edgeMap[e][c] + kEdgeFlag[size_t(e)];
             }
             for (int n = 0; n < cs.centroidCount; ++n) {
               // Layer-local centroid ids are encoded as -1 - id until offsets are known.
