@@ -297,18 +297,22 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
           }
         }
       }
+      // A refined vertex at exit t: edges into the padding stop at the box
+      // face (halfway), and never on a sample itself (vertices of
+      // neighbouring edges would meet).
+      auto refinedAt = [&](const Eigen::Vector3d& pin, const Eigen::Vector3d& pout, double t) {
+        if (!gridBox.contains(pout)) t = std::min(t, 0.5);
+        t = std::clamp(t, 1e-3, 1 - 1e-3);
+        return Eigen::Vector3f((pin + t * (pout - pin)).cast<float>());
+      };
       if (fast) {
         // The first exit over the views that reject the outside end, from
         // the ends stored above.
         for (size_t lo = 0; lo < nv; ++lo) {
           double t = 0.5;
           if (best[lo] <= 1) t = best[lo], ++refined;
-          const Eigen::Vector3d pin(ends[0][lo], ends[1][lo], ends[2][lo]);
-          const Eigen::Vector3d pout(ends[3][lo], ends[4][lo], ends[5][lo]);
-          if (!gridBox.contains(pout)) t = std::min(t, 0.5);  // the box face lies halfway
-          // Never on a sample itself: vertices of neighbouring edges would meet.
-          t = std::clamp(t, 1e-3, 1 - 1e-3);
-          positions[order[brickStart[b] + lo]] = (pin + t * (pout - pin)).cast<float>();
+          positions[order[brickStart[b] + lo]] = refinedAt(Eigen::Vector3d(ends[0][lo], ends[1][lo], ends[2][lo]),
+                                                            Eigen::Vector3d(ends[3][lo], ends[4][lo], ends[5][lo]), t);
         }
         continue;
       }
@@ -318,28 +322,27 @@ void refineEdgeVertices(const VoxelGrid& grid, const EdgeBricks& eb,
         endsOf(EdgeBricks::local(codes[o], bi, bj, bk), lin, lout);
         const Eigen::Vector3d pin(centre[0][lin[0]], centre[1][lin[1]], centre[2][lin[2]]);
         const Eigen::Vector3d pout(centre[0][lout[0]], centre[1][lout[1]], centre[2][lout[2]]);
-        double t = 0.5;
-        if (refine) {
-          exits.assign(preRejected, 0.0);
-          for (uint16_t v : candidates) {
-            if (views->inside(v, pout)) continue;
-            if (!views->inside(v, pin)) {
-              exits.push_back(0.0);
-              continue;
-            }
-            exits.push_back(exitAlong(*views, v, pin, pout, options.refineSteps));
-          }
-          const size_t needed = size_t(carve.tolerance) + 1;
-          if (exits.size() >= needed) {
-            std::nth_element(exits.begin(), exits.begin() + (needed - 1), exits.end());
-            t = exits[needed - 1];
-            ++refined;
-          }
-          if (!gridBox.contains(pout)) t = std::min(t, 0.5);  // the box face lies halfway
-          // Never on a sample itself: vertices of neighbouring edges would meet.
-          t = std::clamp(t, 1e-3, 1 - 1e-3);
+        if (!refine) {
+          positions[id] = (pin + 0.5 * (pout - pin)).cast<float>();  // the edge midpoint
+          continue;
         }
-        positions[id] = (pin + t * (pout - pin)).cast<float>();
+        exits.assign(preRejected, 0.0);
+        for (uint16_t v : candidates) {
+          if (views->inside(v, pout)) continue;
+          if (!views->inside(v, pin)) {
+            exits.push_back(0.0);
+            continue;
+          }
+          exits.push_back(exitAlong(*views, v, pin, pout, options.refineSteps));
+        }
+        double t = 0.5;
+        const size_t needed = size_t(carve.tolerance) + 1;
+        if (exits.size() >= needed) {
+          std::nth_element(exits.begin(), exits.begin() + (needed - 1), exits.end());
+          t = exits[needed - 1];
+          ++refined;
+        }
+        positions[id] = refinedAt(pin, pout, t);
       }
     }
   }
