@@ -25,7 +25,7 @@ using namespace mc;
 
 namespace {
 // Bit rows of the padded occupancy: bit i + 1 of row (j, k) is voxel (i, j, k).
-// (Scratch arrays: not zeroed; see allocateLarge.)
+// (Scratch arrays: not zeroed; see UninitializedAllocator.)
 struct BitVolume {
   int nx, ny, nz, words;
   Scratch<uint64_t> bits;

@@ -9,7 +9,7 @@
 
 namespace dome::recon::mc {
 
-// Big scratch arrays: not zeroed unless asked (allocateLarge).
+// Big scratch arrays: not zeroed unless asked (UninitializedAllocator).
 template <typename T>
 using Scratch = std::vector<T, UninitializedAllocator<T>>;
 

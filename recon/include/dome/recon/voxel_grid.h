@@ -29,18 +29,19 @@ struct VoxelGrid {
 // (the other sides are rounded up, so the grid covers the whole box).
 VoxelGrid gridForBox(const Eigen::AlignedBox3d& box, int resolution);
 
+// A 64-byte aligned block freed by std::free (the silhouette pyramids).
+// Large arrays here are not advised as transparent huge pages (sessions 3-5
+// did): with THP's defrag set to `madvise` (Debian's default) a huge-page
+// fault may stall on compaction for tens of ms once memory is fragmented,
+// and the fewer TLB misses did not show (session 6, same machine, same code
+// otherwise: 512^3 carving 0.23-0.27 s with the advice, 0.20 s without;
+// 256^3 0.071-0.072 s either way; refined marching cubes 0.22-0.31 s
+// against 0.12-0.13 s).
+void* allocateLarge(size_t bytes);
+
 // An allocator whose resize() leaves new elements uninitialised: the
 // carvers write every voxel themselves, in parallel, so zeroing the grid
 // first would be a serial pass over it (and its page faults on one thread).
-// Blocks of 4 MiB and more come from allocateLarge.
-// Large blocks, 64-byte aligned, freed by std::free. Not advised as
-// transparent huge pages (sessions 3-5 did): with THP's defrag set to
-// `madvise` (Debian's default) a huge-page fault may stall on compaction
-// for tens of ms once memory is fragmented, and the fewer TLB misses did
-// not show (session 6, same machine, same code otherwise: 512^3 carving
-// 0.23-0.27 s with the advice, 0.20 s without; 256^3 0.071-0.072 s either
-// way; refined marching cubes 0.22-0.31 s against 0.12-0.13 s).
-void* allocateLarge(size_t bytes);
 template <typename T>
 struct UninitializedAllocator : std::allocator<T> {
   template <typename U>
@@ -50,14 +51,6 @@ struct UninitializedAllocator : std::allocator<T> {
   UninitializedAllocator() = default;
   template <typename U>
   UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
-  T* allocate(size_t n) {
-    if (n * sizeof(T) >= (size_t(4) << 20)) return static_cast<T*>(allocateLarge(n * sizeof(T)));
-    return std::allocator<T>::allocate(n);
-  }
-  void deallocate(T* p, size_t n) noexcept {
-    if (n * sizeof(T) >= (size_t(4) << 20)) std::free(p);
-    else std::allocator<T>::deallocate(p, n);
-  }
   template <typename U>
   void construct(U* p) noexcept {
     ::new (static_cast<void*>(p)) U;
