@@ -171,10 +171,7 @@ std::vector<Eigen::Vector3f> computeVertexNormals(const TriangleMesh& mesh) {
       if (inb) normals[b] += n;
       if (inc) normals[c] += n;
     }
-    for (size_t v = lo; v < hi; ++v) {
-      const float length = normals[v].norm();
-      normals[v] = length > 0 ? Eigen::Vector3f(normals[v] / length) : Eigen::Vector3f::UnitZ();
-    }
+    for (size_t v = lo; v < hi; ++v) normals[v] = unitVertexNormal(normals[v]);
   }
   return normals;
 }

@@ -373,10 +373,7 @@ TriangleMesh marchingCubes(const Occupancy& occ, const SilhouetteViews* views, c
   }
   endPhase(3);
 #pragma omp parallel for schedule(static)
-  for (size_t v = 0; v < vertexTotal; ++v) {
-    const float length = mesh.normals[v].norm();
-    mesh.normals[v] = length > 0 ? Eigen::Vector3f(mesh.normals[v] / length) : Eigen::Vector3f::UnitZ();
-  }
+  for (size_t v = 0; v < vertexTotal; ++v) mesh.normals[v] = unitVertexNormal(mesh.normals[v]);
   endPhase(4);
   if (stats) {
     stats->extractSeconds = phase[0], stats->groupSeconds = phase[1], stats->refineSeconds = phase[2];

@@ -27,6 +27,13 @@ void writePly(const std::filesystem::path& path, const TriangleMesh& mesh);
 
 // Area-weighted vertex normals from the faces.
 std::vector<Eigen::Vector3f> computeVertexNormals(const TriangleMesh& mesh);
+// A vertex normal from its summed (area-weighted) face normals: unit length,
+// +z where they cancel (computeVertexNormals' rule, for meshers that sum
+// their own).
+inline Eigen::Vector3f unitVertexNormal(const Eigen::Vector3f& sum) {
+  const float length = sum.norm();
+  return length > 0 ? Eigen::Vector3f(sum / length) : Eigen::Vector3f::UnitZ();
+}
 // Per triangle dp/du of the uv map (not normalised): the tangent a shading
 // frame follows, so every stage that rebuilds the renderer's frame gets the
 // same bits. Zero per triangle where the uvs are degenerate, all zero when the
