@@ -18,8 +18,9 @@
 // first block is read (no load waits on another, so the CPU overlaps the
 // misses; there is no software prefetch), and the blend runs 16 wide
 // (AVX-512) or 8 wide (AVX2 + F16C) when the CPU has them (runtime check;
-// the portable loop gives the same values up to rounding order). Float storage is kept as an option (exact decode, twice
-// the memory; portable loop).
+// the portable loop gives the same values up to rounding order). Float
+// storage is kept as an option (exact decode, twice the memory; portable
+// loop).
 //
 // Texel filtering (TexelFilter):
 //   Exact     every distinct cluster among the 4 bilinear texels is decoded
