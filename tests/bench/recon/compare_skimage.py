@@ -15,6 +15,7 @@ then measure the algorithms, as a steady-state benchmark would. `both` (the
 default) runs the pair once each way and reports both; the speedups are
 always ours against scikit-image under the same allocator settings.
 """
+import argparse
 import json
 import os
 import subprocess
@@ -46,20 +47,17 @@ WARM_ALLOCATOR = {
 
 
 def main():
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    flags = sys.argv[1:]
-    allocator = "both"
-    if "--allocator" in flags:
-        at = flags.index("--allocator") + 1
-        if at >= len(flags):
-            sys.exit("compare_skimage.py: --allocator needs a value: both, warm or default")
-        allocator = flags[at]
-        args.remove(allocator)
-    if allocator not in ("both", "warm", "default", "child"):
-        sys.exit(f"compare_skimage.py: --allocator must be both, warm or default, not {allocator!r}")
-    if allocator != "child":
+    parser = argparse.ArgumentParser(description="dome-recon's refined marching cubes against scikit-image's.")
+    parser.add_argument("build", nargs="?", default="build", help="the build folder (default: build)")
+    parser.add_argument("resolution", nargs="?", type=int, default=512, help="grid side (default: 512)")
+    parser.add_argument("repeats", nargs="?", type=int, default=3, help="best of this many runs (default: 3)")
+    # "child": one setting, in this interpreter (the parent sets the environment).
+    parser.add_argument("--allocator", choices=["both", "warm", "default", "child"], default="both",
+                        help="glibc's default allocator, freed memory kept (warm), or both (default)")
+    a = parser.parse_args()
+    if a.allocator != "child":
         # Each setting in its own interpreter: glibc reads them at start-up.
-        modes = ["warm", "default"] if allocator == "both" else [allocator]
+        modes = ["warm", "default"] if a.allocator == "both" else [a.allocator]
         results = {}
         for mode in modes:
             env = dict(os.environ)
@@ -67,14 +65,12 @@ def main():
                 env.pop(key, None)
             if mode == "warm":
                 env.update(WARM_ALLOCATOR)
-            out = subprocess.check_output([sys.executable, os.path.abspath(__file__), *args, "--allocator", "child"],
-                                          env=env)
+            out = subprocess.check_output([sys.executable, os.path.abspath(__file__), a.build, str(a.resolution),
+                                           str(a.repeats), "--allocator", "child"], env=env)
             results[mode] = json.loads(out)
         print(json.dumps(results if len(modes) > 1 else results[modes[0]], indent=2))
         return
-    build = args[0] if len(args) > 0 else "build"
-    resolution = int(args[1]) if len(args) > 1 else 512
-    repeats = int(args[2]) if len(args) > 2 else 3
+    build, resolution, repeats = a.build, a.resolution, a.repeats
     timing = os.path.join(build, "tests", "bench", "recon", "dome_recon_mc_timing")
     with tempfile.TemporaryDirectory() as tmp:
         occ_path = os.path.join(tmp, "hull.occ")
