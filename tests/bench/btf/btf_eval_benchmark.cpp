@@ -18,6 +18,7 @@
 #ifdef DOME_BTF_BENCH_WITH_RENDER
 #include "dome/btf/btf_material.h"
 #include "dome/btf/codec.h"
+#include "dome/btf/lpca_evaluator.h"
 #include "dome/datasets/mesh.h"
 #include "dome/render/environment.h"
 #include "dome/render/integrator.h"
@@ -217,6 +218,28 @@ void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const Query
   state.counters["queries"] = double(n);
 }
 
+// What every LPCA decode pays before it reads a block, on the same queries:
+// the light and the view lookup in the 151-direction triangulations and the
+// 4 bilinear texels' clusters (no view cache, no blocks, no blend). Its
+// ratio to GGX is the floor under any blend of the stored samples.
+void BM_LookupsOnly(benchmark::State& state, const QuerySet& (*set)()) {
+  static const LpcaEvaluator eval(*lpca151());
+  const HemisphereTriangulation &lights = eval.lightTriangulation(), &views = eval.viewTriangulation();
+  const QuerySet& q = set();
+  const size_t n = q.size();
+  const float w = float(eval.width()), h = float(eval.height());
+  loop(state, [&](size_t i) {
+    const Query& query = q[i % n];
+    const DirectionWeights l = lights.lightWeights(query.wi), v = views.weights(query.wo);
+    const Eigen::Vector2f uv(query.sp.uv.x(), query.sp.uv.y());
+    const Eigen::Vector2f other(std::min(uv.x() + 1 / w, 1.f), std::min(uv.y() + 1 / h, 1.f));
+    const int clusters = eval.cluster(eval.texelAt(uv)) + eval.cluster(eval.texelAt({other.x(), uv.y()})) +
+                         eval.cluster(eval.texelAt({uv.x(), other.y()})) + eval.cluster(eval.texelAt(other));
+    return l.weight[0] * v.weight[1] + float(l.index[2] + v.index[0] + clusters);
+  });
+  state.counters["queries"] = double(n);
+}
+
 std::shared_ptr<const render::Material> ggx() {
   return std::make_shared<const render::ConductorMaterial>(
       render::GgxDistribution(0.2f, 0.3f), render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
@@ -294,6 +317,8 @@ const bool registered = [] {
   };
   const std::vector<std::pair<std::string, const QuerySet& (*)()>> sets = {{"random", randomQueries},
                                                                           {"render", renderQueries}};
+  for (const auto& [setName, set] : sets)
+    benchmark::RegisterBenchmark(("BM_Evaluate/" + setName + "/lpca151_lookups_only").c_str(), BM_LookupsOnly, set);
   for (const auto& [name, make] : materials) {
     // Built once (the benchmark function runs several times per benchmark).
     auto cache = std::make_shared<std::shared_ptr<const render::Material>>();

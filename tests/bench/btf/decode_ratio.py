@@ -47,9 +47,10 @@ def main():
         for material, ns in materials.items():
             table.append({"queries": queries, "material": material, "cpu_ns": ns, "ratio_to_ggx": ns / ggx if ggx else None})
     print("load average before %.2f %.2f %.2f, after %.2f %.2f %.2f" % (load_before + load_after))
-    print("%-8s %-18s %10s %8s" % ("queries", "material", "CPU ns", "/ GGX"))
+    width = max([len("material")] + [len(r["material"]) for r in table])
+    print("%-8s %-*s %10s %8s" % ("queries", width, "material", "CPU ns", "/ GGX"))
     for r in table:
-        print("%-8s %-18s %10.1f %8.2f" % (r["queries"], r["material"], r["cpu_ns"], r["ratio_to_ggx"] or float("nan")))
+        print("%-8s %-*s %10.1f %8.2f" % (r["queries"], width, r["material"], r["cpu_ns"], r["ratio_to_ggx"] or float("nan")))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"load_before": load_before, "load_after": load_after, "rows": table}, f, indent=1)
