@@ -207,12 +207,28 @@ std::vector<int> kmeansPlusPlusSeeds(const RowMatrixXf& x, int clusters, uint64_
   return seeds;
 }
 
+// Each vector's coefficients in its cluster's basis: (x_i - mean_c) B_c.
+static Eigen::MatrixXf projectOntoClusters(const LpcaModel& model, const RowMatrixXf& x,
+                                           const std::vector<int32_t>& assignment) {
+  Eigen::MatrixXf coefficients(x.rows(), model.components());
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    int c = assignment[size_t(i)];
+    coefficients.row(i) = (x.row(i) - model.means.row(c)) * model.bases[size_t(c)];
+  }
+  return coefficients;
+}
+
+// The first assignment: k-means++ seeds, each vector to its nearest seed.
+static std::vector<int32_t> seededAssignment(const RowMatrixXf& x, const LpcaOptions& options) {
+  return nearestSeed(x, kmeansPlusPlusSeeds(x, options.clusters, options.seed));
+}
+
 std::vector<double> encodeWithModel(const LpcaModel& model, const RowMatrixXf& x, std::vector<int32_t>& assignment,
                                     Eigen::MatrixXf& coefficients) {
   Eigen::MatrixXd errors = clusterErrors(x, model);
   Eigen::Index n = x.rows();
   assignment.resize(size_t(n));
-  coefficients.resize(n, model.components());
   std::vector<double> rowError(static_cast<size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
     Eigen::Index best;
@@ -220,11 +236,7 @@ std::vector<double> encodeWithModel(const LpcaModel& model, const RowMatrixXf& x
     assignment[size_t(i)] = int32_t(best);
   }
   EigenSerialScope serial;
-#pragma omp parallel for schedule(static)
-  for (Eigen::Index i = 0; i < n; ++i) {
-    int c = assignment[size_t(i)];
-    coefficients.row(i) = (x.row(i) - model.means.row(c)) * model.bases[size_t(c)];
-  }
+  coefficients = projectOntoClusters(model, x, assignment);
   return rowError;
 }
 
@@ -255,8 +267,7 @@ LpcaResult fitLpca(const RowMatrixXf& x, const LpcaOptions& options) {
   EigenSerialScope serial;
   Clock::time_point start = Clock::now();
   LpcaResult result;
-  std::vector<int> seeds = kmeansPlusPlusSeeds(x, options.clusters, options.seed);
-  std::vector<int32_t> initial = nearestSeed(x, seeds);
+  std::vector<int32_t> initial = seededAssignment(x, options);
   result.seedSeconds = secondsSince(start);
 
   Clock::time_point t = Clock::now();
@@ -298,14 +309,7 @@ LpcaResult fitLpca(const RowMatrixXf& x, const LpcaOptions& options) {
     for (int c = 0; c < k; ++c)
       if (counts[size_t(c)] > 0) result.model.means.row(c) = (sums[size_t(c)] / double(counts[size_t(c)])).cast<float>().transpose();
   }
-  {
-    result.coefficients.resize(x.rows(), options.components);
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index i = 0; i < x.rows(); ++i) {
-      int c = result.assignment[size_t(i)];
-      result.coefficients.row(i) = (x.row(i) - result.model.means.row(c)) * result.model.bases[size_t(c)];
-    }
-  }
+  result.coefficients = projectOntoClusters(result.model, x, result.assignment);
   result.rmse = exactRmse(x, result);
   result.totalSeconds = secondsSince(start);
   return result;
@@ -316,8 +320,7 @@ LpcaResult fitLpcaPlain(const RowMatrixXf& x, const LpcaOptions& options) {
   EigenSerialScope serial;
   Clock::time_point start = Clock::now();
   LpcaResult result;
-  std::vector<int> seeds = kmeansPlusPlusSeeds(x, options.clusters, options.seed);
-  std::vector<int32_t> initial = nearestSeed(x, seeds);
+  std::vector<int32_t> initial = seededAssignment(x, options);
   result.seedSeconds = secondsSince(start);
   Clock::time_point t = Clock::now();
   Iteration it = iterate(x, std::move(initial), {}, double(x.rows()) * double(x.cols()), options);
@@ -326,14 +329,7 @@ LpcaResult fitLpcaPlain(const RowMatrixXf& x, const LpcaOptions& options) {
   result.assignment = std::move(it.assignment);
   result.rmsePerIteration = it.rmse;
   result.iterations = it.iterations;
-  {
-    result.coefficients.resize(x.rows(), options.components);
-#pragma omp parallel for schedule(static)
-    for (Eigen::Index i = 0; i < x.rows(); ++i) {
-      int c = result.assignment[size_t(i)];
-      result.coefficients.row(i) = (x.row(i) - result.model.means.row(c)) * result.model.bases[size_t(c)];
-    }
-  }
+  result.coefficients = projectOntoClusters(result.model, x, result.assignment);
   result.rmse = exactRmse(x, result);
   result.totalSeconds = secondsSince(start);
   return result;
