@@ -15,6 +15,7 @@ add_library(dome_btf
   src/lpca.cpp
   src/lpca_evaluator.cpp
   src/lpca_decode.cpp
+  src/lpca_decode_fused.cpp
   src/lpca_stream.cpp
   src/synthetic.cpp
   src/ubo2014.cpp

@@ -170,7 +170,7 @@ void HemisphereTriangulation::buildCells() {
   for (size_t f = 0; f < faces_.size(); ++f) {
     FaceRecord& d = tables->faces[f];
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) d.m[3 * r + c] = float(inverse_[f](r, c));
+      for (int c = 0; c < 3; ++c) d.m[r + 3 * c] = float(inverse_[f](r, c));
     d.unused = 0;
     for (int k = 0; k < 3; ++k) {
       const int v = faces_[f][size_t(k)];
@@ -311,7 +311,7 @@ int HemisphereTriangulation::locateSlow(const Eigen::Vector3f& w, float length, 
     for (const int32_t* f = &t.list[size_t(start)]; *f >= 0; ++f) {
       const float* m = t.faces[size_t(*f)].m;
       float c[3];
-      for (int k = 0; k < 3; ++k) c[k] = m[3 * k] * w.x() + m[3 * k + 1] * w.y() + m[3 * k + 2] * w.z();
+      for (int k = 0; k < 3; ++k) c[k] = m[k] * w.x() + m[k + 3] * w.y() + m[k + 6] * w.z();
       const float lowest = std::min(c[0], std::min(c[1], c[2]));
       if (lowest >= -1e-6f * length) {
         std::copy(c, c + 3, coords);

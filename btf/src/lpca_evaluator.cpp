@@ -3,6 +3,7 @@
 #include "dome/btf/codec.h"
 #include "dome/datasets/error.h"
 #include "lpca_decode.h"
+#include "lpca_decode_fused.h"
 
 #include <algorithm>
 #include <atomic>
@@ -103,6 +104,21 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
     for (int c = 0; c < components_; ++c) coeffs_[t * padded_ + size_t(c)] = coefficients(Eigen::Index(t), c);
   }
   means_ = model.means;
+  // The one-pass decode: half blocks of 32 values, offsets within a cluster in 32 bits.
+  if (storage_ == Storage::Half && stride_ == 32 && kernel != Kernel::Portable && clusterValues_ < (size_t(1) << 31) &&
+      detail::fusedDecodeSupported()) {
+    // (No AVX-512 variant: with its blend 16 wide it measured slower.)
+    fused_ = detail::fusedDecode;
+    kernelName_ = "fused-avx2";
+    fusedModel_.blocks = static_cast<const uint16_t*>(memory);
+    fusedModel_.coeffs = coeffs_.data();
+    fusedModel_.cluster = cluster_.data();
+    fusedModel_.clusterValues = clusterValues_;
+    fusedModel_.viewValues = uint32_t(lightCount_ * stride_);
+    fusedModel_.width = width_, fusedModel_.height = height_;
+    fusedModel_.lightCells = lights_.locationTables(), fusedModel_.viewCells = views_.locationTables();
+    fusedModel_.id = id_;
+  }
 }
 
 size_t LpcaEvaluator::memoryBytes() const {
@@ -186,6 +202,12 @@ template <bool Remap, int N>
 Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
                                         const Eigen::Vector3f& view, Filter filter, float u) const {
   if (filter.texels == TexelFilter::Stochastic) return evaluateDrawnTexel(uv, light, view, filter.directions, u);
+  if (fused_ && filter.directions == DirectionFilter::Interpolate) {
+    float out[3];
+    fused_(fusedModel_, lights_, views_, uv.data(), light.data(), view.data(), filter.texels == TexelFilter::Dominant,
+           out);
+    return {out[0], out[1], out[2]};
+  }
   // Written without data-dependent branches where it can be (random queries
   // would mispredict them): the two direction lookups, the texel weights and
   // the grouping of texels by cluster are independent chains the CPU

@@ -165,11 +165,12 @@ TEST(LpcaEvaluator, DominantClusterFilterIsWithinItsBound) {
               mixed, shared, meanDiff / std::max(1e-30, meanValue), worstRatio);
 }
 
-// The SIMD blends (AVX-512 / AVX2 + F16C, picked at run time) give the
-// portable loop's values up to float rounding order, for C <= 8 (one
-// 64-byte block, the specialised kernel) and C = 12 (two 8-wide segments
-// per channel, the general kernel), with different light and view layouts
-// (separate triangulation tables) and both texel filters.
+// The SIMD paths (picked at run time) give the portable loop's values up
+// to float rounding order: for C <= 8 (one 64-byte block) evaluate()'s
+// one-pass AVX2 decode and evaluateTexel()'s blend kernel, for C = 12 (two
+// 8-wide segments per channel) the general AVX-512 / AVX2 kernels; with
+// different light and view layouts (separate triangulation tables) and
+// both texel filters.
 TEST(LpcaEvaluator, SimdKernelEqualsPortableLoop) {
   using Kernel = LpcaEvaluator::Kernel;
   using Filter = LpcaEvaluator::TexelFilter;
@@ -199,6 +200,20 @@ TEST(LpcaEvaluator, SimdKernelEqualsPortableLoop) {
         Eigen::Vector3f a = simd.evaluateTexel(t, l, v), b = portable.evaluateTexel(t, l, v);
         worst = std::max(worst, double((a - b).cwiseAbs().maxCoeff()));
       }
+      // Directions the one-pass decode hands to the triangulation's own
+      // lookup or clamps: below and on the horizon, the normal, sample
+      // directions, an unnormalised one and the zero vector; the atlas border.
+      const std::vector<Eigen::Vector3f> special = {
+          {0.6f, 0.8f, -0.3f}, {1, 0, 0}, {0, 0, 1}, spec.lights.directions[5], spec.views.directions[7],
+          {2.0f, -1.0f, 0.5f}, {0, 0, 0}, Eigen::Vector3f(0.999f, 0.01f, 0.02f).normalized()};
+      for (const Eigen::Vector3f& l : special)
+        for (const Eigen::Vector3f& v : special)
+          for (const Eigen::Vector2f& uv : {Eigen::Vector2f(0.3f, 0.6f), Eigen::Vector2f(0, 1), Eigen::Vector2f(1.2f, -0.1f)})
+            for (Filter filter : {Filter::Exact, Filter::Dominant}) {
+              Eigen::Vector3f a = simd.evaluate(uv, l, v, filter), b = portable.evaluate(uv, l, v, filter);
+              ASSERT_TRUE(a.allFinite()) << l.transpose() << " / " << v.transpose();
+              worst = std::max(worst, double((a - b).cwiseAbs().maxCoeff()));
+            }
       EXPECT_GT(peak, 0.0);
       EXPECT_LT(worst, 1e-5 * (1 + peak)) << components << " components, kernel " << simd.kernelName();
       std::printf("C = %d: kernel %s, worst difference to the portable loop %.2e (peak %.3f)\n", components,

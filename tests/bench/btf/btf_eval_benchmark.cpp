@@ -307,6 +307,7 @@ const bool registered = [] {
       {"lpca151_stochastic", [] { return lpcaMaterial(lpca151(), F::Stochastic, D::Stochastic); }},
       // A model that fits in L2 (4 Bonn rings, 27 x 27 directions, 0.7 MB):
       // the compute and lookup cost without the memory latency.
+      {"lpca27_exact", [] { static const auto c = lpcaBtf(4); return lpcaMaterial(c, F::Exact); }},
       {"lpca27_dominant", [] { static const auto c = lpcaBtf(4); return lpcaMaterial(c, F::Dominant); }},
       {"lpca27_stochastic", [] { static const auto c = lpcaBtf(4); return lpcaMaterial(c, F::Stochastic, D::Stochastic); }},
       {"raw151", [] {

@@ -101,20 +101,33 @@ class HemisphereTriangulation {
   double firstFaceFraction() const;
   double secondFaceFraction() const;
 
- private:
   // Everything one lookup reads about a face, in one 64-byte line: the
-  // cone-coordinate matrix (row-major, float), the layout indices (-1: the
-  // closure vertex, whose weight is dropped) and per slot the light scale s:
-  // s > 0 multiplies the light weight by cos(theta) s (s = 1 / cos(theta_sample);
-  // the closure vertex has s = 1, unused), s < 0 marks a sample within 3
-  // degrees of the horizon (light weight kept as is). Encoded so that a
-  // lookup needs no data-dependent branch for the Bonn layouts.
+  // cone-coordinate matrix M (column-major, float: cone coordinate k of w is
+  // m[k] x + m[k + 3] y + m[k + 6] z, so each column loads as one vector),
+  // the layout indices (-1: the closure vertex, whose weight is dropped) and
+  // per slot the light scale s: s > 0 multiplies the light weight by
+  // cos(theta) s (s = 1 / cos(theta_sample); the closure vertex has s = 1,
+  // unused), s < 0 marks a sample within 3 degrees of the horizon (light
+  // weight kept as is). Encoded so that a lookup needs no data-dependent
+  // branch for the Bonn layouts.
   struct alignas(64) FaceRecord {
     float m[9];
     int32_t index[3];
     float scale[3];
     int32_t unused;
   };
+  static constexpr int kGrid = 128;  // the point-location grid is kGrid x kGrid cells
+  // The point-location tables, for a vectorised lookup (the LPCA decode's,
+  // lpca_decode_fused.cpp), which must find what lookup() finds: per cell
+  // (row-major over the grid described at Tables) the first face in bits
+  // 0-14, bit 15 set when it covers the cell, the second face in bits 16-31.
+  struct LocationTables {
+    const uint32_t* cell;
+    const FaceRecord* faces;
+  };
+  LocationTables locationTables() const { return {tables_->cell.data(), tables_->faces.data()}; }
+
+ private:
   // The tables a lookup reads, shared by copies (an evaluator whose light and
   // view layouts are the same direction set keeps one copy in the caches).
   struct Tables {
@@ -133,7 +146,6 @@ class HemisphereTriangulation {
     std::vector<int32_t> listStart;
     std::vector<int32_t> list;
   };
-  static constexpr int kGrid = 128;
 
   static DirectionWeights normalised(const ScaledWeights& s) {
     DirectionWeights out = s.weights;
@@ -169,7 +181,7 @@ inline HemisphereTriangulation::ScaledWeights HemisphereTriangulation::lookup(co
   int face = entry & 0x7fff;
   const FaceRecord* f = &t.faces[size_t(face)];
   float c[3];
-  for (int k = 0; k < 3; ++k) c[k] = f->m[3 * k] * x + f->m[3 * k + 1] * y + f->m[3 * k + 2] * z;
+  for (int k = 0; k < 3; ++k) c[k] = f->m[k] * x + f->m[k + 3] * y + f->m[k + 6] * z;
   // Covered cells need no test; otherwise w may lie a rounding error outside
   // (the weights are clamped, so that is continuous) but not more. One
   // branch, almost always taken the same way (a branch on the covered bit
@@ -179,7 +191,7 @@ inline HemisphereTriangulation::ScaledWeights HemisphereTriangulation::lookup(co
     // The cell's second face, then (rarely) every face that can meet it.
     const FaceRecord* second = &t.faces[size_t(entry >> 16)];
     float c2[3];
-    for (int k = 0; k < 3; ++k) c2[k] = second->m[3 * k] * x + second->m[3 * k + 1] * y + second->m[3 * k + 2] * z;
+    for (int k = 0; k < 3; ++k) c2[k] = second->m[k] * x + second->m[k + 3] * y + second->m[k + 6] * z;
     if (std::min(c2[0], std::min(c2[1], c2[2])) >= -1e-6f * length) {
       f = second;
       for (int k = 0; k < 3; ++k) c[k] = c2[k];

@@ -20,7 +20,10 @@
 // (AVX-512) or 8 wide (AVX2 + F16C) when the CPU has them (runtime check;
 // the portable loop gives the same values up to rounding order). Float
 // storage is kept as an option (exact decode, twice the memory; portable
-// loop).
+// loop). For C <= 8, half storage and the blended filters, evaluate()
+// takes a one-pass AVX2 decode instead (lookups, grouping and blend in
+// vector registers; src/lpca_decode_fused.h), equal to the general path up
+// to rounding order.
 //
 // Texel filtering (TexelFilter):
 //   Exact     every distinct cluster among the 4 bilinear texels is decoded
@@ -58,7 +61,19 @@ namespace dome::btf {
 
 namespace detail {
 struct DecodeJob;  // lpca_decode.h
-}
+// The one-pass decode's view of an evaluator (lpca_decode_fused.h):
+// pointers into its arrays (heap blocks: valid while it lives, moved or not).
+struct FusedModel {
+  const uint16_t* blocks = nullptr;  // [cluster][view][light] blocks of 32 halves (lpca_decode.h)
+  const float* coeffs = nullptr;     // [texel][8], zero padded
+  const int32_t* cluster = nullptr;  // [texel]
+  size_t clusterValues = 0;          // halves per cluster
+  uint32_t viewValues = 0;           // halves per view row: lights x 32
+  int width = 0, height = 0;
+  HemisphereTriangulation::LocationTables lightCells{}, viewCells{};
+  uint64_t id = 0;                   // the owner's id: key of the per-thread view-lookup cache
+};
+}  // namespace detail
 
 class LpcaEvaluator {
  public:
@@ -105,7 +120,9 @@ class LpcaEvaluator {
   // Cluster means as K x D rows (what the sampling tables are built from).
   const Eigen::MatrixXf& means() const { return means_; }
   size_t memoryBytes() const;
-  // The blend in use: "avx512", "avx2" or "portable".
+  // The blended lookup in use: "fused-avx2" (the one-pass decode of
+  // lpca_decode_fused.h: C <= 8, half storage, AVX2), else the blend
+  // kernel's "avx512", "avx2" or "portable".
   const char* kernelName() const { return kernelName_; }
 
  private:
@@ -134,6 +151,10 @@ class LpcaEvaluator {
   // many MB: with 4 kB pages each would miss the TLB).
   std::unique_ptr<unsigned char[], Aligned> blocks_;
   void (*kernel_)(const detail::DecodeJob&, float*) = nullptr;
+  // The one-pass decode evaluate() takes for the blended filters, or null.
+  void (*fused_)(const detail::FusedModel&, const HemisphereTriangulation&, const HemisphereTriangulation&,
+                 const float*, const float*, const float*, bool, float*) = nullptr;
+  detail::FusedModel fusedModel_;
   void (*single_)(const void*, const float*, float, size_t, float*) = nullptr;  // one block of one texel
   const char* kernelName_ = "portable";
   std::vector<float> coeffs_;  // [texel][padded_], zero padded
