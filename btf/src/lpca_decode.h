@@ -13,10 +13,34 @@
 // group's share s_g of the bilinear weight in the 3 mean slots.
 // C <= 8: P = 8, 32 values, one 64-byte line as half floats.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
 namespace dome::btf::detail {
+
+// The 4 bilinear texels of uv (clamped to [0, 1]^2; texel centres at
+// (x + 0.5) / W as BtfEvaluator, clamped at the border), in the order
+// (x0, y0), (x1, y0), (x0, y1), (x1, y1), and the fractions (tx, ty) their
+// weights are made of.
+struct BilinearTexels {
+  size_t texel[4];
+  float tx, ty;
+};
+inline BilinearTexels bilinearTexels(float u, float v, int width, int height) {
+  const float fx = std::clamp(u, 0.f, 1.f) * float(width) - 0.5f;
+  const float fy = std::clamp(v, 0.f, 1.f) * float(height) - 0.5f;
+  const float flx = std::floor(fx), fly = std::floor(fy);
+  const int x0 = int(flx), y0 = int(fly);
+  const int xa = std::clamp(x0, 0, width - 1), xb = std::clamp(x0 + 1, 0, width - 1);
+  const int ya = std::clamp(y0, 0, height - 1), yb = std::clamp(y0 + 1, 0, height - 1);
+  const size_t w = size_t(width);
+  return {{size_t(ya) * w + size_t(xa), size_t(ya) * w + size_t(xb), size_t(yb) * w + size_t(xa),
+           size_t(yb) * w + size_t(xb)},
+          fx - flx,
+          fy - fly};
+}
 
 struct DecodeJob {
   const void* blocks;         // uint16_t halves or floats, 64-byte aligned

@@ -1,5 +1,7 @@
 #include "lpca_decode_fused.h"
 
+#include "lpca_decode.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -107,16 +109,9 @@ DOME_BTF_FUSED_TARGET void fusedDecode(const FusedModel& m, const HemisphereTria
                                    const float view[3], bool dominant, float out[3]) {
   const FusedLookup l = fusedLookup<true>(lights, m.lightCells, light[0], light[1], light[2]);
   const FusedLookup v = fusedViewLookup(m, views, view);
-  // Bilinear texels as LpcaEvaluator::evaluate (texel centres at (x + 0.5) / W).
-  const float fx = std::clamp(uv[0], 0.f, 1.f) * float(m.width) - 0.5f;
-  const float fy = std::clamp(uv[1], 0.f, 1.f) * float(m.height) - 0.5f;
-  const float flx = std::floor(fx), fly = std::floor(fy);
-  const int x0 = int(flx), y0 = int(fly);
-  const float tx = fx - flx, ty = fy - fly;
-  const int xa = std::clamp(x0, 0, m.width - 1), xb = std::clamp(x0 + 1, 0, m.width - 1);
-  const int ya = std::clamp(y0, 0, m.height - 1), yb = std::clamp(y0 + 1, 0, m.height - 1);
-  const size_t texel[4] = {size_t(ya) * size_t(m.width) + size_t(xa), size_t(ya) * size_t(m.width) + size_t(xb),
-                           size_t(yb) * size_t(m.width) + size_t(xa), size_t(yb) * size_t(m.width) + size_t(xb)};
+  const BilinearTexels bt = bilinearTexels(uv[0], uv[1], m.width, m.height);
+  const size_t* texel = bt.texel;
+  const float tx = bt.tx, ty = bt.ty;
   const int32_t cl[4] = {m.cluster[texel[0]], m.cluster[texel[1]], m.cluster[texel[2]], m.cluster[texel[3]]};
   const __m128 weight = _mm_mul_ps(_mm_setr_ps(1 - tx, tx, 1 - tx, tx), _mm_setr_ps(1 - ty, 1 - ty, ty, ty));
   const __m128i clusters = _mm_setr_epi32(cl[0], cl[1], cl[2], cl[3]);

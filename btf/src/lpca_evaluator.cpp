@@ -108,7 +108,7 @@ void LpcaEvaluator::build(const LpcaModel& model, const std::vector<int32_t>& as
   if (storage_ == Storage::Half && stride_ == 32 && kernel != Kernel::Portable && clusterValues_ < (size_t(1) << 31) &&
       detail::fusedDecodeSupported()) {
     // (No AVX-512 variant: with its blend 16 wide it measured slower.)
-    fused_ = detail::fusedDecode;
+    fused_ = true;
     kernelName_ = "fused-avx2";
     fusedModel_.blocks = static_cast<const uint16_t*>(memory);
     fusedModel_.coeffs = coeffs_.data();
@@ -204,8 +204,8 @@ Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::
   if (filter.texels == TexelFilter::Stochastic) return evaluateDrawnTexel(uv, light, view, filter.directions, u);
   if (fused_ && filter.directions == DirectionFilter::Interpolate) {
     float out[3];
-    fused_(fusedModel_, lights_, views_, uv.data(), light.data(), view.data(), filter.texels == TexelFilter::Dominant,
-           out);
+    detail::fusedDecode(fusedModel_, lights_, views_, uv.data(), light.data(), view.data(),
+                        filter.texels == TexelFilter::Dominant, out);
     return {out[0], out[1], out[2]};
   }
   // Written without data-dependent branches where it can be (random queries
@@ -214,16 +214,9 @@ Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::
   // overlaps, and the one loop left runs over the groups (kernel_).
   // Both unnormalised: their common factors scale the result at the end.
   const HemisphereTriangulation::ScaledWeights l = lights_.lookup<true>(light), v = viewWeights(view);
-  // Bilinear texel weights as BtfEvaluator (texel centres at (x + 0.5) / W).
-  const float fx = std::clamp(uv.x(), 0.f, 1.f) * float(width_) - 0.5f;
-  const float fy = std::clamp(uv.y(), 0.f, 1.f) * float(height_) - 0.5f;
-  const float flx = std::floor(fx), fly = std::floor(fy);
-  const int x0 = int(flx), y0 = int(fly);
-  const float tx = fx - flx, ty = fy - fly;
-  const int xa = std::clamp(x0, 0, width_ - 1), xb = std::clamp(x0 + 1, 0, width_ - 1);
-  const int ya = std::clamp(y0, 0, height_ - 1), yb = std::clamp(y0 + 1, 0, height_ - 1);
-  const size_t texel[4] = {size_t(ya) * size_t(width_) + size_t(xa), size_t(ya) * size_t(width_) + size_t(xb),
-                           size_t(yb) * size_t(width_) + size_t(xa), size_t(yb) * size_t(width_) + size_t(xb)};
+  const detail::BilinearTexels bt = detail::bilinearTexels(uv.x(), uv.y(), width_, height_);
+  const size_t* texel = bt.texel;
+  const float tx = bt.tx, ty = bt.ty;
   u = std::clamp(u, 0.0f, 0x1.fffffep-1f);
   size_t rel[9];
   float w9[9];

@@ -151,9 +151,7 @@ class LpcaEvaluator {
   // many MB: with 4 kB pages each would miss the TLB).
   std::unique_ptr<unsigned char[], Aligned> blocks_;
   void (*kernel_)(const detail::DecodeJob&, float*) = nullptr;
-  // The one-pass decode evaluate() takes for the blended filters, or null.
-  void (*fused_)(const detail::FusedModel&, const HemisphereTriangulation&, const HemisphereTriangulation&,
-                 const float*, const float*, const float*, bool, float*) = nullptr;
+  bool fused_ = false;  // evaluate() takes the one-pass decode for the blended filters
   detail::FusedModel fusedModel_;
   void (*single_)(const void*, const float*, float, size_t, float*) = nullptr;  // one block of one texel
   const char* kernelName_ = "portable";
