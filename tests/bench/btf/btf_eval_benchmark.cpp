@@ -25,8 +25,14 @@
 #include "dome/render/materials.h"
 #include "dome/render/scene.h"
 
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #endif
 
 #include <benchmark/benchmark.h>
@@ -222,8 +228,13 @@ void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const Query
 // the light and the view lookup in the 151-direction triangulations and the
 // 4 bilinear texels' clusters (no view cache, no blocks, no blend). Its
 // ratio to GGX is the floor under any blend of the stored samples.
-void BM_LookupsOnly(benchmark::State& state, const QuerySet& (*set)()) {
+const LpcaEvaluator& lpca151Evaluator() {
   static const LpcaEvaluator eval(*lpca151());
+  return eval;
+}
+
+void BM_LookupsOnly(benchmark::State& state, const QuerySet& (*set)()) {
+  const LpcaEvaluator& eval = lpca151Evaluator();
   const HemisphereTriangulation &lights = eval.lightTriangulation(), &views = eval.viewTriangulation();
   const QuerySet& q = set();
   const size_t n = q.size();
@@ -238,6 +249,66 @@ void BM_LookupsOnly(benchmark::State& state, const QuerySet& (*set)()) {
     return l.weight[0] * v.weight[1] + float(l.index[2] + v.index[0] + clusters);
   });
   state.counters["queries"] = double(n);
+}
+
+// The other half of the exact decode, on the same queries: only the reads
+// of the 64-byte blocks that the exact filter reads (per distinct cluster of
+// the 4 bilinear texels, the 3 x 3 view and light samples), at the offsets
+// the evaluator's layout gives them ([cluster][view][light], lpca_evaluator.h)
+// in a buffer of the model's size, allocated the same way (2 MB aligned,
+// huge pages advised). The lookups are done beforehand, outside the timing.
+// Summed with lpca151_lookups_only it says how far below the 3x budget any
+// exact blend of this model can get on this machine.
+void BM_BlockReadsOnly(benchmark::State& state, const QuerySet& (*set)()) {
+  const LpcaEvaluator& eval = lpca151Evaluator();
+  const HemisphereTriangulation &lights = eval.lightTriangulation(), &views = eval.viewTriangulation();
+  const size_t lightCount = lights.directionCount(), viewCount = views.directionCount(), lineBytes = 64;
+  const size_t bytes = size_t(eval.clusters()) * viewCount * lightCount * lineBytes, align = size_t(2) << 20;
+  std::unique_ptr<unsigned char, decltype(&std::free)> buffer(
+      static_cast<unsigned char*>(std::aligned_alloc(align, (bytes + align - 1) / align * align)), &std::free);
+  madvise(buffer.get(), bytes, MADV_HUGEPAGE);
+  for (size_t i = 0; i < bytes; ++i) buffer.get()[i] = static_cast<unsigned char>(i * 37);
+  // Per query its lines, as the exact filter finds them: the 4 texels of the
+  // bilinear footprint (texel centres at (i + 0.5) / width, clamped at the
+  // border), their distinct clusters, 9 blocks each.
+  const QuerySet& q = set();
+  std::vector<uint32_t> start{0}, line;
+  const int w = eval.width(), h = eval.height();
+  for (const Query& query : q) {
+    const DirectionWeights l = lights.lightWeights(query.wi), v = views.weights(query.wo);
+    const float fx = std::clamp(query.sp.uv.x(), 0.f, 1.f) * float(w) - 0.5f;
+    const float fy = std::clamp(query.sp.uv.y(), 0.f, 1.f) * float(h) - 0.5f;
+    const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+    std::vector<int32_t> clusters;
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        const int x = std::clamp(x0 + dx, 0, w - 1), y = std::clamp(y0 + dy, 0, h - 1);
+        const int32_t k = eval.cluster(size_t(y) * size_t(w) + size_t(x));
+        if (std::find(clusters.begin(), clusters.end(), k) == clusters.end()) clusters.push_back(k);
+      }
+    for (int32_t k : clusters)
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i)
+          line.push_back(uint32_t((size_t(k) * viewCount + size_t(v.index[size_t(j)])) * lightCount +
+                                  size_t(l.index[size_t(i)])));
+    start.push_back(uint32_t(line.size()));
+  }
+  const size_t n = q.size();
+  double lines = 0;
+  loop(state, [&](size_t i) {
+    const size_t query = i % n;
+    uint64_t sum = 0;
+    for (uint32_t k = start[query]; k < start[query + 1]; ++k) {
+      const unsigned char* block = buffer.get() + size_t(line[k]) * lineBytes;
+      uint64_t word[8];
+      std::memcpy(word, block, sizeof word);
+      for (uint64_t x : word) sum += x;
+    }
+    return sum;
+  });
+  for (size_t i = 0; i < n; ++i) lines += double(start[i + 1] - start[i]);
+  state.counters["queries"] = double(n);
+  state.counters["blocks_per_query"] = lines / double(n);
 }
 
 std::shared_ptr<const render::Material> ggx() {
@@ -318,8 +389,11 @@ const bool registered = [] {
   };
   const std::vector<std::pair<std::string, const QuerySet& (*)()>> sets = {{"random", randomQueries},
                                                                           {"render", renderQueries}};
-  for (const auto& [setName, set] : sets)
+  for (const auto& [setName, set] : sets) {
     benchmark::RegisterBenchmark(("BM_Evaluate/" + setName + "/lpca151_lookups_only").c_str(), BM_LookupsOnly, set);
+    benchmark::RegisterBenchmark(("BM_Evaluate/" + setName + "/lpca151_block_reads_only").c_str(), BM_BlockReadsOnly,
+                                 set);
+  }
   for (const auto& [name, make] : materials) {
     // Built once (the benchmark function runs several times per benchmark).
     auto cache = std::make_shared<std::shared_ptr<const render::Material>>();
