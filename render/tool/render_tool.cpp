@@ -25,6 +25,7 @@ struct Options {
   double roughness = 0.3, envRotation = 0, envScale = 1, fov = 40, exposure = 0, timeLimit = -1, constant = -1;
   int cameraId = -1, width = 0, height = 0, spp = 0, maxDepth = -1;
   bool sky = false, half = false, noAovs = false, filmic = false;
+  bool seedGiven = false;  // --seed on the command line: it overrides the scene file's
 };
 
 std::vector<double> need3(const std::vector<double>& v, const std::string& name) {
@@ -89,7 +90,7 @@ void run(const Options& o, const cli::CommonOptions& common) {
   if (o.timeLimit >= 0) s.timeLimitSeconds = o.timeLimit;
   if (!o.filter.empty()) s.filter = pixelFilterFromName(o.filter);
   if (!o.sampler.empty()) s.sampler = o.sampler == "sobol" ? SamplerType::Sobol : SamplerType::Independent;
-  s.seed = common.seed;
+  if (o.seedGiven || o.scene.empty()) s.seed = common.seed;
   s.aovs = !o.noAovs;
   ProgressBar bar("render", size_t(sf.camera.width) * sf.camera.height * s.samplesPerPixel, common.quiet);
   RenderStats stats;
@@ -166,7 +167,12 @@ int runRenderTool(int argc, char** argv) {
   dome::cli::addQuietOption(app, common);
   dome::cli::addJsonOption(app, common);
   dome::cli::addSeedOption(app, common);
+  CLI::Option* seed = app.get_option("--seed");
+  seed->description("Random seed: same inputs and seed give identical outputs (default: the scene's, or 1)");
   dome::cli::addThreadsOption(app, common);
-  app.callback([&] { run(o, common); });
+  app.callback([&] {
+    o.seedGiven = seed->count() > 0;
+    run(o, common);
+  });
   return dome::cli::runApp(app, argc, argv);
 }

@@ -58,6 +58,35 @@ TEST(RenderTool, RendersASceneFileWithTexturesAndAovs) {
   EXPECT_TRUE(std::filesystem::exists(dir / "ball.exr"));
 }
 
+// The scene file's "render.seed" is the one used, unless --seed is given.
+TEST(RenderTool, SeedComesFromTheSceneUnlessGiven) {
+  dome::test::TempDir dir;
+  dome::writePly(dir / "ball.ply", dome::makeIcosphere(1, 2));
+  auto writeScene = [&](const std::string& name, int seed) {
+    nlohmann::json scene = {
+        {"meshes", {{{"file", "ball.ply"}, {"material", {{"type", "plastic"}, {"albedo", {0.5, 0.5, 0.5}}, {"roughness", 0.4}}}}}},
+        {"environment", {{"sky", {{"width", 64}}}}},
+        {"camera", {{"eye", {0, -3, 1}}, {"target", {0, 0, 0}}, {"fovY", 40}, {"width", 16}, {"height", 12}}},
+        {"render", {{"spp", 2}, {"seed", seed}}}};
+    std::ofstream(dir / name) << scene.dump();
+  };
+  writeScene("seed1.json", 1);
+  writeScene("seed2.json", 2);
+  auto render = [&](const std::string& scene, const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args{(dir / scene).string(), "-o", (dir / out).string(), "--quiet", "--no-aovs"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    EXPECT_EQ(run(args), 0);
+    return dome::readImage(dir / out);
+  };
+  auto same = [](const dome::Image& a, const dome::Image& b) {
+    return a.width == b.width && a.height == b.height && a.pixels == b.pixels;
+  };
+  const dome::Image one = render("seed1.json", "one.exr", {}), two = render("seed2.json", "two.exr", {});
+  EXPECT_FALSE(same(one, two));  // the file's seed is used
+  EXPECT_TRUE(same(two, render("seed1.json", "one_as_two.exr", {"--seed", "2"})));  // --seed overrides it
+  EXPECT_TRUE(same(one, render("seed1.json", "one_again.exr", {})));
+}
+
 TEST(RenderTool, BadInputExitsWithTwo) {
   dome::test::TempDir dir;
   EXPECT_EQ(run({(dir / "missing.json").string(), "--quiet"}), 2);
