@@ -172,6 +172,9 @@ void printDemoSummary(const json& metrics, FILE* out) {
     std::string e = env.get<std::string>();
     std::fprintf(out, "%-44s %.2f dB, SSIM %.3f, dE00 %.2f\n", ("render vs truth (" + e + ")").c_str(),
                  value(image, {"psnr_srgb"}), value(image, {"ssim"}), value(image, {"delta_e2000_mean"}));
+    if (const json* noise = stepOutput(metrics, "noise-" + e))
+      std::fprintf(out, "%-44s %.2f dB, SSIM %.3f, dE00 %.2f\n", "  noise floor (truth vs truth, next seed)",
+                   value(noise, {"psnr_srgb"}), value(noise, {"ssim"}), value(noise, {"delta_e2000_mean"}));
   }
   double total = 0, peak = 0;
   for (const json& s : metrics["steps"]) total += s["seconds"].get<double>(), peak = std::max(peak, s["peak_memory_mb"].get<double>());
@@ -316,10 +319,18 @@ fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
       << embed(folder / "renders" / ("recon_" + e + ".png"), "reconstruction (hull + LPCA BTF)")
       << embed(folder / "renders" / ("truth_" + e + ".png"), "ground truth")
       << embed(folder / "renders" / ("error_" + e + ".png"), "error (CIEDE2000, viridis)");
-    h << "<table><tr><th>RMSE</th><th>relMSE</th><th>PSNR linear</th><th>PSNR sRGB</th><th>SSIM</th><th>CIEDE2000 mean</th></tr><tr><td>"
-      << number(value(image, {"rmse"})) << "</td><td>" << number(value(image, {"rel_mse"})) << "</td><td>"
-      << number(value(image, {"psnr_linear"})) << "</td><td>" << number(value(image, {"psnr_srgb"})) << "</td><td>"
-      << number(value(image, {"ssim"})) << "</td><td>" << number(value(image, {"delta_e2000_mean"})) << "</td></tr></table>";
+    h << "<table><tr><th>on the object's pixels</th><th>RMSE</th><th>relMSE</th><th>PSNR linear</th><th>PSNR sRGB</th>"
+         "<th>SSIM</th><th>CIEDE2000 mean</th></tr>";
+    auto imageRow = [&](const json* j, const std::string& label) {
+      h << "<tr><td>" << label << "</td><td>" << number(value(j, {"rmse"})) << "</td><td>"
+        << number(value(j, {"rel_mse"})) << "</td><td>" << number(value(j, {"psnr_linear"})) << "</td><td>"
+        << number(value(j, {"psnr_srgb"})) << "</td><td>" << number(value(j, {"ssim"})) << "</td><td>"
+        << number(value(j, {"delta_e2000_mean"})) << "</td></tr>";
+    };
+    imageRow(image, "reconstruction vs ground truth");
+    if (const json* noise = stepOutput(metrics, "noise-" + e))
+      imageRow(noise, "ground truth vs ground truth with the next seed (Monte Carlo noise floor at this spp)");
+    h << "</table>";
   }
   h << "<h2>Time and memory per stage</h2>";
   if (plotted) h << embed(assets / "stages.png", "wall time and peak resident memory of each stage's process");

@@ -196,6 +196,18 @@ void runDemoPipeline(const DemoArgs& a) {
     step("image-" + name, {"eval", "image", (renders / ("recon_" + name + ".exr")).string(),
                            (renders / ("truth_" + name + ".exr")).string(), "--mask", (renders / "mask.png").string(),
                            "--error-map", (renders / ("error_" + name + ".png")).string(), "--json"});
+    // The Monte Carlo noise floor at this spp: the truth against itself
+    // rendered with the next seed. What the render comparison loses beyond
+    // it is the pipeline's, not the sampler's.
+    fs::path noiseScene = renders / ("truth_" + name + "_next_seed.json");
+    writeScene(noiseScene, capture / "groundtruth" / "surface.ply",
+               {{"type", "groundtruth"}, {"file", (capture / "groundtruth" / "material.json").string()}}, camera, env,
+               a.spp, a.common.seed + 1, false);
+    step("render-truth-next-seed-" + name,
+         withQuiet({"render", noiseScene.string(), "-o", (renders / ("truth_" + name + "_next_seed.exr")).string()}));
+    step("noise-" + name, {"eval", "image", (renders / ("truth_" + name + "_next_seed.exr")).string(),
+                           (renders / ("truth_" + name + ".exr")).string(), "--mask", (renders / "mask.png").string(),
+                           "--json"});
   }
 
   json metrics{{"format", "dome-demo-metrics"}, {"version", 1}, {"steps", json::array()}};

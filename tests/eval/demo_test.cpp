@@ -85,4 +85,12 @@ TEST(Demo, TinyPipelineRunsEveryStageWithinBounds) {
   ASSERT_TRUE(image && image->is_object());
   EXPECT_GT((*image)["ssim"].get<double>(), 0.25);
   EXPECT_LT((*image)["delta_e2000_mean"].get<double>(), 20.0);
+  // The noise floor: the truth against itself with the next seed differs
+  // (the seed reaches the renderer) by noise only, so it agrees far better
+  // than the reconstruction does.
+  const nlohmann::json* noise = step(metrics, "noise-sky");
+  ASSERT_TRUE(noise && noise->is_object());
+  EXPECT_GT((*noise)["rel_mse"].get<double>(), 0.0);
+  EXPECT_GT((*noise)["ssim"].get<double>(), (*image)["ssim"].get<double>());
+  EXPECT_GT((*noise)["psnr_srgb"].get<double>(), (*image)["psnr_srgb"].get<double>());
 }
