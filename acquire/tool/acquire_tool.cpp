@@ -424,7 +424,7 @@ int runAcquireTool(int argc, char** argv) {
   fit->add_option("--capture", fitCapture, "Or: a capture folder whose images under --light show the target");
   fit->add_option("--light", fitLight, "Light id of the target images in --capture");
   fit->add_option("--exposure", fitExposure, "Relative exposure t*ISO/100/N^2 of --image target images (from --capture: the manifest's)")
-      ->check(CLI::PositiveNumber);
+      ->check(dome::cli::positive());
   fit->add_option("-o,--out", fitOut, "Colour calibration to write");
   addCorrectionOptions(fit, fitOptions, false);
   fit->callback([&] {

@@ -55,10 +55,10 @@ struct CodecArgs {
 void addCodecOptions(CLI::App* app, CodecArgs& a) {
   app->add_option("--codec", a.codec, "lpca | pca | perview | fmf | analytic")
       ->check(CLI::IsMember({"lpca", "pca", "perview", "fmf", "analytic"}));
-  app->add_option("-k,--clusters", a.clusters, "LPCA clusters K")->check(CLI::PositiveNumber);
-  app->add_option("-c,--components", a.components, "Components C (lpca, pca, perview; fmf: luminance)")->check(CLI::PositiveNumber);
+  app->add_option("-k,--clusters", a.clusters, "LPCA clusters K")->check(dome::cli::positive());
+  app->add_option("-c,--components", a.components, "Components C (lpca, pca, perview; fmf: luminance)")->check(dome::cli::positive());
   app->add_option("--chroma-components", a.chroma, "fmf: components of each chroma channel (-1: as --components)");
-  app->add_option("--max-iterations", a.maxIterations, "LPCA iteration limit")->check(CLI::PositiveNumber);
+  app->add_option("--max-iterations", a.maxIterations, "LPCA iteration limit")->check(dome::cli::positive());
   app->add_option("--power-iterations", a.powerIterations, "LPCA: power iterations of the randomised SVD pre-reduction");
   app->add_option("--reduced-rank", a.reducedRank, "LPCA: pre-reduction rank (0: K (C + 1) + 32)");
   app->add_option("--tolerance", a.tolerance, "LPCA: stop when the relative error decrease falls below this");
@@ -366,8 +366,8 @@ int runBtfTool(int argc, char** argv) {
   bool stream = false;
   size_t sampleTexels = 16384, chunkTexels = 1024;
   compress->add_flag("--stream", stream, "lpca: fit on a sample of texels, encode the file chunk by chunk (BTFs larger than memory)");
-  compress->add_option("--sample-texels", sampleTexels, "--stream: texels the model is fitted on")->check(CLI::PositiveNumber)->capture_default_str();
-  compress->add_option("--chunk-texels", chunkTexels, "--stream: texels read and encoded at a time")->check(CLI::PositiveNumber)->capture_default_str();
+  compress->add_option("--sample-texels", sampleTexels, "--stream: texels the model is fitted on")->check(dome::cli::positive())->capture_default_str();
+  compress->add_option("--chunk-texels", chunkTexels, "--stream: texels read and encoded at a time")->check(dome::cli::positive())->capture_default_str();
   for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*compress, common);
   compress->callback([&] {
     cli::applyThreads(common);
@@ -433,8 +433,8 @@ int runBtfTool(int argc, char** argv) {
   complete->add_option("input", inPath, "Raw BTF file with missing entries")->required();
   complete->add_option("output", outPath, "Completed raw BTF file to write")->required();
   complete->add_option("--method", method, "lpca | zero | mean | nearest")->check(CLI::IsMember({"lpca", "zero", "mean", "nearest"}));
-  complete->add_option("-k,--clusters", completion.lpca.clusters, "LPCA clusters K")->check(CLI::PositiveNumber);
-  complete->add_option("-c,--components", completion.lpca.components, "LPCA components C")->check(CLI::PositiveNumber);
+  complete->add_option("-k,--clusters", completion.lpca.clusters, "LPCA clusters K")->check(dome::cli::positive());
+  complete->add_option("-c,--components", completion.lpca.components, "LPCA components C")->check(dome::cli::positive());
   complete->add_option("--ridge", completion.ridge, "Ridge weight (relative to the present fraction)")->capture_default_str();
   complete->add_flag("--ridge-from-data", completion.ridgeFromData,
                      "lpca: per cluster and component the probabilistic-PCA weight (residual variance / coefficient variance "
@@ -487,8 +487,8 @@ int runBtfTool(int argc, char** argv) {
   CLI::App* exportCmd = app.add_subcommand("export", "Write a BTF as a Bonn UBO2014 DFMF file (colour model 11)");
   exportCmd->add_option("input", inPath, "BTF file")->required();
   exportCmd->add_option("output", outPath, "UBO2014 .btf file to write")->required();
-  exportCmd->add_option("-c,--components", exportComponents, "Luminance components")->check(CLI::PositiveNumber);
-  exportCmd->add_option("--chroma-components", exportChroma, "Components of each chroma channel")->check(CLI::PositiveNumber);
+  exportCmd->add_option("-c,--components", exportComponents, "Luminance components")->check(dome::cli::positive());
+  exportCmd->add_option("--chroma-components", exportChroma, "Components of each chroma channel")->check(dome::cli::positive());
   exportCmd->add_option("--precision", precision, "half | float | double")->check(CLI::IsMember({"half", "float", "double"}));
   exportCmd->callback([&] {
     Btf btf = loadRaw(inPath);
@@ -501,11 +501,11 @@ int runBtfTool(int argc, char** argv) {
   int synthSize = 32, synthRings = 10;
   CLI::App* synth = app.add_subcommand("synth", "Write a synthetic BTF (mixture of Lambert + GGX materials with self-shadowing)");
   synth->add_option("output", outPath, "Raw BTF file to write")->required();
-  synth->add_option("--size", synthSize, "Atlas width = height in texels")->check(CLI::PositiveNumber);
+  synth->add_option("--size", synthSize, "Atlas width = height in texels")->check(dome::cli::positive());
   synth->add_option("--rings", synthRings, "Bonn dome rings for lights and views (10: 151 directions)")->check(CLI::Range(2, 10));
-  synth->add_option("--materials", spec.materials, "Base materials")->check(CLI::PositiveNumber);
-  synth->add_option("--roughness-scale", spec.roughnessScale, "Multiply every GGX alpha (< 1: glossier)")->check(CLI::PositiveNumber)->capture_default_str();
-  synth->add_option("--specular-scale", spec.specularScale, "Multiply every GGX lobe scale")->check(CLI::NonNegativeNumber)->capture_default_str();
+  synth->add_option("--materials", spec.materials, "Base materials")->check(dome::cli::positive());
+  synth->add_option("--roughness-scale", spec.roughnessScale, "Multiply every GGX alpha (< 1: glossier)")->check(dome::cli::positive())->capture_default_str();
+  synth->add_option("--specular-scale", spec.specularScale, "Multiply every GGX lobe scale")->check(dome::cli::nonNegative())->capture_default_str();
   cli::addSeedOption(*synth, common);
   synth->callback([&] {
     spec.width = spec.height = synthSize;
@@ -524,9 +524,9 @@ int runBtfTool(int argc, char** argv) {
                        "'measured'; same layouts)");
   benchCmd->add_option("--ridge", bench.ridge, "completion: LPCA ridge weight (as dome-btf complete)")->capture_default_str();
   benchCmd->add_flag("--ridge-from-data", bench.ridgeFromData, "completion: LPCA's probabilistic-PCA ridge (as dome-btf complete)");
-  benchCmd->add_option("--size", bench.size, "Synthetic atlas width = height")->check(CLI::PositiveNumber);
+  benchCmd->add_option("--size", bench.size, "Synthetic atlas width = height")->check(dome::cli::positive());
   benchCmd->add_option("--rings", bench.rings, "Synthetic: Bonn dome rings (7: 79 directions)")->check(CLI::Range(2, 10));
-  benchCmd->add_option("--materials", bench.materials, "Synthetic: base materials")->check(CLI::PositiveNumber);
+  benchCmd->add_option("--materials", bench.materials, "Synthetic: base materials")->check(dome::cli::positive());
   benchCmd->add_option("--plain-iterations", bench.plainIterations,
                        "lpca: run the plain loop at most this many iterations and extrapolate its time (0: to convergence)");
   benchCmd->add_option("--codecs", bench.codecs, "rd: comma-separated codecs");

@@ -105,8 +105,8 @@ void addFitCommand(CLI::App& app) {
   cmd->add_option("--uv-mesh", a->uvMesh, "Also write the hull with its atlas uvs (PLY), for rendering");
   cmd->add_option("--texel-size", a->texelSizeMm, "Texel size in millimetres (overrides --atlas)");
   cmd->add_option("--atlas", a->atlasResolution, "Atlas resolution (square) when no texel size is given")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--gutter", a->gutter, "Free texels around each chart")->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::positive());
+  cmd->add_option("--gutter", a->gutter, "Free texels around each chart")->check(dome::cli::nonNegative());
   cmd->add_option("--rings", a->layoutRings, "Common directions: the first N rings of the Bonn layout")
       ->check(CLI::Range(1, 10));
   cmd->add_option("--max-gap", a->measurement.maxGapDeg,

@@ -5,6 +5,7 @@
 
 #include <omp.h>
 
+#include <cmath>
 #include <cstdio>
 #include <exception>
 
@@ -27,8 +28,24 @@ void addSeedOption(CLI::App& app, CommonOptions& options) {
   app.add_option("--seed", options.seed, "Random seed: same inputs and seed give identical outputs");
 }
 void addThreadsOption(CLI::App& app, CommonOptions& options) {
-  app.add_option("-j,--threads", options.threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("-j,--threads", options.threads, "Worker threads (0: all cores)")->check(nonNegative());
 }
+
+namespace {
+CLI::Validator numberCheck(bool allowZero) {
+  return CLI::Validator(
+      [allowZero](std::string& text) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v)) return "must be a number, got " + text;
+        if (v > 0 || (allowZero && v == 0)) return "";
+        return std::string(allowZero ? "must not be negative" : "must be positive") + ", got " + text;
+      },
+      allowZero ? "NONNEGATIVE" : "POSITIVE");
+}
+}  // namespace
+
+CLI::Validator positive() { return numberCheck(false); }
+CLI::Validator nonNegative() { return numberCheck(true); }
 
 void applyThreads(const CommonOptions& options) {
   if (options.threads > 0) omp_set_num_threads(options.threads);

@@ -128,7 +128,7 @@ void addBtfCommand(CLI::App& app) {
                   "Also write the measured BTF's complete texels (nothing missing) as one row, for dome-btf bench "
                   "--what completion --input");
   cmd->add_option("--report", a->report, "Also write the figures as JSON to this file");
-  cmd->add_option("--gutter", a->gutter, "Gutter texels of the atlas (as given to dome-btf fit)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--gutter", a->gutter, "Gutter texels of the atlas (as given to dome-btf fit)")->check(dome::cli::nonNegative());
   cmd->add_flag("--include-gutter", a->includeGutter, "Count gutter texels too (they repeat their chart's texels)");
   cmd->add_flag("--no-visibility", a->noVisibility,
                 "Evaluate the material without the ground truth's own shadowing and masking");

@@ -240,8 +240,8 @@ int runDemo(int argc, char** argv) {
   app.add_option("-o,--output", a->output, "Folder for everything the demo writes");
   app.add_option("--material", a->material, "Mesostructure of the echinite: leather, fabric, wood or plain");
   app.add_option("--rings", a->rings, "Rings of the Bonn dome to capture with")->check(CLI::Range(2, 10));
-  app.add_option("--width", a->width, "Capture image width")->check(CLI::PositiveNumber);
-  app.add_option("--height", a->height, "Capture image height")->check(CLI::PositiveNumber);
+  app.add_option("--width", a->width, "Capture image width")->check(dome::cli::positive());
+  app.add_option("--height", a->height, "Capture image height")->check(dome::cli::positive());
   app.add_option("--hull-resolution", a->hullResolution, "Voxels along the hull grid's longest side");
   app.add_option("--hull-faces", a->hullFaces, "Decimate the hull to this many triangles");
   app.add_option("--atlas", a->atlas, "BTF atlas resolution (texels a side)");
@@ -252,7 +252,7 @@ int runDemo(int argc, char** argv) {
   app.add_option("--completion-ridge", a->completionRidge,
                  "Ridge weight of the LPCA completion (dome-btf complete --ridge; measured BTFs want more than its 1e-3)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::nonNegative());
   app.add_option("--render-width", a->renderWidth, "Render width");
   app.add_option("--render-height", a->renderHeight, "Render height");
   app.add_option("--spp", a->spp, "Render samples per pixel");

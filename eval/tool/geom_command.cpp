@@ -103,20 +103,20 @@ void addGeomCommand(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("geom", "Geometric error of a mesh against a ground-truth mesh");
   sub->add_option("reconstruction", args->reconstruction, "Reconstructed mesh (PLY, OBJ, OFF)")->required()->check(CLI::ExistingFile);
   sub->add_option("ground_truth", args->groundTruth, "Ground-truth mesh (PLY, OBJ, OFF)")->required()->check(CLI::ExistingFile);
-  sub->add_option("-n,--samples", args->samples, "Area-weighted samples on each mesh")->check(CLI::PositiveNumber);
+  sub->add_option("-n,--samples", args->samples, "Area-weighted samples on each mesh")->check(dome::cli::positive());
   sub->add_option("--density", args->density, "Samples per unit area on each mesh (overrides --samples when > 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::nonNegative());
   sub->add_option("--tau", args->tau, "F-score threshold in mesh units (0: 0.5% of the ground truth's bounding-box diagonal)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::nonNegative());
   sub->add_option("--iou-resolution", args->iouResolution, "Voxels along the longest side for volume IoU (0: skip)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::nonNegative());
   sub->add_option("--rig", args->rig, "Observability mask: rig.json or capture folder; completeness and recall use only "
                                       "ground-truth samples some camera sees")->check(CLI::ExistingPath);
   sub->add_option("--colored-out", args->coloredOut, "Write the reconstruction as PLY coloured by distance to the ground truth");
   sub->add_option("--colored-gt-out", args->coloredGroundTruthOut,
                   "Write the ground truth as PLY coloured by distance to the reconstruction (unobserved vertices grey with --rig)");
   sub->add_option("--color-max", args->colorMax, "Distance at the top (yellow) of the viridis map (0: tau)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::nonNegative());
   cli::addSeedOption(*sub, args->common);
   cli::addJsonOption(*sub, args->common);
   cli::addQuietOption(*sub, args->common);

@@ -100,16 +100,16 @@ void addImageCommand(CLI::App& app) {
       ->required()->check(CLI::ExistingFile);
   sub->add_option("reference", args->reference, "Reference image of the same size")->required()->check(CLI::ExistingFile);
   sub->add_option("--mask", args->mask, "Mask image of the same size: non-zero pixels are compared")->check(CLI::ExistingFile);
-  sub->add_option("--peak", args->options.peak, "Peak of the linear PSNR")->check(CLI::PositiveNumber);
+  sub->add_option("--peak", args->options.peak, "Peak of the linear PSNR")->check(dome::cli::positive());
   sub->add_option("--exposure", args->options.exposureStops,
                   "Exposure in stops of the tone mapping (clamp(v * 2^exposure, 0, 1), sRGB curve) for PSNR-sRGB, SSIM, CIEDE2000");
   sub->add_option("--rel-eps", args->options.relMseEpsilon, "eps of relMSE = mean((a - b)^2 / (b^2 + eps))")
-      ->check(CLI::PositiveNumber);
+      ->check(dome::cli::positive());
   sub->add_option("--error-map", args->errorMap, "Write a false-colour (viridis) PNG of the per-pixel error");
   sub->add_option("--map-metric", args->mapMetric, "Error in the map: abs (mean |a - b|), relmse, de2000 or ssim (1 - SSIM)")
       ->check(CLI::IsMember({"abs", "relmse", "de2000", "ssim"}));
   sub->add_option("--map-max", args->mapMax, "Error at the top (yellow) of the map (0: its 99th percentile in the mask)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::nonNegative());
   cli::addJsonOption(*sub, args->common);
   cli::addThreadsOption(*sub, args->common);
   sub->callback([args] { runImage(*args); });

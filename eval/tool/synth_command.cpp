@@ -117,19 +117,19 @@ void addSynthCommand(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--flat", args->flat, "Render the flat SVBRDF without its displacement");
   cmd->add_option("--rings", s.rings, "First N rings of the 151-direction Bonn layout")->check(CLI::Range(1, 10));
-  cmd->add_option("--radius", s.radius, "Dome radius (m)")->check(CLI::PositiveNumber);
-  cmd->add_option("--width", s.width, "Image width (px)")->check(CLI::PositiveNumber);
-  cmd->add_option("--height", s.height, "Image height (px)")->check(CLI::PositiveNumber);
+  cmd->add_option("--radius", s.radius, "Dome radius (m)")->check(dome::cli::positive());
+  cmd->add_option("--width", s.width, "Image width (px)")->check(dome::cli::positive());
+  cmd->add_option("--height", s.height, "Image height (px)")->check(dome::cli::positive());
   cmd->add_option("--focal", s.focalPx, "Focal length (px); 0 frames the object in 80% of the shorter side");
   cmd->add_option("--flash-offset", s.flashOffset, "Distance of each flash above its lens (m)");
   cmd->add_option("--flash-intensity", args->flashIntensity, "Flash radiant intensity, RGB (W/sr)")->expected(3);
   cmd->add_option("--pairs", args->pairs, "Which (camera, light) pairs: diagonal, all, or list");
   cmd->add_option("--pair-list", args->pairList, "File of pairs for --pairs list: JSON [[c, l], ...] or lines 'c l'")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--spp", s.samplesPerPixel, "Samples per pixel (stratified when a square)")->check(CLI::PositiveNumber);
+  cmd->add_option("--spp", s.samplesPerPixel, "Samples per pixel (stratified when a square)")->check(dome::cli::positive());
   cmd->add_flag("--interreflection", s.interreflection, "Add one bounce of interreflection");
   cmd->add_option("--exposure", s.sensor.exposure, "Sensor exposure: radiance times this; 1 saturates")
-      ->check(CLI::PositiveNumber);
+      ->check(dome::cli::positive());
   cmd->add_flag("--noise", s.sensor.noise, "Poisson-Gaussian sensor noise");
   cmd->add_option("--full-well", s.sensor.fullWellElectrons, "Electrons at saturation (shot noise)");
   cmd->add_option("--read-noise", s.sensor.readNoise, "Read noise standard deviation (fraction of saturation)");

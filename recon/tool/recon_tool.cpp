@@ -43,8 +43,8 @@ double secondsSince(std::chrono::steady_clock::time_point t) {
 void addSilhouetteOptions(CLI::App& app, Settings& s) {
   app.add_option("capture", s.capture, "Capture folder (rig.json and each camera's image under its own flash)")->required();
   app.add_option("--threshold", s.threshold, "Fixed luminance threshold (linear radiance); negative: Otsu on log-luminance");
-  app.add_option("--open", s.source.silhouette.openRadius, "Morphological opening radius (px)")->check(CLI::NonNegativeNumber);
-  app.add_option("--close", s.source.silhouette.closeRadius, "Morphological closing radius (px)")->check(CLI::NonNegativeNumber);
+  app.add_option("--open", s.source.silhouette.openRadius, "Morphological opening radius (px)")->check(dome::cli::nonNegative());
+  app.add_option("--close", s.source.silhouette.closeRadius, "Morphological closing radius (px)")->check(dome::cli::nonNegative());
   app.add_option("--min-component", s.source.silhouette.minComponentArea, "Remove inside components smaller than this (px)");
   app.add_option("--max-hole", s.source.silhouette.maxHoleArea, "Fill enclosed holes smaller than this (px)");
   app.add_option("--masks", s.maskFolder, "Read masks c<id:03>.png from this folder instead of thresholding");
@@ -65,13 +65,13 @@ void addCarveOptions(CLI::App& app, Settings& s) {
       ->check(CLI::IsMember({"auto", "device", "surfaceless"}));
   app.add_flag("--conservative", s.carve.conservative, "Carve a voxel only when its whole footprint is outside");
   app.add_option("--tolerance", s.carve.tolerance, "Keep voxels that at most this many views reject")
-      ->check(CLI::NonNegativeNumber);
+      ->check(dome::cli::nonNegative());
 }
 
 void addMeshOptions(CLI::App& app, Settings& s) {
   app.add_option("--refine-steps", s.mc.refineSteps, "Bisection steps per vertex against the silhouettes (0: midpoints)")
       ->check(CLI::Range(0, 30));
-  app.add_option("--smooth", s.smooth, "Taubin smoothing iterations")->check(CLI::NonNegativeNumber);
+  app.add_option("--smooth", s.smooth, "Taubin smoothing iterations")->check(dome::cli::nonNegative());
   app.add_option("--faces", s.faces, "Decimate to at most this many triangles (0: keep all)");
 }
 

@@ -90,6 +90,15 @@ TEST_F(ReconTool, BadInputExitsWithTwo) {
                  (dir_ / "x.ply").string(), "-q"}),
             2);
   EXPECT_FALSE(std::filesystem::exists(dir_ / "x.ply"));
+  // A numeric option out of its range: exit 2 and a message that names the
+  // option and the value, in plain words.
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run({"hull", (dir_ / "capture").string(), "--out", (dir_ / "x.ply").string(), "--smooth=-1", "-q"}), 2);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("--smooth: must not be negative, got -1"), std::string::npos);
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run({"hull", (dir_ / "capture").string(), "--out", (dir_ / "x.ply").string(), "--close=many", "-q"}), 2);
+  EXPECT_NE(testing::internal::GetCapturedStderr().find("--close"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "x.ply"));
 }
 
 }  // namespace

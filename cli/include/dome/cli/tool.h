@@ -23,6 +23,11 @@ void addQuietOption(CLI::App& app, CommonOptions& options);
 void addJsonOption(CLI::App& app, CommonOptions& options);
 void addSeedOption(CLI::App& app, CommonOptions& options);
 void addThreadsOption(CLI::App& app, CommonOptions& options);
+// Checks for numeric options, as CLI11's PositiveNumber and
+// NonNegativeNumber but with a plain message ("--clusters: must be
+// positive, got 0" instead of a range up to DBL_MAX).
+CLI::Validator positive();
+CLI::Validator nonNegative();
 // Parse argv, run the callback of whichever (sub)command was chosen, map
 // exceptions to messages and exit codes.
 int runApp(CLI::App& app, int argc, char** argv);
