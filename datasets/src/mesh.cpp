@@ -10,10 +10,11 @@
 #include <Eigen/Geometry>
 #include <cstring>
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <cmath>
 #include <omp.h>
 #include <fstream>
-#include <string_view>
 #include <unordered_map>
 
 namespace fs = std::filesystem;
@@ -21,27 +22,46 @@ namespace fs = std::filesystem;
 namespace dome {
 namespace {
 
-// Merge vertices equal in every attribute (assimp joins within one of its
-// meshes only; an OBJ with groups arrives as several).
+// Merge vertices equal in every attribute, bit for bit (OBJ arrives with a
+// vertex per face corner, and one with groups as several meshes). A fixed
+// key of the 11 attribute floats and an open-addressing table: a million
+// vertices in about a tenth of a second (assimp's own JoinIdenticalVertices
+// took 0.9 s and a string-keyed map 1 s on a 532k-vertex PLY).
 void weldIdenticalVertices(TriangleMesh& mesh) {
   const size_t n = mesh.positions.size();
   const bool hasN = !mesh.normals.empty(), hasUv = !mesh.uvs.empty(), hasC = !mesh.colors.empty();
-  std::unordered_map<std::string, int> index;
+  using Key = std::array<uint32_t, 11>;
+  std::vector<Key> keys(n);
+  for (size_t i = 0; i < n; ++i) {
+    float v[11] = {mesh.positions[i].x(), mesh.positions[i].y(), mesh.positions[i].z(), 0, 0, 0, 0, 0, 0, 0, 0};
+    if (hasN) v[3] = mesh.normals[i].x(), v[4] = mesh.normals[i].y(), v[5] = mesh.normals[i].z();
+    if (hasUv) v[6] = mesh.uvs[i].x(), v[7] = mesh.uvs[i].y();
+    if (hasC) v[8] = mesh.colors[i].x(), v[9] = mesh.colors[i].y(), v[10] = mesh.colors[i].z();
+    std::memcpy(keys[i].data(), v, sizeof v);
+  }
+  auto hash = [](const Key& k) {
+    uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (uint32_t w : k) h = (h ^ w) * 0xff51afd7ed558ccdull, h ^= h >> 32;
+    return h;
+  };
+  size_t capacity = 16;
+  while (capacity < 2 * n) capacity *= 2;
+  std::vector<int> slot(capacity, -1);  // index of the first vertex with that key
   std::vector<int> remap(n);
   TriangleMesh out;
   for (size_t i = 0; i < n; ++i) {
-    std::string key(reinterpret_cast<const char*>(mesh.positions[i].data()), sizeof(float) * 3);
-    if (hasN) key.append(reinterpret_cast<const char*>(mesh.normals[i].data()), sizeof(float) * 3);
-    if (hasUv) key.append(reinterpret_cast<const char*>(mesh.uvs[i].data()), sizeof(float) * 2);
-    if (hasC) key.append(reinterpret_cast<const char*>(mesh.colors[i].data()), sizeof(float) * 3);
-    auto [it, inserted] = index.emplace(std::move(key), int(out.positions.size()));
-    if (inserted) {
+    size_t s = hash(keys[i]) & (capacity - 1);
+    while (slot[s] >= 0 && keys[size_t(slot[s])] != keys[i]) s = (s + 1) & (capacity - 1);
+    if (slot[s] < 0) {
+      slot[s] = int(i);
+      remap[i] = int(out.positions.size());
       out.positions.push_back(mesh.positions[i]);
       if (hasN) out.normals.push_back(mesh.normals[i]);
       if (hasUv) out.uvs.push_back(mesh.uvs[i]);
       if (hasC) out.colors.push_back(mesh.colors[i]);
+    } else {
+      remap[i] = remap[size_t(slot[s])];
     }
-    remap[i] = it->second;
   }
   for (auto& t : mesh.triangles) t = Eigen::Vector3i(remap[size_t(t[0])], remap[size_t(t[1])], remap[size_t(t[2])]);
   out.triangles = std::move(mesh.triangles);
@@ -58,8 +78,8 @@ TriangleMesh readMesh(const fs::path& path) {
     throw InputError(path.string() + ": unsupported mesh format '" + extension + "' (PLY, OBJ or OFF)");
   Assimp::Importer importer;
   // Keep faces as they are (no flipping, no vertex cache reordering); only
-  // triangulate polygons and join identical vertices.
-  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  // triangulate polygons. Identical vertices are joined below, exactly.
+  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate);
   if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
     throw InputError(path.string() + ": cannot read mesh: " + importer.GetErrorString());
   TriangleMesh mesh;
