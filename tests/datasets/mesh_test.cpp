@@ -1,6 +1,7 @@
 #include "dome/datasets/mesh.h"
 
 #include <gtest/gtest.h>
+#include <cmath>
 #include <fstream>
 
 #include "dome/datasets/error.h"
@@ -50,6 +51,27 @@ TEST(MeshIo, BinaryPlyRoundTripKeepsAttributes) {
       EXPECT_NEAR(back.colors[j].z(), mesh.colors[i].z(), 0.5f / 255.f);
     }
   EXPECT_TRUE(checkMesh(back).watertight());
+}
+
+// Vertices equal in every attribute are joined; a seam (same position,
+// another uv) is kept; positions that differ in the last bit are kept too
+// (the join is exact, not within a tolerance).
+TEST(MeshIo, JoinsOnlyVerticesEqualInEveryAttribute) {
+  test::TempDir dir;
+  TriangleMesh mesh;
+  const float x = 0.3f, nextX = std::nextafter(x, 1.f);
+  mesh.positions = {{0, 0, 0}, {1, 0, 0}, {x, 1, 0}, {1, 0, 0}, {x, 1, 0}, {1, 1, 0}, {1, 0, 0}, {nextX, 1, 0}, {2, 1, 0}};
+  mesh.uvs = {{0, 0}, {1, 0}, {0, 1}, {1, 0}, {0, 1}, {1, 1}, {0.5f, 0}, {0, 1}, {1, 1}};
+  mesh.triangles = {{0, 1, 2}, {3, 5, 4}, {6, 8, 7}};
+  writePly(dir / "dup.ply", mesh);
+  TriangleMesh back = readMesh(dir / "dup.ply");
+  // 3 and 4 are copies of 1 and 2; 6 is 1 with another uv; 7 is 2 moved by one ulp.
+  EXPECT_EQ(back.vertexCount(), 7u);
+  ASSERT_EQ(back.triangleCount(), 3u);
+  EXPECT_EQ(back.triangles[1][0], back.triangles[0][1]);
+  EXPECT_EQ(back.triangles[1][2], back.triangles[0][2]);
+  EXPECT_NE(back.triangles[2][0], back.triangles[0][1]);
+  EXPECT_NE(back.triangles[2][2], back.triangles[0][2]);
 }
 
 TEST(MeshIo, BinaryPlyWhoseFirstByteIsWhitespaceRoundTrips) {
