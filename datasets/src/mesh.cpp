@@ -15,7 +15,6 @@
 #include <cmath>
 #include <omp.h>
 #include <fstream>
-#include <unordered_map>
 
 namespace fs = std::filesystem;
 

@@ -170,11 +170,12 @@ void printDemoSummary(const json& metrics, FILE* out) {
   for (const json& env : metrics["environments"]) {
     const json* image = stepOutput(metrics, "image-" + env.get<std::string>());
     std::string e = env.get<std::string>();
-    std::fprintf(out, "%-44s %.2f dB, SSIM %.3f, dE00 %.2f\n", ("render vs truth (" + e + ")").c_str(),
-                 value(image, {"psnr_srgb"}), value(image, {"ssim"}), value(image, {"delta_e2000_mean"}));
-    if (const json* noise = stepOutput(metrics, "noise-" + e))
-      std::fprintf(out, "%-44s %.2f dB, SSIM %.3f, dE00 %.2f\n", "  noise floor (truth vs truth, next seed)",
-                   value(noise, {"psnr_srgb"}), value(noise, {"ssim"}), value(noise, {"delta_e2000_mean"}));
+    auto imageLine = [&](const std::string& label, const json* j) {
+      std::fprintf(out, "%-44s %.2f dB, SSIM %.3f, dE00 %.2f\n", label.c_str(), value(j, {"psnr_srgb"}),
+                   value(j, {"ssim"}), value(j, {"delta_e2000_mean"}));
+    };
+    imageLine("render vs truth (" + e + ")", image);
+    if (const json* noise = stepOutput(metrics, "noise-" + e)) imageLine("  noise floor (truth vs truth, next seed)", noise);
   }
   double total = 0, peak = 0;
   for (const json& s : metrics["steps"]) total += s["seconds"].get<double>(), peak = std::max(peak, s["peak_memory_mb"].get<double>());

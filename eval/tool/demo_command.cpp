@@ -182,32 +182,40 @@ void runDemoPipeline(const DemoArgs& a) {
   Camera maskCamera = render::makeLookAtCamera(vec(camera["eye"]), vec(camera["target"]), Eigen::Vector3d::UnitZ(),
                                                19.0, a.renderWidth, a.renderHeight);
   writeObjectMask(renders / "mask.png", readMesh(capture / "groundtruth" / "surface.ply"), maskCamera);
+  // The ground truth under one lighting, rendered with a given seed.
+  auto writeTruthScene = [&](const fs::path& path, const json& env, uint64_t seed) {
+    writeScene(path, capture / "groundtruth" / "surface.ply",
+               {{"type", "groundtruth"}, {"file", (capture / "groundtruth" / "material.json").string()}}, camera, env,
+               a.spp, seed, false);
+  };
+  // `eval image` of a render against a reference over the object's pixels.
+  auto compareStep = [&](const std::string& name, const fs::path& test, const fs::path& reference,
+                         std::vector<std::string> extra) {
+    std::vector<std::string> args{"eval", "image", test.string(), reference.string(), "--mask",
+                                  (renders / "mask.png").string(), "--json"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    step(name, args);
+  };
   for (const auto& [name, env] : environments) {
     fs::path reconScene = renders / ("recon_" + name + ".json"), truthScene = renders / ("truth_" + name + ".json");
     writeScene(reconScene, btfDir / "hull_uv.ply", {{"type", "btf"}, {"file", (btfDir / "lpca_decoded.btf").string()}},
                camera, env, a.spp, a.common.seed, true);
-    writeScene(truthScene, capture / "groundtruth" / "surface.ply",
-               {{"type", "groundtruth"}, {"file", (capture / "groundtruth" / "material.json").string()}}, camera, env,
-               a.spp, a.common.seed, false);
+    writeTruthScene(truthScene, env, a.common.seed);
     step("render-recon-" + name, withQuiet({"render", reconScene.string(), "-o", (renders / ("recon_" + name + ".exr")).string(),
                                             "--png", (renders / ("recon_" + name + ".png")).string()}));
-    step("render-truth-" + name, withQuiet({"render", truthScene.string(), "-o", (renders / ("truth_" + name + ".exr")).string(),
-                                            "--png", (renders / ("truth_" + name + ".png")).string()}));
-    step("image-" + name, {"eval", "image", (renders / ("recon_" + name + ".exr")).string(),
-                           (renders / ("truth_" + name + ".exr")).string(), "--mask", (renders / "mask.png").string(),
-                           "--error-map", (renders / ("error_" + name + ".png")).string(), "--json"});
+    const fs::path truthImage = renders / ("truth_" + name + ".exr");
+    step("render-truth-" + name, withQuiet({"render", truthScene.string(), "-o", truthImage.string(), "--png",
+                                            (renders / ("truth_" + name + ".png")).string()}));
+    compareStep("image-" + name, renders / ("recon_" + name + ".exr"), truthImage,
+                {"--error-map", (renders / ("error_" + name + ".png")).string()});
     // The Monte Carlo noise floor at this spp: the truth against itself
     // rendered with the next seed. What the render comparison loses beyond
     // it is the pipeline's, not the sampler's.
-    fs::path noiseScene = renders / ("truth_" + name + "_next_seed.json");
-    writeScene(noiseScene, capture / "groundtruth" / "surface.ply",
-               {{"type", "groundtruth"}, {"file", (capture / "groundtruth" / "material.json").string()}}, camera, env,
-               a.spp, a.common.seed + 1, false);
-    step("render-truth-next-seed-" + name,
-         withQuiet({"render", noiseScene.string(), "-o", (renders / ("truth_" + name + "_next_seed.exr")).string()}));
-    step("noise-" + name, {"eval", "image", (renders / ("truth_" + name + "_next_seed.exr")).string(),
-                           (renders / ("truth_" + name + ".exr")).string(), "--mask", (renders / "mask.png").string(),
-                           "--json"});
+    const fs::path noiseScene = renders / ("truth_" + name + "_next_seed.json"),
+                   noiseImage = renders / ("truth_" + name + "_next_seed.exr");
+    writeTruthScene(noiseScene, env, a.common.seed + 1);
+    step("render-truth-next-seed-" + name, withQuiet({"render", noiseScene.string(), "-o", noiseImage.string()}));
+    compareStep("noise-" + name, noiseImage, truthImage, {});
   }
 
   json metrics{{"format", "dome-demo-metrics"}, {"version", 1}, {"steps", json::array()}};
