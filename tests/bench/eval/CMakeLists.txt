@@ -1,7 +1,7 @@
 # Benchmarks of the evaluation metrics: point-to-mesh queries (Embree BVH
 # against brute force) and the geometric error of the bunny.
 add_executable(eval_metrics_bench eval_metrics_bench.cpp)
-target_link_libraries(eval_metrics_bench PRIVATE dome_eval benchmark::benchmark)
+target_link_libraries(eval_metrics_bench PRIVATE dome_eval benchmark::benchmark assimp::assimp)
 target_compile_definitions(eval_metrics_bench PRIVATE DOME_TEST_BUNNY="/usr/share/glmark2/models/bunny.obj")
 
 # Synthetic capture speed against a raw Embree loop over the same rays.

@@ -3,7 +3,11 @@
 //     near the surface) through the Embree BVH and by scanning every triangle;
 //   GeometricErrorBunny: the whole `dome-eval geom` computation of a
 //     decimated, perturbed copy against the bunny;
-//   VolumeIouLens: the voxel IoU's error against a closed form, by resolution.
+//   VolumeIouLens: the voxel IoU's error against a closed form, by resolution;
+//   ReadMesh/{readMesh,assimpJoin}: reading the demo's ground-truth surface
+//     (echinite with leather, 532k vertices) through readMesh, and through
+//     assimp with its JoinIdenticalVertices alone (readMesh's first step
+//     before session 8, which also joined again through a string map).
 // --write-bunny-copy=PATH writes that copy as PLY (to time the CLI on it) and exits.
 #include "dome/datasets/mesh.h"
 #include "dome/datasets/random.h"
@@ -12,11 +16,17 @@
 #include "dome/eval/surface_sampling.h"
 #include "dome/eval/volume_iou.h"
 #include "dome/datasets/shapes.h"
+#include "dome/eval/synthetic_capture.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
 
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <tuple>
@@ -133,6 +143,40 @@ void BM_VolumeIouLens(benchmark::State& state) {
 }
 BENCHMARK(BM_VolumeIouLens)->Arg(32)->Arg(64)->Arg(128)->Arg(256)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+std::filesystem::path surfacePlyPath() {
+  return std::filesystem::temp_directory_path() / "dome_bench_echinite_surface.ply";
+}
+
+// The demo's ground-truth surface, written once as dome's PLY (removed at exit).
+const std::filesystem::path& groundTruthSurfacePly() {
+  static const std::filesystem::path path = [] {
+    SynthSpec spec;
+    spec.object.shape = "echinite";
+    spec.material = makeMesoMaterial("leather");
+    writePly(surfacePlyPath(), makeGroundTruth(spec).surface);
+    return surfacePlyPath();
+  }();
+  return path;
+}
+
+void BM_ReadMesh(benchmark::State& state) {
+  const std::string path = groundTruthSurfacePly().string();
+  size_t vertices = 0;
+  for (auto _ : state) {
+    if (state.range(0) == 0) {
+      vertices = readMesh(path).vertexCount();
+    } else {
+      Assimp::Importer importer;
+      const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+      vertices = scene && scene->mNumMeshes ? scene->mMeshes[0]->mNumVertices : 0;
+    }
+    benchmark::DoNotOptimize(vertices);
+  }
+  state.counters["vertices"] = double(vertices);
+  state.SetLabel(state.range(0) == 0 ? "readMesh" : "assimp JoinIdenticalVertices");
+}
+BENCHMARK(BM_ReadMesh)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -146,5 +190,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
+  std::error_code ignored;
+  std::filesystem::remove(surfacePlyPath(), ignored);
   return 0;
 }
