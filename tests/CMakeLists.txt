@@ -1,11 +1,17 @@
 # One GoogleTest executable per stage, a source file per concept; each test
-# case is registered with ctest on its own.
-include(GoogleTest)
+# suite is one ctest test (cmake/DomeGTestSuites.cmake says why), named
+# <executable>/<Suite>.
 
-# dome_add_test_suite(<name> SOURCES ... LIBS ... [LABELS ...])
+# dome_add_test_suite(<name> SOURCES ... LIBS ... [LABELS ...] [SECONDS n])
 # Label a suite `no-sanitizer` to keep it out of CI's ASan/UBSan pass (say why).
+# SECONDS: about how long its suites run; ctest starts the longest first, so
+# that a minute-long end-to-end run does not start last and run alone (a
+# fresh build has no timings of its own yet).
 function(dome_add_test_suite name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "SECONDS" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT ARG_SECONDS)
+    set(ARG_SECONDS 0)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
@@ -18,7 +24,20 @@ function(dome_add_test_suite name)
   if(NOT labels)
     set(labels unit)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2" LABELS "${labels}")
+  # After each build the suites are listed into a file that ctest includes
+  # (labels comma-separated on the command line).
+  string(REPLACE ";" "," labels "${labels}")
+  set(suites_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_suites.cmake)
+  add_custom_command(TARGET ${name} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DTEST_EXECUTABLE=$<TARGET_FILE:${name}> -DTEST_FILE=${suites_file}
+            -DTEST_PREFIX=${name}/ "-DTEST_LABELS=${labels}" -DTEST_ENVIRONMENT=OMP_NUM_THREADS=2 -DTEST_COST=${ARG_SECONDS}
+            -DTEST_WORKING_DIRECTORY=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/DomeGTestSuites.cmake
+    VERBATIM)
+  set(include_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_include.cmake)
+  file(WRITE ${include_file}
+    "if(EXISTS [=[${suites_file}]=])\n  include([=[${suites_file}]=])\nelse()\n"
+    "  add_test([=[${name}_NOT_BUILT]=] [=[${name}_NOT_BUILT]=])\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${include_file})
 endfunction()
 
 add_subdirectory(datasets)

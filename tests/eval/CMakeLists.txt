@@ -27,7 +27,7 @@ dome_add_test_suite(dome_synth_tests
 # sanitizer pass: its stages' code is covered there by their own unit tests,
 # and under ASan the run would take many minutes.
 if(TARGET dome)
-  dome_add_test_suite(dome_demo_tests SOURCES demo_test.cpp LIBS nlohmann_json::nlohmann_json LABELS no-sanitizer)
+  dome_add_test_suite(dome_demo_tests SOURCES demo_test.cpp LIBS nlohmann_json::nlohmann_json LABELS no-sanitizer SECONDS 50)
   add_dependencies(dome_demo_tests dome)
   target_compile_definitions(dome_demo_tests PRIVATE DOME_DEMO_EXE="$<TARGET_FILE:dome>")
 endif()
@@ -37,7 +37,7 @@ endif()
 # minute on 2 cores; out of the sanitizer pass for the same reason as the demo).
 if(TARGET dome)
   dome_add_test_suite(dome_end_to_end_tests SOURCES sphere_end_to_end_test.cpp
-    LIBS dome_render dome_datasets nlohmann_json::nlohmann_json LABELS no-sanitizer)
+    LIBS dome_render dome_datasets nlohmann_json::nlohmann_json LABELS no-sanitizer SECONDS 75)
   add_dependencies(dome_end_to_end_tests dome)
   target_compile_definitions(dome_end_to_end_tests PRIVATE DOME_EXE="$<TARGET_FILE:dome>")
 endif()
