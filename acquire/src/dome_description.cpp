@@ -3,6 +3,7 @@
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/dome_layout.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_keys.h"
 
 #include <nlohmann/json.hpp>
 
@@ -68,6 +69,8 @@ std::map<std::string, std::string> DomeDescription::settingsFor(int cameraId) co
 DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
   const std::string where = file.string();
   if (!j.is_object()) throw InputError(where + ": expected a JSON object");
+  // A misspelt key would otherwise be ignored and its default used.
+  requireKnownKeys(j, {"format", "version", "rig", "bonn", "images", "settings", "flash", "timing", "cameras"}, where);
   if (j.value("format", std::string("dome-description")) != "dome-description")
     throw InputError(where + ": key 'format': expected \"dome-description\"");
   if (j.value("version", 1) != 1) throw InputError(where + ": key 'version': this reader knows version 1");
@@ -87,6 +90,7 @@ DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
     d.rig = rigFromJson(rj, rigPath.string());
   } else if (j.contains("bonn")) {
     const json& b = j["bonn"];
+    requireKnownKeys(b, {"rings", "radius", "width", "height", "focal_px", "flash_offset", "name"}, where + ": bonn");
     DomeRigSpec spec;
     spec.directions = bonnDomeDirections(b.value("rings", 10));
     spec.radius = b.value("radius", spec.radius);
@@ -102,6 +106,7 @@ DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
 
   if (j.contains("images")) {
     const json& im = j["images"];
+    requireKnownKeys(im, {"extension", "encoding"}, where + ": images");
     d.extension = im.value("extension", d.extension);
     std::string encoding = im.value("encoding", std::string("srgb"));
     if (encoding == "srgb")
@@ -114,6 +119,7 @@ DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
   if (j.contains("settings")) d.settings = stringMap(j["settings"], where + ": settings");
   if (j.contains("flash")) {
     const json& f = j["flash"];
+    requireKnownKeys(f, {"widget", "on", "off", "power_widget", "power"}, where + ": flash");
     d.flash.widget = f.value("widget", d.flash.widget);
     d.flash.on = f.value("on", d.flash.on);
     d.flash.off = f.value("off", d.flash.off);
@@ -122,6 +128,7 @@ DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
   }
   if (j.contains("timing")) {
     const json& t = j["timing"];
+    requireKnownKeys(t, {"arm", "exposure", "download"}, where + ": timing");
     d.timing.arm = seconds(t, "arm", d.timing.arm, where + ": timing");
     d.timing.exposure = seconds(t, "exposure", d.timing.exposure, where + ": timing");
     d.timing.download = seconds(t, "download", d.timing.download, where + ": timing");
@@ -139,6 +146,7 @@ DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
     DomeCameraEntry e;
     e.id = c["id"].get<int>();
     at += " (camera " + std::to_string(e.id) + ")";
+    requireKnownKeys(c, {"id", "port", "serial", "model", "flash", "settings"}, at);
     if (d.rig.cameraIndex(e.id) < 0) throw InputError(at + ": key 'id': the rig has no such camera");
     if (!ids.insert(e.id).second) throw InputError(at + ": key 'id': listed twice");
     e.port = c.value("port", std::string());

@@ -145,7 +145,8 @@ std::shared_ptr<const render::Material> loadBtfMaterial(const std::filesystem::p
 
 void registerBtfMaterialType() {
   render::registerMaterialType(
-      "btf", [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
+      "btf", {"file", "sampling", "sampling_grid", "cosine_fraction", "texel_filter", "direction_filter"},
+      [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
         auto it = j.find("file");
         if (it == j.end() || !it->is_string()) throw InputError(where + ": key 'file': missing or not a string");
         std::filesystem::path path = it->get<std::string>();

@@ -30,7 +30,7 @@ render::PlasticLobes lobesFromSvbrdf(const SvbrdfSample& s) {
 
 void registerGroundTruthMaterialType() {
   render::registerMaterialType(
-      "groundtruth", [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
+      "groundtruth", {"file"}, [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
         auto it = j.find("file");
         if (it == j.end() || !it->is_string()) throw InputError(where + ": key 'file': missing or not a string");
         std::filesystem::path path = it->get<std::string>();

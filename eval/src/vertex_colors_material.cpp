@@ -69,7 +69,7 @@ render::RGB VertexColorsMaterial::emitted(const render::ShadingPoint& sp, const 
 
 void registerVertexColorsMaterialType() {
   render::registerMaterialType(
-      "vertex_colors", [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
+      "vertex_colors", {"file", "albedo_scale", "glow"}, [](const nlohmann::json& j, const std::filesystem::path& baseDir, const std::string& where) {
         auto it = j.find("file");
         if (it == j.end() || !it->is_string()) throw InputError(where + ": key 'file': missing or not a string");
         std::filesystem::path path = it->get<std::string>();

@@ -3,6 +3,7 @@
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/capture.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_keys.h"
 #include "dome/datasets/shapes.h"
 #include "dome/render/materials.h"
 #include "dome/render/svbrdf.h"
@@ -66,30 +67,48 @@ GgxDistribution roughness(const json& j, const std::string& where, float fallbac
   return {ax, ay};
 }
 
-std::map<std::string, MaterialFactory>& registry() {
-  static std::map<std::string, MaterialFactory> r = {
+struct MaterialType {
+  std::vector<std::string> keys;  // with "type" and "emission"
+  MaterialFactory factory;
+};
+
+std::vector<std::string> withCommonKeys(std::vector<std::string> keys) {
+  keys.push_back("type");
+  keys.push_back("emission");
+  return keys;
+}
+
+const std::vector<std::string> kRoughnessKeys = {"roughness", "roughnessU", "roughnessV", "alpha"};
+
+std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+std::map<std::string, MaterialType>& registry() {
+  static std::map<std::string, MaterialType> r = {
       {"lambert",
-       [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys({"albedo"}), [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
          return std::make_shared<LambertMaterial>(rgb(j, "albedo", where, RGB::Constant(0.5f)));
-       }},
+       }}},
       {"conductor",
-       [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys(plus({"eta", "k", "f0"}, kRoughnessKeys)), [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
          ConductorFresnel f = j.contains("eta") ? ConductorFresnel::fromIor(rgb(j, "eta", where, RGB::Ones()),
                                                                             rgb(j, "k", where, RGB::Zero()))
                                                 : ConductorFresnel::fromF0(rgb(j, "f0", where, RGB::Ones()));
          return std::make_shared<ConductorMaterial>(roughness(j, where, 0.3f), f);
-       }},
+       }}},
       {"plastic",
-       [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys(plus({"albedo", "specular", "eta"}, kRoughnessKeys)), [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
          PlasticLobes l;
          l.diffuse = rgb(j, "albedo", where, l.diffuse);
          l.specularTint = rgb(j, "specular", where, l.specularTint);
          l.distribution = roughness(j, where, 0.3f);
          l.eta = float(number(j, "eta", where, 1.5));
          return std::make_shared<RoughPlasticMaterial>(l);
-       }},
+       }}},
       {"svbrdf",
-       [](const json& j, const fs::path& base, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys({"albedo", "roughness", "specular", "normal", "eta"}), [](const json& j, const fs::path& base, const std::string& where) -> std::shared_ptr<const Material> {
          SvbrdfMaps m;
          m.albedo = texture(j, "albedo", base, where, RGB::Constant(0.5f), ImageTransfer::FromFile);
          m.roughness = texture(j, "roughness", base, where, RGB::Constant(0.5f), ImageTransfer::Linear);
@@ -97,7 +116,7 @@ std::map<std::string, MaterialFactory>& registry() {
          if (j.contains("normal")) m.normal = texture(j, "normal", base, where, RGB(0.5f, 0.5f, 1.f), ImageTransfer::Linear);
          m.eta = float(number(j, "eta", where, 1.5));
          return std::make_shared<SvbrdfMaterial>(std::move(m));
-       }},
+       }}},
   };
   return r;
 }
@@ -105,23 +124,24 @@ std::mutex registryMutex;
 
 }  // namespace
 
-void registerMaterialType(const std::string& type, MaterialFactory factory) {
+void registerMaterialType(const std::string& type, std::vector<std::string> keys, MaterialFactory factory) {
   std::lock_guard<std::mutex> lock(registryMutex);
-  registry()[type] = std::move(factory);
+  registry()[type] = {withCommonKeys(std::move(keys)), std::move(factory)};
 }
 
 std::shared_ptr<const Material> materialFromJson(const json& j, const fs::path& baseDir, const std::string& where) {
   if (!j.is_object()) fail(where, "a material must be an object with a \"type\"");
   const json& type = need(j, "type", where);
   if (!type.is_string()) fail(where + ".type", "must be a string");
-  MaterialFactory factory;
+  MaterialType entry;
   {
     std::lock_guard<std::mutex> lock(registryMutex);
     auto it = registry().find(type.get<std::string>());
     if (it == registry().end()) fail(where + ".type", "unknown material type \"" + type.get<std::string>() + "\"");
-    factory = it->second;
+    entry = it->second;
   }
-  std::shared_ptr<const Material> m = factory(j, baseDir, where);
+  requireKnownKeys(j, entry.keys, where + " (" + type.get<std::string>() + ")");
+  std::shared_ptr<const Material> m = entry.factory(j, baseDir, where);
   // Any type may also emit: "emission" is its constant radiance (an area light).
   if (j.contains("emission")) {
     RGB e = rgb(j, "emission", where, RGB::Zero());
@@ -132,6 +152,7 @@ std::shared_ptr<const Material> materialFromJson(const json& j, const fs::path& 
 }
 
 std::shared_ptr<const Environment> environmentFromJson(const json& j, const fs::path& baseDir, const std::string& where) {
+  requireKnownKeys(j, {"rotation", "scale", "file", "constant", "sky"}, where);
   float rotation = float(number(j, "rotation", where, 0) * M_PI / 180);
   float scale = float(number(j, "scale", where, 1));
   if (j.contains("file")) {
@@ -142,6 +163,7 @@ std::shared_ptr<const Environment> environmentFromJson(const json& j, const fs::
   if (j.contains("sky")) {
     const json& s = j.at("sky");
     std::string w = where + ".sky";
+    requireKnownKeys(s, {"sunElevation", "sunAzimuth", "sunRadius", "sunRadiance", "zenith", "horizon", "ground", "width"}, w);
     SkyParameters p;
     p.sunElevationDegrees = float(number(s, "sunElevation", w, p.sunElevationDegrees));
     p.sunAzimuthDegrees = float(number(s, "sunAzimuth", w, p.sunAzimuthDegrees));
@@ -158,6 +180,7 @@ std::shared_ptr<const Environment> environmentFromJson(const json& j, const fs::
 
 Camera cameraFromJson(const json& j, const fs::path& baseDir, const std::string& where) {
   if (j.contains("rig")) {
+    requireKnownKeys(j, {"rig", "id"}, where);
     fs::path rigPath = resolve(baseDir, need(j, "rig", where).get<std::string>());
     fs::path folder = fs::is_directory(rigPath) ? rigPath : rigPath.parent_path();
     Capture capture = readCapture(folder, {false});
@@ -165,6 +188,7 @@ Camera cameraFromJson(const json& j, const fs::path& baseDir, const std::string&
     return c;
   }
   if (j.contains("K")) {
+    requireKnownKeys(j, {"K", "R", "t", "distortion", "width", "height"}, where);
     Camera c;
     c.width = int(number(j, "width", where, 0)), c.height = int(number(j, "height", where, 0));
     try {
@@ -184,6 +208,7 @@ Camera cameraFromJson(const json& j, const fs::path& baseDir, const std::string&
     if (c.width <= 0 || c.height <= 0) fail(where, "width and height must be positive");
     return c;
   }
+  requireKnownKeys(j, {"eye", "target", "up", "fovY", "width", "height"}, where);
   int width = int(number(j, "width", where, 512)), height = int(number(j, "height", where, 384));
   if (width <= 0 || height <= 0) fail(where, "width and height must be positive");
   Eigen::Vector3d eye = vec3(need(j, "eye", where), where + ".eye");
@@ -200,6 +225,7 @@ PixelFilter pixelFilterFromName(const std::string& name) {
 }
 
 void renderSettingsFromJson(const json& j, const std::string& where, RenderSettings& s) {
+  requireKnownKeys(j, {"spp", "maxDepth", "rrDepth", "timeLimit", "seed", "filterRadius", "filter", "sampler"}, where);
   s.samplesPerPixel = int(number(j, "spp", where, s.samplesPerPixel));
   s.maxDepth = int(number(j, "maxDepth", where, s.maxDepth));
   s.russianRouletteDepth = int(number(j, "rrDepth", where, s.russianRouletteDepth));
@@ -226,6 +252,7 @@ void renderSettingsFromJson(const json& j, const std::string& where, RenderSetti
 
 SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::string& fileName) {
   if (!j.is_object()) fail(fileName, "a scene file is a JSON object");
+  requireKnownKeys(j, {"materials", "meshes", "environment", "lights", "camera", "render"}, fileName);
   SceneFile out;
   out.scene = std::make_shared<Scene>();
   std::map<std::string, std::shared_ptr<const Material>> named;
@@ -239,6 +266,8 @@ SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::strin
   for (size_t i = 0; i < meshes.size(); ++i) {
     const json& m = meshes[i];
     std::string where = fileName + ": meshes[" + std::to_string(i) + "]";
+    requireKnownKeys(m, {"file", "shape", "center", "radius", "subdivisions", "size", "scale", "translate", "rotate",
+                         "material", "normals", "horizon"}, where);
     TriangleMesh mesh;
     if (m.contains("file")) {
       mesh = readMesh(resolve(baseDir, m.at("file").get<std::string>()));
@@ -299,10 +328,12 @@ SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::strin
       light.id = int(i);
       std::string type = need(l, "type", where).get<std::string>();
       if (type == "point") {
+        requireKnownKeys(l, {"type", "position", "intensity"}, where + " (point)");
         light.type = Light::Type::Point;
         light.position = vec3(need(l, "position", where), where + ".position");
         light.intensity = l.contains("intensity") ? vec3(l.at("intensity"), where + ".intensity") : Eigen::Vector3d::Ones();
       } else if (type == "directional") {
+        requireKnownKeys(l, {"type", "direction", "irradiance"}, where + " (directional)");
         light.type = Light::Type::Directional;
         light.direction = vec3(need(l, "direction", where), where + ".direction").normalized();
         light.irradiance = l.contains("irradiance") ? vec3(l.at("irradiance"), where + ".irradiance") : Eigen::Vector3d::Ones();

@@ -86,4 +86,21 @@ TEST(DomeDescription, BadDescriptionsNameTheProblem) {
   j = good;
   j.erase("bonn");
   EXPECT_NE(message(j).find("'rig'"), std::string::npos);
+  // Misspelt keys (their defaults would be used without a word), by place.
+  j = good;
+  j["timing"] = {{"exposre", 0.5}};
+  EXPECT_EQ(message(j), "dome.json: timing: unknown key \"exposre\" (did you mean \"exposure\"?)");
+  j = good;
+  j["bonn"]["ring"] = 3;
+  EXPECT_EQ(message(j), "dome.json: bonn: unknown key \"ring\" (did you mean \"rings\"?)");
+  j = good;
+  j["cameras"][5]["serail"] = "77";
+  EXPECT_EQ(message(j), "dome.json: cameras[5] (camera 5): unknown key \"serail\" (did you mean \"serial\"?)");
+  j = good;
+  j["flashes"] = json::object();
+  EXPECT_EQ(message(j), "dome.json: unknown key \"flashes\" (did you mean \"flash\"?)");
+  // Camera settings are gphoto2 widget names: any key is taken.
+  j = good;
+  j["settings"] = {{"anything-the-camera-has", "1"}};
+  EXPECT_EQ(message(j), "accepted");
 }

@@ -101,6 +101,21 @@ TEST(Camera, LookAtCameraLooksAtTarget) {
   EXPECT_NEAR(std::acos(r.direction.dot(c.viewDirection())) * 180 / M_PI, 20, 1e-6);
 }
 
+// Writes `bad` as bad.json in `dir` and expects loading it to fail with an
+// error containing `fragment` and, unless the fault is in another file it
+// names, the scene file's name.
+void expectSceneError(const std::filesystem::path& dir, const nlohmann::json& bad, const std::string& fragment,
+                      bool namesSceneFile = true) {
+  std::ofstream(dir / "bad.json") << bad.dump();
+  try {
+    loadSceneFile(dir / "bad.json");
+    ADD_FAILURE() << "no error for " << fragment;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    if (namesSceneFile) EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SceneFile, LoadsEverythingAndNamesBadKeys) {
   dome::test::TempDir dir;
   writePly(dir.path() / "box.ply", makeBox({-1, -1, -1}, {1, 1, 1}));
@@ -128,14 +143,8 @@ TEST(SceneFile, LoadsEverythingAndNamesBadKeys) {
   EXPECT_NEAR(hit->position.z(), 2.5f, 1e-2f);  // the sphere's top
   EXPECT_EQ(hit->meshId, 1u);
 
-  auto expectError = [&](nlohmann::json bad, const std::string& fragment) {
-    std::ofstream(dir.path() / "bad.json") << bad.dump();
-    try {
-      loadSceneFile(dir.path() / "bad.json");
-      ADD_FAILURE() << "no error for " << fragment;
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    }
+  auto expectError = [&](const nlohmann::json& bad, const std::string& fragment) {
+    expectSceneError(dir.path(), bad, fragment);
   };
   auto bad = j;
   bad["meshes"][0]["material"] = "blue";
@@ -151,11 +160,52 @@ TEST(SceneFile, LoadsEverythingAndNamesBadKeys) {
   expectError(bad, "\"camera\"");
   bad = j;
   bad["environment"] = {{"file", "missing.exr"}};
-  expectError(bad, "missing.exr");
+  expectSceneError(dir.path(), bad, "missing.exr", false);
+}
+
+// A misspelt key would otherwise be ignored and its default used: every
+// object of the scene file is checked against the keys its reader knows.
+TEST(SceneFile, MisspeltKeysAreRefusedWithTheirPlace) {
+  dome::test::TempDir dir;
+  nlohmann::json j = {
+      {"meshes", {{{"shape", "sphere"}, {"material", {{"type", "lambert"}, {"albedo", 0.5}}}}}},
+      {"environment", {{"sky", {{"sunElevation", 30}}}}},
+      {"lights", {{{"type", "point"}, {"position", {0, 0, 5}}}}},
+      {"camera", {{"eye", {0, -6, 1}}, {"fovY", 30}, {"width", 8}, {"height", 6}}},
+      {"render", {{"spp", 1}}}};
+  std::ofstream(dir.path() / "scene.json") << j.dump();
+  EXPECT_EQ(loadSceneFile(dir.path() / "scene.json").camera.width, 8);  // the valid file loads
+  auto expectError = [&](const nlohmann::json& bad, const std::string& fragment) {
+    expectSceneError(dir.path(), bad, fragment);
+  };
+  auto bad = j;
+  bad["enviroment"] = bad["environment"];
+  expectError(bad, "unknown key \"enviroment\" (did you mean \"environment\"?)");
+  bad = j;
+  bad["meshes"][0]["material"]["albdo"] = 0.2;
+  expectError(bad, "meshes[0].material (lambert): unknown key \"albdo\" (did you mean \"albedo\"?)");
+  bad = j;
+  bad["meshes"][0]["material"]["roughness"] = 0.2;  // a key of other materials, not of lambert
+  expectError(bad, "unknown key \"roughness\"");
+  bad = j;
+  bad["meshes"][0]["radios"] = 2;
+  expectError(bad, "meshes[0]: unknown key \"radios\" (did you mean \"radius\"?)");
+  bad = j;
+  bad["camera"]["fov"] = 20;
+  expectError(bad, "camera: unknown key \"fov\" (did you mean \"fovY\"?)");
+  bad = j;
+  bad["render"]["quality"] = 4;
+  expectError(bad, "render: unknown key \"quality\" (known keys: filter, filterRadius, maxDepth");
+  bad = j;
+  bad["environment"]["sky"]["sunElevaton"] = 10;
+  expectError(bad, "environment.sky: unknown key \"sunElevaton\"");
+  bad = j;
+  bad["lights"][0]["direction"] = {0, 0, 1};  // a directional light's key on a point light
+  expectError(bad, "lights[0] (point): unknown key \"direction\"");
 }
 
 TEST(SceneFile, OtherStagesCanRegisterMaterials) {
-  registerMaterialType("test-grey", [](const nlohmann::json& j, const std::filesystem::path&, const std::string&) {
+  registerMaterialType("test-grey", {"level"}, [](const nlohmann::json& j, const std::filesystem::path&, const std::string&) {
     return std::make_shared<LambertMaterial>(RGB::Constant(j.value("level", 0.f)));
   });
   auto m = materialFromJson({{"type", "test-grey"}, {"level", 0.25}}, ".", "test");
@@ -166,6 +216,8 @@ TEST(SceneFile, OtherStagesCanRegisterMaterials) {
   EXPECT_FLOAT_EQ(e->emitted({}, Vec3(0, 0, 1))[1], 2.f);
   EXPECT_FLOAT_EQ(m->emitted({}, Vec3(0, 0, 1))[1], 0.f);
   EXPECT_THROW(materialFromJson({{"type", "lambert"}, {"emission", -1}}, ".", "test"), InputError);
+  // Only the keys it was registered with (and "type", "emission").
+  EXPECT_THROW(materialFromJson({{"type", "test-grey"}, {"levl", 0.25}}, ".", "test"), InputError);
 }
 
 }  // namespace

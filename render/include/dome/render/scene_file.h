@@ -11,6 +11,7 @@
 #include <memory>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <vector>
 
 namespace dome::render {
 
@@ -23,8 +24,11 @@ struct SceneFile {
 // `where` names the file and key for InputError messages; `baseDir` resolves relative paths.
 using MaterialFactory = std::function<std::shared_ptr<const Material>(
     const nlohmann::json& json, const std::filesystem::path& baseDir, const std::string& where)>;
-// Register a material "type" (thread-safe; replaces an existing one of that name).
-void registerMaterialType(const std::string& type, MaterialFactory factory);
+// Register a material "type" (thread-safe; replaces an existing one of that
+// name). `keys`: every key its factory reads; "type" and "emission" are
+// added, and a material object with any other key is refused (a misspelt
+// key would otherwise be ignored).
+void registerMaterialType(const std::string& type, std::vector<std::string> keys, MaterialFactory factory);
 std::shared_ptr<const Material> materialFromJson(const nlohmann::json& json, const std::filesystem::path& baseDir,
                                                  const std::string& where);
 std::shared_ptr<const Environment> environmentFromJson(const nlohmann::json& json,
