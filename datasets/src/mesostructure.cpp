@@ -1,6 +1,7 @@
 #include "dome/datasets/mesostructure.h"
 
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_keys.h"
 #include "dome/datasets/noise.h"
 
 #include <Eigen/Geometry>
@@ -251,6 +252,11 @@ json jsonFromMesoMaterial(const MesoMaterial& material) {
 MesoMaterial mesoMaterialFromJson(const json& j, const std::string& where) {
   if (!j.is_object()) throw InputError(where + ": material must be a JSON object");
   MesoMaterial m;
+  // Every parameter's key, "kind", and the note writeGroundTruth adds; a
+  // misspelt parameter would otherwise keep its default without a word.
+  std::vector<std::string> known = {"kind", "svbrdf_evaluated_at"};
+  visitParameters(m, [&](const char* key, auto&) { known.push_back(key); });
+  requireKnownKeys(j, known, where);
   if (!j.contains("kind") || !j["kind"].is_string()) throw InputError(where + ": key 'kind': missing or not a string");
   try {
     m.kind = kindFromName(j["kind"].get<std::string>());

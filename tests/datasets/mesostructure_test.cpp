@@ -125,6 +125,13 @@ TEST(Mesostructure, JsonRoundTripAndErrors) {
   EXPECT_THROW(mesoMaterialFromJson({{"kind", "velvet"}}, "x"), InputError);
   EXPECT_THROW(mesoMaterialFromJson({{"kind", "wood"}, {"ring_spacing", "wide"}}, "x"), InputError);
   EXPECT_THROW(mesoMaterialFromJson({{"kind", "wood"}, {"log_axis", {1, 2}}}, "x"), InputError);
+  // A misspelt parameter is refused, not left at its default.
+  try {
+    mesoMaterialFromJson({{"kind", "wood"}, {"pore_sise", 1e-4}}, "m.json");
+    ADD_FAILURE() << "pore_sise accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "m.json: unknown key \"pore_sise\" (did you mean \"pore_size\"?)");
+  }
   try {
     mesoMaterialFromJson({{"kind", "wood"}, {"pore_size", "x"}}, "groundtruth/material.json");
   } catch (const InputError& e) {

@@ -71,7 +71,8 @@ MesoMaterial::Kind kindFromName(const std::string& name);  // InputError for unk
 MesoMaterial makeMesoMaterial(const std::string& name);    // "plain", "leather", "fabric", "wood" with defaults
 
 nlohmann::json jsonFromMesoMaterial(const MesoMaterial& material);
-// Missing keys keep their defaults; mistyped keys are an InputError naming `where`.
+// Missing keys keep their defaults; unknown keys and keys of the wrong type
+// are an InputError naming `where` (keys and defaults: datasets/README.md).
 MesoMaterial mesoMaterialFromJson(const nlohmann::json& json, const std::string& where);
 
 }  // namespace dome
