@@ -9,9 +9,6 @@
 # fresh build has no timings of its own yet).
 function(dome_add_test_suite name)
   cmake_parse_arguments(ARG "" "SECONDS" "SOURCES;LIBS;LABELS" ${ARGN})
-  if(NOT ARG_SECONDS)
-    set(ARG_SECONDS 0)
-  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
@@ -30,7 +27,7 @@ function(dome_add_test_suite name)
   set(suites_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_suites.cmake)
   add_custom_command(TARGET ${name} POST_BUILD
     COMMAND ${CMAKE_COMMAND} -DTEST_EXECUTABLE=$<TARGET_FILE:${name}> -DTEST_FILE=${suites_file}
-            -DTEST_PREFIX=${name}/ "-DTEST_LABELS=${labels}" -DTEST_ENVIRONMENT=OMP_NUM_THREADS=2 -DTEST_COST=${ARG_SECONDS}
+            -DTEST_PREFIX=${name}/ "-DTEST_LABELS=${labels}" -DTEST_ENVIRONMENT=OMP_NUM_THREADS=2 "-DTEST_COST=${ARG_SECONDS}"
             -DTEST_WORKING_DIRECTORY=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/DomeGTestSuites.cmake
     VERBATIM)
   set(include_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_include.cmake)

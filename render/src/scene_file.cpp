@@ -59,6 +59,9 @@ Texture texture(const json& j, const char* key, const fs::path& base, const std:
   return Texture(vec3(v, where + "." + key).cast<float>().array().eval());
 }
 
+// The keys roughness() reads (conductor and plastic take them).
+const std::vector<std::string> kRoughnessKeys = {"roughness", "roughnessU", "roughnessV", "alpha"};
+
 GgxDistribution roughness(const json& j, const std::string& where, float fallback) {
   float r = float(number(j, "roughness", where, fallback));
   float ax = alphaFromRoughness(float(number(j, "roughnessU", where, r)));
@@ -78,8 +81,6 @@ std::vector<std::string> withCommonKeys(std::vector<std::string> keys) {
   return keys;
 }
 
-const std::vector<std::string> kRoughnessKeys = {"roughness", "roughnessU", "roughnessV", "alpha"};
-
 std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
@@ -88,18 +89,21 @@ std::vector<std::string> plus(std::vector<std::string> a, const std::vector<std:
 std::map<std::string, MaterialType>& registry() {
   static std::map<std::string, MaterialType> r = {
       {"lambert",
-       {withCommonKeys({"albedo"}), [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys({"albedo"}),
+        [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
          return std::make_shared<LambertMaterial>(rgb(j, "albedo", where, RGB::Constant(0.5f)));
        }}},
       {"conductor",
-       {withCommonKeys(plus({"eta", "k", "f0"}, kRoughnessKeys)), [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys(plus({"eta", "k", "f0"}, kRoughnessKeys)),
+        [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
          ConductorFresnel f = j.contains("eta") ? ConductorFresnel::fromIor(rgb(j, "eta", where, RGB::Ones()),
                                                                             rgb(j, "k", where, RGB::Zero()))
                                                 : ConductorFresnel::fromF0(rgb(j, "f0", where, RGB::Ones()));
          return std::make_shared<ConductorMaterial>(roughness(j, where, 0.3f), f);
        }}},
       {"plastic",
-       {withCommonKeys(plus({"albedo", "specular", "eta"}, kRoughnessKeys)), [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys(plus({"albedo", "specular", "eta"}, kRoughnessKeys)),
+        [](const json& j, const fs::path&, const std::string& where) -> std::shared_ptr<const Material> {
          PlasticLobes l;
          l.diffuse = rgb(j, "albedo", where, l.diffuse);
          l.specularTint = rgb(j, "specular", where, l.specularTint);
@@ -108,7 +112,8 @@ std::map<std::string, MaterialType>& registry() {
          return std::make_shared<RoughPlasticMaterial>(l);
        }}},
       {"svbrdf",
-       {withCommonKeys({"albedo", "roughness", "specular", "normal", "eta"}), [](const json& j, const fs::path& base, const std::string& where) -> std::shared_ptr<const Material> {
+       {withCommonKeys({"albedo", "roughness", "specular", "normal", "eta"}),
+        [](const json& j, const fs::path& base, const std::string& where) -> std::shared_ptr<const Material> {
          SvbrdfMaps m;
          m.albedo = texture(j, "albedo", base, where, RGB::Constant(0.5f), ImageTransfer::FromFile);
          m.roughness = texture(j, "roughness", base, where, RGB::Constant(0.5f), ImageTransfer::Linear);
@@ -163,7 +168,8 @@ std::shared_ptr<const Environment> environmentFromJson(const json& j, const fs::
   if (j.contains("sky")) {
     const json& s = j.at("sky");
     std::string w = where + ".sky";
-    requireKnownKeys(s, {"sunElevation", "sunAzimuth", "sunRadius", "sunRadiance", "zenith", "horizon", "ground", "width"}, w);
+    requireKnownKeys(s, {"sunElevation", "sunAzimuth", "sunRadius", "sunRadiance", "zenith", "horizon", "ground", "width"},
+                     w);
     SkyParameters p;
     p.sunElevationDegrees = float(number(s, "sunElevation", w, p.sunElevationDegrees));
     p.sunAzimuthDegrees = float(number(s, "sunAzimuth", w, p.sunAzimuthDegrees));
