@@ -8,8 +8,10 @@
 //           rendering a 48 x 48 image of a UV sphere with the LPCA BTF under
 //           an HDR map, 4 samples per pixel in scanline order; each
 //           evaluate() and sample() of the material is logged in call order.
-// tests/bench/btf/decode_ratio.py runs this binary and prints each BTF
-// material's time over the GGX time on the same query set.
+// BM_DecodeRatio times each material against GGX interleaved, batch by batch
+// (the ratio that holds on a shared machine). tests/bench/btf/decode_ratio.py
+// runs this binary and prints each BTF material's time over the GGX time on
+// the same query set, both ways.
 #include "dome/btf/analytic_brdf.h"
 #include "dome/btf/btf_eval.h"
 #include "dome/btf/synthetic.h"
@@ -28,6 +30,7 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -212,6 +215,7 @@ const QuerySet& renderQueries() {
 }
 
 using MaterialMaker = std::function<std::shared_ptr<const render::Material>()>;
+std::shared_ptr<const render::Material> ggx();
 
 void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const QuerySet& (*set)()) {
   const std::shared_ptr<const render::Material> m = make();
@@ -222,6 +226,54 @@ void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const Query
     return m->evaluate(query.sp, query.wo, query.wi);
   });
   state.counters["queries"] = double(n);
+}
+
+// The ratio itself, measured interleaved: GGX and the material take turns on
+// the same batches of 256 queries (the order alternating per batch), each
+// batch timed on its own. On a shared machine a neighbour that slows the CPU
+// for longer than a batch (tens of microseconds) slows both sides of that
+// batch's ratio, where BM_Evaluate's rows, timed one after the other over
+// seconds, can each catch a different neighbour. Counters: ratio_to_ggx, the
+// median of the per-batch ratios, with its quartiles, and the medians of the
+// per-query times.
+void BM_DecodeRatio(benchmark::State& state, const MaterialMaker& make, const QuerySet& (*set)()) {
+  const std::shared_ptr<const render::Material> material = make(), reference = ggx();
+  const QuerySet& q = set();
+  const size_t n = q.size(), batch = 256;
+  using Clock = std::chrono::steady_clock;
+  auto timeBatch = [&](const render::Material& m, size_t first) {
+    const auto start = Clock::now();
+    for (size_t i = first; i < first + batch; ++i) {
+      const Query& query = q[i % n];
+      benchmark::DoNotOptimize(m.evaluate(query.sp, query.wo, query.wi));
+    }
+    return std::chrono::duration<double, std::nano>(Clock::now() - start).count() / double(batch);
+  };
+  std::vector<double> ratio, materialNs, ggxNs;
+  size_t first = 0;
+  for (auto _ : state) {
+    double g, m;
+    if (ratio.size() % 2 == 0) {
+      g = timeBatch(*reference, first);
+      m = timeBatch(*material, first);
+    } else {
+      m = timeBatch(*material, first);
+      g = timeBatch(*reference, first);
+    }
+    ratio.push_back(m / g), materialNs.push_back(m), ggxNs.push_back(g);
+    first = (first + batch) % n;
+  }
+  auto quantile = [](std::vector<double> v, double p) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, size_t(p * double(v.size())))];
+  };
+  state.counters["ratio_to_ggx"] = quantile(ratio, 0.5);
+  state.counters["ratio_q25"] = quantile(ratio, 0.25);
+  state.counters["ratio_q75"] = quantile(ratio, 0.75);
+  state.counters["material_ns"] = quantile(materialNs, 0.5);
+  state.counters["ggx_ns"] = quantile(ggxNs, 0.5);
+  state.counters["batches"] = double(ratio.size());
 }
 
 // What every LPCA decode pays before it reads a block, on the same queries:
@@ -364,7 +416,8 @@ void BM_DominantFilterError(benchmark::State& state, const QuerySet& (*set)()) {
 BENCHMARK_CAPTURE(BM_DominantFilterError, random, randomQueries)->Iterations(1);
 BENCHMARK_CAPTURE(BM_DominantFilterError, render, renderQueries)->Iterations(1);
 
-// BM_Evaluate/<queries>/<material>: every material on every query set.
+// BM_Evaluate/<queries>/<material>: every material on every query set;
+// BM_DecodeRatio/<queries>/<material>: every material but GGX against GGX.
 const bool registered = [] {
   using F = LpcaEvaluator::TexelFilter;
   using D = LpcaEvaluator::DirectionFilter;
@@ -401,8 +454,11 @@ const bool registered = [] {
       if (!*cache) *cache = make();
       return *cache;
     };
-    for (const auto& [setName, set] : sets)
+    for (const auto& [setName, set] : sets) {
       benchmark::RegisterBenchmark(("BM_Evaluate/" + setName + "/" + name).c_str(), BM_Evaluate, once, set);
+      if (name != "ggx")
+        benchmark::RegisterBenchmark(("BM_DecodeRatio/" + setName + "/" + name).c_str(), BM_DecodeRatio, once, set);
+    }
   }
   return true;
 }();

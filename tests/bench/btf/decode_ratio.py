@@ -1,10 +1,16 @@
 #!/usr/bin/env python3
 """BTF decode time over GGX evaluation time, per query set, from one run.
 
-Runs btf_eval_bench (BM_Evaluate/<queries>/<material>: every material on the
-same queries, in one binary and run) and prints, per query set, each
-material's CPU time per evaluate() and its ratio to the GGX conductor's
-(the goal: LPCA decode at most 3x). Median of --repetitions runs.
+Runs btf_eval_bench and prints, per query set, each material's CPU time per
+evaluate() and its ratio to the GGX conductor's (the goal: LPCA decode at
+most 3x), two ways:
+  sequential   BM_Evaluate/<queries>/<material>: every material timed on the
+               same queries one after the other (median of --repetitions);
+  interleaved  BM_DecodeRatio/<queries>/<material>: GGX and the material
+               taking turns on batches of 256 queries; the median of the
+               per-batch ratios and its quartiles (each the median over
+               the repetitions). On a shared machine this is the
+               figure to quote: a slow spell hits both sides of a batch.
 
   tests/bench/btf/decode_ratio.py --bench build/tests/bench/btf/btf_eval_bench [--repetitions 5] [--json out.json]
 """
@@ -23,7 +29,7 @@ def main():
     ap.add_argument("--json", help="also write the table here")
     args = ap.parse_args()
     load_before = os.getloadavg()
-    cmd = [args.bench, "--benchmark_filter=BM_Evaluate/", "--benchmark_format=json",
+    cmd = [args.bench, "--benchmark_filter=BM_Evaluate/|BM_DecodeRatio/", "--benchmark_format=json",
            "--benchmark_repetitions=%d" % args.repetitions, "--benchmark_report_aggregates_only=true",
            "--benchmark_min_time=%s" % args.min_time]
     try:
@@ -33,24 +39,34 @@ def main():
         cmd[-1] = "--benchmark_min_time=%ss" % args.min_time
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     load_after = os.getloadavg()
-    rows = {}
+    rows, interleaved = {}, {}
     for b in json.loads(out)["benchmarks"]:
         if b.get("aggregate_name", "median") != "median":
             continue
         name = b["run_name"] if "run_name" in b else b["name"]
-        _, queries, material = name.split("/")[:3]
+        kind, queries, material = name.split("/")[:3]
+        if kind == "BM_DecodeRatio":
+            # The median aggregate holds each counter's median over repetitions.
+            interleaved[(queries, material)] = (b["ratio_to_ggx"], b["ratio_q25"], b["ratio_q75"])
+            continue
         scale = {"ns": 1, "us": 1e3, "ms": 1e6}[b.get("time_unit", "ns")]
         rows.setdefault(queries, {})[material] = b["cpu_time"] * scale
     table = []
     for queries, materials in rows.items():
         ggx = materials.get("ggx")
         for material, ns in materials.items():
-            table.append({"queries": queries, "material": material, "cpu_ns": ns, "ratio_to_ggx": ns / ggx if ggx else None})
+            ratio, q25, q75 = interleaved.get((queries, material), (None, None, None))
+            table.append({"queries": queries, "material": material, "cpu_ns": ns, "ratio_to_ggx": ns / ggx if ggx else None,
+                          "interleaved_ratio": ratio, "interleaved_q25": q25, "interleaved_q75": q75})
     print("load average before %.2f %.2f %.2f, after %.2f %.2f %.2f" % (load_before + load_after))
     width = max([len("material")] + [len(r["material"]) for r in table])
-    print("%-8s %-*s %10s %8s" % ("queries", width, "material", "CPU ns", "/ GGX"))
+    print("%-8s %-*s %10s %8s %13s %13s" % ("queries", width, "material", "CPU ns", "/ GGX", "interleaved", "quartiles"))
+    nan = float("nan")
     for r in table:
-        print("%-8s %-*s %10.1f %8.2f" % (r["queries"], width, r["material"], r["cpu_ns"], r["ratio_to_ggx"] or float("nan")))
+        quartiles = "" if r["interleaved_ratio"] is None else "%.2f-%.2f" % (r["interleaved_q25"], r["interleaved_q75"])
+        interleaved_ratio = r["interleaved_ratio"] if r["interleaved_ratio"] is not None else nan
+        print("%-8s %-*s %10.1f %8.2f %13.2f %13s" % (r["queries"], width, r["material"], r["cpu_ns"],
+                                                      r["ratio_to_ggx"] or nan, interleaved_ratio, quartiles))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"load_before": load_before, "load_after": load_after, "rows": table}, f, indent=1)
