@@ -47,8 +47,9 @@ class Gphoto2 : public ::testing::Test {
   test::TempDir dir;
 };
 
-}  // namespace
-
+// The tests sit in the anonymous namespace with their fixture: in a unity
+// batch a test class outside it, derived from a fixture inside, warns
+// (-Wsubobject-linkage).
 TEST_F(Gphoto2, DetectionRunsWithoutHardware) {
   // Only the disk port driver is loaded and no camera is attached: whatever
   // is found is well formed.
@@ -110,3 +111,5 @@ TEST_F(Gphoto2, UnknownModelOrPortIsADeviceError) {
   device->connect();
   EXPECT_EQ(device->listFiles("/").size(), 3u);
 }
+
+}  // namespace
