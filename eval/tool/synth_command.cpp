@@ -56,14 +56,17 @@ void runSynth(SynthArgs& args) {
   spec.seed = args.common.seed;
   spec.material = makeMesoMaterial(args.material);
   if (!args.materialJson.empty()) {
-    nlohmann::json overrides;
+    // The file's parameters, each missing one at its default (the same
+    // defaults --material starts from); its kind is --material's unless the
+    // file names one.
+    nlohmann::json parameters;
     try {
-      overrides = nlohmann::json::parse(readFile(args.materialJson));
+      parameters = nlohmann::json::parse(readFile(args.materialJson));
     } catch (const nlohmann::json::parse_error& e) {
       throw InputError(args.materialJson + ": not valid JSON: " + e.what());
     }
-    if (!overrides.contains("kind")) overrides["kind"] = args.material;
-    spec.material = mesoMaterialFromJson(overrides, args.materialJson);
+    if (!parameters.contains("kind")) parameters["kind"] = args.material;
+    spec.material = mesoMaterialFromJson(parameters, args.materialJson);
   }
   spec.displaced = !args.flat;
   spec.flashIntensity = Eigen::Vector3d(args.flashIntensity[0], args.flashIntensity[1], args.flashIntensity[2]);
