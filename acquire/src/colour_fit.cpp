@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_keys.h"
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
@@ -44,6 +45,9 @@ ColourTarget readColourTarget(const fs::path& file) {
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }
   const std::string where = file.string();
+  // Written by hand: a misspelt key ("bxo", "nmae") is refused, not ignored.
+  requireKnownKeys(j, {"format", "version", "patches", "boxes"}, where);
+  if (!j.is_object()) throw InputError(where + ": expected a JSON object");
   if (j.value("format", std::string("dome-colour-target")) != "dome-colour-target")
     throw InputError(where + ": key 'format': expected \"dome-colour-target\"");
   if (!j.contains("patches") || !j["patches"].is_array() || j["patches"].empty())
@@ -52,6 +56,7 @@ ColourTarget readColourTarget(const fs::path& file) {
   for (size_t i = 0; i < j["patches"].size(); ++i) {
     const json& p = j["patches"][i];
     std::string at = where + ": patches[" + std::to_string(i) + "]";
+    requireKnownKeys(p, {"name", "reference", "box"}, at);
     ColourPatch patch;
     patch.name = p.value("name", "patch " + std::to_string(i));
     if (!p.contains("reference") || !p["reference"].is_array() || p["reference"].size() != 3)

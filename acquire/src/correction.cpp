@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_keys.h"
 #include "undistort_avx2.h"
 #include "undistort_avx512.h"
 
@@ -61,6 +62,13 @@ ResponseCurve readResponseCurve(const fs::path& file) {
     }
     return out;
   };
+  // Written by hand from a calibration: a misspelt key is refused, not
+  // ignored, and a file with both tables is ambiguous.
+  requireKnownKeys(j, {"format", "version", "curve", "curves"}, file.string());
+  if (j.is_object() && j.value("format", std::string("dome-response-curve")) != "dome-response-curve")
+    throw InputError(file.string() + ": key 'format': expected \"dome-response-curve\"");
+  if (j.contains("curve") && j.contains("curves"))
+    throw InputError(file.string() + ": keys 'curve' and 'curves': give one of them");
   ResponseCurve curve;
   if (j.contains("curve")) {
     std::vector<float> one = table(j["curve"], "curve");

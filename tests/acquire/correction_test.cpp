@@ -62,6 +62,17 @@ Eigen::Matrix3d knownMatrix() {
   return m;
 }
 
+// The message of the InputError f throws ("" if none).
+template <class F>
+std::string correctionErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 }  // namespace
 
 TEST(Correction, UndistortionRecoversThePinholeImage) {
@@ -153,6 +164,18 @@ TEST(Correction, CalibrationAndTargetFilesRoundTrip) {
   EXPECT_EQ(target.boxesFor(2)[1], (std::array<int, 4>{2, 2, 3, 3}));
   writeFileAtomically(dir / "bad.json", R"({"patches": [{"reference": [1, 1, 1], "box": [3, 0, 1, 1]}]})");
   EXPECT_THROW(readColourTarget(dir / "bad.json"), InputError);
+  // A misspelt key is refused with its place, not ignored (the patch would
+  // have lost its box, or its name).
+  EXPECT_NE(correctionErrorOf([&] {
+              writeFileAtomically(dir / "typo.json", R"({"patches": [{"name": "w", "reference": [1, 1, 1], "bxo": [0, 0, 1, 1]}]})");
+              readColourTarget(dir / "typo.json");
+            }).find("typo.json: patches[0]: unknown key \"bxo\" (did you mean \"box\"?)"),
+            std::string::npos);
+  EXPECT_NE(correctionErrorOf([&] {
+              writeFileAtomically(dir / "typo.json", R"({"patchs": []})");
+              readColourTarget(dir / "typo.json");
+            }).find("typo.json: unknown key \"patchs\""),
+            std::string::npos);
 }
 
 TEST(Correction, ExposureComesFromTheSettings) {
@@ -172,6 +195,19 @@ TEST(Correction, ResponseCurveFileIsInterpolated) {
   EXPECT_FLOAT_EQ(curve.linear(1, 2.0f), 1.0f);
   writeFileAtomically(dir / "bad.json", R"({"curve": [0, 0.5, 0.25]})");
   EXPECT_THROW(readResponseCurve(dir / "bad.json"), InputError);
+  // Misspelt keys, two tables at once, another file's format: refused, named.
+  auto refusal = [&](const std::string& text) {
+    return correctionErrorOf([&] {
+      writeFileAtomically(dir / "odd.json", text);
+      readResponseCurve(dir / "odd.json");
+    });
+  };
+  EXPECT_NE(refusal(R"({"curve": [0, 1], "vresion": 1})").find("odd.json: unknown key \"vresion\" (did you mean \"version\"?)"),
+            std::string::npos);
+  EXPECT_NE(refusal(R"({"curve": [0, 1], "curves": [[0, 1], [0, 1], [0, 1]]})").find("odd.json: keys 'curve' and 'curves'"),
+            std::string::npos);
+  EXPECT_NE(refusal(R"({"format": "dome-colour-target", "curve": [0, 1]})").find("odd.json: key 'format'"),
+            std::string::npos);
   ResponseCurve srgb = srgbResponseCurve();
   for (float e : {0.0f, 0.02f, 0.3f, 0.77f, 1.0f}) EXPECT_NEAR(srgb.linear(0, e), linearFromSrgb(e), 1e-6);
 }
