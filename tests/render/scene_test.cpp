@@ -112,7 +112,9 @@ void expectSceneError(const std::filesystem::path& dir, const nlohmann::json& ba
     ADD_FAILURE() << "no error for " << fragment;
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-    if (namesSceneFile) EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    if (namesSceneFile) {
+      EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    }
   }
 }
 

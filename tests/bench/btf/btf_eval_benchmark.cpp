@@ -235,7 +235,7 @@ void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const Query
 // batch's ratio, where BM_Evaluate's rows, timed one after the other over
 // seconds, can each catch a different neighbour. Counters: ratio_to_ggx, the
 // median of the per-batch ratios, with its quartiles, and the medians of the
-// per-query times.
+// per-query times (the time column is that of one pair of batches).
 void BM_DecodeRatio(benchmark::State& state, const MaterialMaker& make, const QuerySet& (*set)()) {
   const std::shared_ptr<const render::Material> material = make(), reference = ggx();
   const QuerySet& q = set();

@@ -64,9 +64,9 @@ def main():
     nan = float("nan")
     for r in table:
         quartiles = "" if r["interleaved_ratio"] is None else "%.2f-%.2f" % (r["interleaved_q25"], r["interleaved_q75"])
-        interleaved_ratio = r["interleaved_ratio"] if r["interleaved_ratio"] is not None else nan
-        print("%-8s %-*s %10.1f %8.2f %13.2f %13s" % (r["queries"], width, r["material"], r["cpu_ns"],
-                                                      r["ratio_to_ggx"] or nan, interleaved_ratio, quartiles))
+        interleaved_ratio = "-" if r["interleaved_ratio"] is None else "%.2f" % r["interleaved_ratio"]
+        print("%-8s %-*s %10.1f %8.2f %13s %13s" % (r["queries"], width, r["material"], r["cpu_ns"],
+                                                    r["ratio_to_ggx"] or nan, interleaved_ratio, quartiles or "-"))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"load_before": load_before, "load_after": load_after, "rows": table}, f, indent=1)
