@@ -45,9 +45,9 @@ ColourTarget readColourTarget(const fs::path& file) {
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }
   const std::string where = file.string();
+  if (!j.is_object()) throw InputError(where + ": expected a JSON object");
   // Written by hand: a misspelt key ("bxo", "nmae") is refused, not ignored.
   requireKnownKeys(j, {"format", "version", "patches", "boxes"}, where);
-  if (!j.is_object()) throw InputError(where + ": expected a JSON object");
   if (j.value("format", std::string("dome-colour-target")) != "dome-colour-target")
     throw InputError(where + ": key 'format': expected \"dome-colour-target\"");
   if (!j.contains("patches") || !j["patches"].is_array() || j["patches"].empty())

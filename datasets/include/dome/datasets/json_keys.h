@@ -1,8 +1,9 @@
 // Refusing keys a reader does not know. A JSON reader that looks up only the
 // keys it wants ignores a misspelt one ("albdo", "fov") and silently uses the
 // default in its place: a wrong render, or a wrong dome, with no error. The
-// files people write by hand (scene files, dome descriptions) check every
-// object against the keys its reader knows. Files other programs write and
+// files people write by hand (scene files, dome descriptions, response
+// curves, colour targets, ground-truth materials: datasets/README.md) check
+// every object against the keys its reader knows. Files other programs write and
 // later versions may extend (the capture format) do not.
 #pragma once
 #include <nlohmann/json_fwd.hpp>
