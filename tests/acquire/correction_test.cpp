@@ -4,6 +4,7 @@
 #include "dome/datasets/error.h"
 #include "dome/datasets/random.h"
 
+#include "support/input_error.h"
 #include "support/temp_dir.h"
 #include "undistort_avx512.h"  // acquire/src: the AVX-512 kernel's counters
 
@@ -60,17 +61,6 @@ Eigen::Matrix3d knownMatrix() {
   Eigen::Matrix3d m;
   m << 1.3, -0.2, -0.1, -0.15, 1.25, -0.1, 0.05, -0.35, 1.3;  // rows sum to 1
   return m;
-}
-
-// The message of the InputError f throws ("" if none).
-template <class F>
-std::string correctionErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace
@@ -166,12 +156,12 @@ TEST(Correction, CalibrationAndTargetFilesRoundTrip) {
   EXPECT_THROW(readColourTarget(dir / "bad.json"), InputError);
   // A misspelt key is refused with its place, not ignored (the patch would
   // have lost its box, or its name).
-  EXPECT_NE(correctionErrorOf([&] {
+  EXPECT_NE(test::inputErrorOf([&] {
               writeFileAtomically(dir / "typo.json", R"({"patches": [{"name": "w", "reference": [1, 1, 1], "bxo": [0, 0, 1, 1]}]})");
               readColourTarget(dir / "typo.json");
             }).find("typo.json: patches[0]: unknown key \"bxo\" (did you mean \"box\"?)"),
             std::string::npos);
-  EXPECT_NE(correctionErrorOf([&] {
+  EXPECT_NE(test::inputErrorOf([&] {
               writeFileAtomically(dir / "typo.json", R"({"patchs": []})");
               readColourTarget(dir / "typo.json");
             }).find("typo.json: unknown key \"patchs\""),
@@ -197,7 +187,7 @@ TEST(Correction, ResponseCurveFileIsInterpolated) {
   EXPECT_THROW(readResponseCurve(dir / "bad.json"), InputError);
   // Misspelt keys, two tables at once, another file's format: refused, named.
   auto refusal = [&](const std::string& text) {
-    return correctionErrorOf([&] {
+    return test::inputErrorOf([&] {
       writeFileAtomically(dir / "odd.json", text);
       readResponseCurve(dir / "odd.json");
     });

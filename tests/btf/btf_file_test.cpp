@@ -1,5 +1,6 @@
 #include "dome/btf/btf_file.h"
 #include "dome/datasets/error.h"
+#include "support/input_error.h"
 #include "support/temp_dir.h"
 
 #include <gtest/gtest.h>
@@ -43,12 +44,7 @@ void flipBit(const fs::path& file, uint64_t offsetFromEnd) {
 }
 
 std::string errorOf(const fs::path& path) {
-  try {
-    readBtf(path);
-  } catch (const dome::InputError& e) {
-    return e.what();
-  }
-  return "";
+  return dome::test::inputErrorOf([&] { readBtf(path); });
 }
 
 }  // namespace

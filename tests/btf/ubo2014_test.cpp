@@ -2,6 +2,7 @@
 #include "dome/btf/ubo2014.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/random.h"
+#include "support/input_error.h"
 #include "support/temp_dir.h"
 
 #include <gtest/gtest.h>
@@ -93,12 +94,7 @@ void expectSame(const UboBtf& a, const UboBtf& b) {
 }
 
 std::string readError(const fs::path& path) {
-  try {
-    readUbo2014(path);
-  } catch (const dome::InputError& e) {
-    return e.what();
-  }
-  return "";
+  return dome::test::inputErrorOf([&] { readUbo2014(path); });
 }
 
 std::string bytesOf(const fs::path& p) {

@@ -1,6 +1,6 @@
 #include "dome/datasets/json_keys.h"
 
-#include "dome/datasets/error.h"
+#include "support/input_error.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -9,12 +9,7 @@ namespace dome {
 namespace {
 
 std::string errorOf(const nlohmann::json& j, std::initializer_list<const char*> known) {
-  try {
-    requireKnownKeys(j, known, "file.json: camera");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return test::inputErrorOf([&] { requireKnownKeys(j, known, "file.json: camera"); });
 }
 
 TEST(JsonKeys, KnownKeysPassAndOthersAreNamed) {
