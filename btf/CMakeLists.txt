@@ -20,6 +20,12 @@ add_library(dome_btf
   src/synthetic.cpp
   src/ubo2014.cpp
 )
+# The one-pass decode's values must not depend on how the compiler pairs up
+# its scalar arithmetic (the pair decode of LpcaEvaluator::evaluatePair
+# equals two single decodes bit for bit): no contraction into FMAs but the
+# written ones, and so compiled on its own, outside the unity batches.
+set_source_files_properties(src/lpca_decode_fused.cpp PROPERTIES
+  COMPILE_OPTIONS -ffp-contract=off SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(dome_btf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(dome_btf
   PUBLIC dome_datasets Eigen3::Eigen Imath::Imath nlohmann_json::nlohmann_json

@@ -102,12 +102,18 @@ DOME_BTF_FUSED_TARGET inline __m256 halves8(const uint16_t* p) {
   return _mm256_cvtph_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(p)));
 }
 
-}  // namespace
-
-DOME_BTF_FUSED_TARGET void fusedDecode(const FusedModel& m, const HemisphereTriangulation& lights,
-                                   const HemisphereTriangulation& views, const float uv[2], const float light[3],
-                                   const float view[3], bool dominant, float out[3]) {
-  const FusedLookup l = fusedLookup<true>(lights, m.lightCells, light[0], light[1], light[2]);
+// The decode of N light directions at one uv and view: the view lookup,
+// the texels' groups and each group's coefficients are shared, and the N
+// lights' block reads are issued together (the CPU overlaps their latency,
+// which one query at a time leaves exposed). Per light the arithmetic is
+// that of N = 1, in the same order: bit-identical values.
+template <int N>
+DOME_BTF_FUSED_TARGET inline void fusedDecodeN(const FusedModel& m, const HemisphereTriangulation& lights,
+                                               const HemisphereTriangulation& views, const float uv[2],
+                                               const float* light, const float view[3], bool dominant, float* out) {
+  FusedLookup ls[N];
+  for (int k = 0; k < N; ++k)
+    ls[k] = fusedLookup<true>(lights, m.lightCells, light[3 * k], light[3 * k + 1], light[3 * k + 2]);
   const FusedLookup v = fusedViewLookup(m, views, view);
   const BilinearTexels bt = bilinearTexels(uv[0], uv[1], m.width, m.height);
   const size_t* texel = bt.texel;
@@ -146,48 +152,70 @@ DOME_BTF_FUSED_TARGET void fusedDecode(const FusedModel& m, const HemisphereTria
   }
 
   // Block offsets (halves) within a cluster: view row + light sample.
-  alignas(16) int32_t viewOffset[4], lightOffset[4];
-  alignas(16) float viewWeight[4], lightWeight[4];
+  alignas(16) int32_t viewOffset[4], lightOffset[N][4];
+  alignas(16) float viewWeight[4], lightWeight[N][4];
   _mm_store_si128(reinterpret_cast<__m128i*>(viewOffset),
                   _mm_mullo_epi32(v.index, _mm_set1_epi32(int32_t(m.viewValues))));
-  _mm_store_si128(reinterpret_cast<__m128i*>(lightOffset), _mm_slli_epi32(l.index, 5));
   _mm_store_ps(viewWeight, v.weight);
-  _mm_store_ps(lightWeight, l.weight);
+  for (int k = 0; k < N; ++k) {
+    _mm_store_si128(reinterpret_cast<__m128i*>(lightOffset[k]), _mm_slli_epi32(ls[k].index, 5));
+    _mm_store_ps(lightWeight[k], ls[k].weight);
+  }
 
-  __m256 t[4] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
+  __m256 t[N][4];
+  for (int k = 0; k < N; ++k)
+    for (int c = 0; c < 4; ++c) t[k][c] = _mm256_setzero_ps();
   for (unsigned rest = lead; rest; rest &= rest - 1) {
     const int g = __builtin_ctz(rest);
     const uint16_t* b = m.blocks + size_t(cl[g]) * m.clusterValues;
     const uint16_t* row[3] = {b + viewOffset[0], b + viewOffset[1], b + viewOffset[2]};
-    __m256 a[4];
-    for (int c = 0; c < 4; ++c) {
-      // Per view sample the light blend, then the view blend.
-      __m256 acc = _mm256_setzero_ps();
-      for (int i = 0; i < 3; ++i) {
-        const uint16_t* r = row[i] + 8 * c;
-        __m256 x = _mm256_mul_ps(_mm256_broadcast_ss(&lightWeight[0]), halves8(r + lightOffset[0]));
-        x = _mm256_fmadd_ps(_mm256_broadcast_ss(&lightWeight[1]), halves8(r + lightOffset[1]), x);
-        x = _mm256_fmadd_ps(_mm256_broadcast_ss(&lightWeight[2]), halves8(r + lightOffset[2]), x);
-        acc = _mm256_fmadd_ps(_mm256_broadcast_ss(&viewWeight[i]), x, acc);
-      }
-      a[c] = acc;
-    }
     // q_g, and the share in the 3 mean slots.
     __m256 q = _mm256_mul_ps(_mm256_broadcast_ss(&member[g][0]), _mm256_loadu_ps(m.coeffs + texel[0] * 8));
     for (int k = 1; k < 4; ++k)
       q = _mm256_fmadd_ps(_mm256_broadcast_ss(&member[g][k]), _mm256_loadu_ps(m.coeffs + texel[k] * 8), q);
     const __m256 s = _mm256_blend_ps(_mm256_setzero_ps(), _mm256_set1_ps(share[g]), 0x07);
-    for (int c = 0; c < 3; ++c) t[c] = _mm256_fmadd_ps(a[c], q, t[c]);
-    t[3] = _mm256_fmadd_ps(a[3], s, t[3]);
+    for (int k = 0; k < N; ++k) {
+      __m256 a[4];
+      for (int c = 0; c < 4; ++c) {
+        // Per view sample the light blend, then the view blend.
+        __m256 acc = _mm256_setzero_ps();
+        for (int i = 0; i < 3; ++i) {
+          const uint16_t* r = row[i] + 8 * c;
+          __m256 x = _mm256_mul_ps(_mm256_broadcast_ss(&lightWeight[k][0]), halves8(r + lightOffset[k][0]));
+          x = _mm256_fmadd_ps(_mm256_broadcast_ss(&lightWeight[k][1]), halves8(r + lightOffset[k][1]), x);
+          x = _mm256_fmadd_ps(_mm256_broadcast_ss(&lightWeight[k][2]), halves8(r + lightOffset[k][2]), x);
+          acc = _mm256_fmadd_ps(_mm256_broadcast_ss(&viewWeight[i]), x, acc);
+        }
+        a[c] = acc;
+      }
+      for (int c = 0; c < 3; ++c) t[k][c] = _mm256_fmadd_ps(a[c], q, t[k][c]);
+      t[k][3] = _mm256_fmadd_ps(a[3], s, t[k][3]);
+    }
   }
-  // Per channel the sum of its basis segment plus its mean slot.
-  const __m256 h = _mm256_hadd_ps(_mm256_hadd_ps(t[0], t[1]), _mm256_hadd_ps(t[2], _mm256_setzero_ps()));
-  const __m128 sum = _mm_add_ps(_mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps(h, 1)),
-                                _mm256_castps256_ps128(t[3]));
-  const __m128 value = _mm_mul_ps(sum, _mm_set1_ps(l.scale * v.scale));
-  alignas(16) float r[4];
-  _mm_store_ps(r, value);
-  out[0] = r[0], out[1] = r[1], out[2] = r[2];
+  for (int k = 0; k < N; ++k) {
+    // Per channel the sum of its basis segment plus its mean slot.
+    const __m256 h = _mm256_hadd_ps(_mm256_hadd_ps(t[k][0], t[k][1]), _mm256_hadd_ps(t[k][2], _mm256_setzero_ps()));
+    const __m128 sum = _mm_add_ps(_mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps(h, 1)),
+                                  _mm256_castps256_ps128(t[k][3]));
+    const __m128 value = _mm_mul_ps(sum, _mm_set1_ps(ls[k].scale * v.scale));
+    alignas(16) float r[4];
+    _mm_store_ps(r, value);
+    out[3 * k] = r[0], out[3 * k + 1] = r[1], out[3 * k + 2] = r[2];
+  }
+}
+
+}  // namespace
+
+DOME_BTF_FUSED_TARGET void fusedDecode(const FusedModel& m, const HemisphereTriangulation& lights,
+                                   const HemisphereTriangulation& views, const float uv[2], const float light[3],
+                                   const float view[3], bool dominant, float out[3]) {
+  fusedDecodeN<1>(m, lights, views, uv, light, view, dominant, out);
+}
+
+DOME_BTF_FUSED_TARGET void fusedDecodePair(const FusedModel& m, const HemisphereTriangulation& lights,
+                                           const HemisphereTriangulation& views, const float uv[2],
+                                           const float light[6], const float view[3], bool dominant, float out[6]) {
+  fusedDecodeN<2>(m, lights, views, uv, light, view, dominant, out);
 }
 
 #else
@@ -196,6 +224,10 @@ bool fusedDecodeSupported() { return false; }
 void fusedDecode(const FusedModel&, const HemisphereTriangulation&, const HemisphereTriangulation&, const float*,
                  const float*, const float*, bool, float out[3]) {
   out[0] = out[1] = out[2] = 0;  // never called: fusedDecodeSupported() is false
+}
+void fusedDecodePair(const FusedModel&, const HemisphereTriangulation&, const HemisphereTriangulation&, const float*,
+                     const float*, const float*, bool, float out[6]) {
+  for (int i = 0; i < 6; ++i) out[i] = 0;  // never called: fusedDecodeSupported() is false
 }
 
 #endif

@@ -37,4 +37,12 @@ DOME_BTF_FUSED_TARGET void fusedDecode(const FusedModel& model, const Hemisphere
                                        const HemisphereTriangulation& views, const float uv[2], const float light[3],
                                        const float view[3], bool dominant, float out[3]);
 
+// fusedDecode for two light directions (light: 2 x 3 values, out: 2 x 3)
+// at one uv and view, each value bit-identical to fusedDecode's: the two
+// decodes share their view lookup, texels and coefficients, and overlap
+// their block reads.
+DOME_BTF_FUSED_TARGET void fusedDecodePair(const FusedModel& model, const HemisphereTriangulation& lights,
+                                           const HemisphereTriangulation& views, const float uv[2],
+                                           const float light[6], const float view[3], bool dominant, float out[6]);
+
 }  // namespace dome::btf::detail

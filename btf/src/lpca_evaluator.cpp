@@ -199,6 +199,19 @@ template <bool Remap, int N>
 
 }  // namespace
 
+std::array<Eigen::Vector3f, 2> LpcaEvaluator::evaluatePair(const Eigen::Vector2f& uv, const Eigen::Vector3f& light0,
+                                                           const Eigen::Vector3f& light1, const Eigen::Vector3f& view,
+                                                           Filter filter, float u) const {
+  if (fused_ && filter.texels != TexelFilter::Stochastic && filter.directions == DirectionFilter::Interpolate) {
+    const float light[6] = {light0.x(), light0.y(), light0.z(), light1.x(), light1.y(), light1.z()};
+    float o[6];
+    detail::fusedDecodePair(fusedModel_, lights_, views_, uv.data(), light, view.data(),
+                            filter.texels == TexelFilter::Dominant, o);
+    return {Eigen::Vector3f(o[0], o[1], o[2]), Eigen::Vector3f(o[3], o[4], o[5])};
+  }
+  return {evaluate(uv, light0, view, filter, u), evaluate(uv, light1, view, filter, u)};
+}
+
 Eigen::Vector3f LpcaEvaluator::evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light,
                                         const Eigen::Vector3f& view, Filter filter, float u) const {
   if (filter.texels == TexelFilter::Stochastic) return evaluateDrawnTexel(uv, light, view, filter.directions, u);

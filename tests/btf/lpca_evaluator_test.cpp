@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <map>
+#include <vector>
 
 using namespace dome::btf;
 
@@ -32,6 +34,19 @@ const Fixture& fixture() {
     return f;
   }();
   return f;
+}
+// 8 x 7 texels, lights over 4 Bonn rings and views over 3 (separate
+// triangulation tables), and its LPCA of 3 clusters.
+SyntheticBtfSpec twoLayoutSpec() {
+  SyntheticBtfSpec spec;
+  spec.width = 8, spec.height = 7;
+  spec.lights = bonnLayout(4);
+  spec.views = bonnLayout(3);
+  return spec;
+}
+CompressedBtf twoLayoutLpca(int components) {
+  return makeCodec("lpca", {{"clusters", 3}, {"components", components}, {"max_iterations", 4}})
+      ->encode(syntheticBtf(twoLayoutSpec()));
 }
 Eigen::Vector3f randomDirection(dome::Rng& rng) {
   float z = 0.05f + 0.95f * rng.uniformFloat(), phi = 6.2831853f * rng.uniformFloat(), r = std::sqrt(1 - z * z);
@@ -175,13 +190,8 @@ TEST(LpcaEvaluator, SimdKernelEqualsPortableLoop) {
   using Kernel = LpcaEvaluator::Kernel;
   using Filter = LpcaEvaluator::TexelFilter;
   for (int components : {4, 8, 12}) {
-    SyntheticBtfSpec spec;
-    spec.width = 8, spec.height = 7;
-    spec.lights = bonnLayout(4);
-    spec.views = bonnLayout(3);
-    Btf btf = syntheticBtf(spec);
-    CompressedBtf c =
-        makeCodec("lpca", {{"clusters", 3}, {"components", components}, {"max_iterations", 4}})->encode(btf);
+    const SyntheticBtfSpec spec = twoLayoutSpec();
+    const CompressedBtf c = twoLayoutLpca(components);
     LpcaEvaluator portable(c, LpcaEvaluator::Storage::Half, Kernel::Portable);
     EXPECT_STREQ(portable.kernelName(), "portable");
     for (Kernel kernel : {Kernel::Best, Kernel::Avx2}) {
@@ -218,6 +228,46 @@ TEST(LpcaEvaluator, SimdKernelEqualsPortableLoop) {
       EXPECT_LT(worst, 1e-5 * (1 + peak)) << components << " components, kernel " << simd.kernelName();
       std::printf("C = %d: kernel %s, worst difference to the portable loop %.2e (peak %.3f)\n", components,
                   simd.kernelName(), worst, peak);
+    }
+  }
+}
+
+// A vertex's two lookups decoded together are the two evaluate() calls, bit
+// for bit, on every filter and kernel (the one-pass pair decode where the
+// CPU has it), at random queries and the directions the one-pass decode
+// hands to the triangulation's own lookup.
+TEST(LpcaEvaluator, PairEqualsTwoEvaluations) {
+  using Kernel = LpcaEvaluator::Kernel;
+  using Texels = LpcaEvaluator::TexelFilter;
+  using Directions = LpcaEvaluator::DirectionFilter;
+  for (int components : {4, 8, 12}) {
+    const SyntheticBtfSpec spec = twoLayoutSpec();
+    const CompressedBtf c = twoLayoutLpca(components);
+    for (Kernel kernel : {Kernel::Best, Kernel::Portable}) {
+      LpcaEvaluator eval(c, LpcaEvaluator::Storage::Half, kernel);
+      std::vector<Eigen::Vector3f> lights = {{0.6f, 0.8f, -0.3f}, {1, 0, 0}, {0, 0, 1}, spec.lights.directions[5],
+                                             {2.0f, -1.0f, 0.5f}, {0, 0, 0}};
+      dome::Rng rng(47);
+      for (int i = 0; i < 300; ++i) lights.push_back(randomDirection(rng));
+      int compared = 0;
+      for (size_t i = 0; i + 1 < lights.size(); ++i) {
+        const Eigen::Vector2f uv(rng.uniformFloat() * 1.2f - 0.1f, rng.uniformFloat());
+        const Eigen::Vector3f view = i % 7 == 0 ? spec.views.directions[3] : randomDirection(rng);
+        const float u = rng.uniformFloat();
+        for (Texels t : {Texels::Exact, Texels::Dominant, Texels::Stochastic})
+          for (Directions d : {Directions::Interpolate, Directions::Stochastic}) {
+            const LpcaEvaluator::Filter f{t, d};
+            const std::array<Eigen::Vector3f, 2> pair = eval.evaluatePair(uv, lights[i], lights[i + 1], view, f, u);
+            const Eigen::Vector3f first = eval.evaluate(uv, lights[i], view, f, u),
+                                  second = eval.evaluate(uv, lights[i + 1], view, f, u);
+            ASSERT_EQ(pair[0], first) << eval.kernelName() << ", light " << lights[i].transpose();
+            ASSERT_EQ(pair[1], second) << eval.kernelName() << ", light " << lights[i + 1].transpose();
+            ++compared;
+          }
+      }
+      EXPECT_EQ(compared, int(lights.size() - 1) * 6);
+      std::printf("C = %d: kernel %s, %d pairs bit-identical to two evaluate() calls\n", components,
+                  eval.kernelName(), compared);
     }
   }
 }

@@ -54,6 +54,7 @@
 #include "dome/btf/hemisphere.h"
 #include "dome/btf/lpca.h"
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -104,6 +105,13 @@ class LpcaEvaluator {
   // u: uniform in [0, 1), used by the stochastic filters only.
   Eigen::Vector3f evaluate(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
                            Filter filter, float u) const;
+  // Two light directions at one uv and view (a path vertex's light sample
+  // and material sample): each value what evaluate() returns for it, bit
+  // for bit, in less time than two calls on the one-pass decode (its two
+  // block reads overlap; fusedDecodePair).
+  std::array<Eigen::Vector3f, 2> evaluatePair(const Eigen::Vector2f& uv, const Eigen::Vector3f& light0,
+                                              const Eigen::Vector3f& light1, const Eigen::Vector3f& view,
+                                              Filter filter, float u) const;
   Eigen::Vector3f evaluateTexel(size_t texel, const Eigen::Vector3f& light, const Eigen::Vector3f& view) const;
   // The stored value of one sample entry (no interpolation).
   Eigen::Vector3f entry(size_t texel, size_t view, size_t light) const;
