@@ -66,8 +66,8 @@ render::RGB BtfMaterial::evaluate(const render::ShadingPoint& sp, const render::
   return lookup(atlasUv(sp), wi, wo, sp.filterSample).cwiseMax(0.f).array();
 }
 
-std::optional<render::BsdfSample> BtfMaterial::sample(const render::ShadingPoint& sp, const render::Vec3& wo,
-                                                      const render::Vec2& u2, float uc) const {
+std::optional<BtfMaterial::Drawn> BtfMaterial::draw(const render::ShadingPoint& sp, const render::Vec3& wo,
+                                                    const render::Vec2& u2, float uc) const {
   if (wo.z() <= 0) return std::nullopt;
   render::Vec3 wi;
   const float a = options_.cosineFraction;
@@ -90,12 +90,51 @@ std::optional<render::BsdfSample> BtfMaterial::sample(const render::ShadingPoint
   if (!(wi.z() > 0)) return std::nullopt;
   float p = pdf(sp, wo, wi);
   if (!(p > 0)) return std::nullopt;
+  return Drawn{wi, p};
+}
+
+namespace {
+render::BsdfSample bsdfSample(const render::Vec3& wi, float pdf, const render::RGB& f, bool tables) {
   render::BsdfSample s;
   s.wi = wi;
-  s.pdf = p;
-  s.value = evaluate(sp, wo, wi) / p;
-  s.flags = tables_ ? render::kBsdfGlossy : render::kBsdfDiffuse;
+  s.pdf = pdf;
+  s.value = f / pdf;
+  s.flags = tables ? render::kBsdfGlossy : render::kBsdfDiffuse;
   return s;
+}
+}  // namespace
+
+std::optional<render::BsdfSample> BtfMaterial::sample(const render::ShadingPoint& sp, const render::Vec3& wo,
+                                                      const render::Vec2& u2, float uc) const {
+  const std::optional<Drawn> d = draw(sp, wo, u2, uc);
+  if (!d) return std::nullopt;
+  return bsdfSample(d->wi, d->pdf, evaluate(sp, wo, d->wi), tables_ != nullptr);
+}
+
+std::array<render::RGB, 2> BtfMaterial::evaluatePair(const render::ShadingPoint& sp, const render::Vec3& wo,
+                                                     const render::Vec3& wi0, const render::Vec3& wi1) const {
+  // evaluate()'s test per direction; the pair decode when both pass.
+  const bool first = !(wo.z() <= 0 || wi0.z() <= 0), second = !(wo.z() <= 0 || wi1.z() <= 0);
+  if (!(first && second && lpca_)) return {evaluate(sp, wo, wi0), evaluate(sp, wo, wi1)};
+  const std::array<Eigen::Vector3f, 2> v =
+      lpca_->evaluatePair(atlasUv(sp), wi0, wi1, wo, {options_.texelFilter, options_.directionFilter}, sp.filterSample);
+  return {v[0].cwiseMax(0.f).array(), v[1].cwiseMax(0.f).array()};
+}
+
+render::EvaluatedAndSampled BtfMaterial::evaluatePdfSample(const render::ShadingPoint& sp, const render::Vec3& wo,
+                                                           const render::Vec3& wi, const render::Vec2& u2,
+                                                           float uc) const {
+  render::EvaluatedAndSampled r;
+  r.pdf = pdf(sp, wo, wi);
+  const std::optional<Drawn> d = draw(sp, wo, u2, uc);
+  if (!d) {
+    r.f = evaluate(sp, wo, wi);
+    return r;
+  }
+  const std::array<render::RGB, 2> f = evaluatePair(sp, wo, wi, d->wi);
+  r.f = f[0];
+  r.sample = bsdfSample(d->wi, d->pdf, f[1], tables_ != nullptr);
+  return r;
 }
 
 float BtfMaterial::pdf(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const {

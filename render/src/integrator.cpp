@@ -154,21 +154,13 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
     L += beta * material.emitted(sp, woL);
     if (depth >= settings.maxDepth) break;
     uint8_t flags = material.flags();
+    // The environment's light sample, when there is one to shade.
+    std::optional<EnvironmentSample> lightSample;
     if (flags != kBsdfSpecular) {
       for (const Light& light : scene.lights()) L += beta * deltaLight(scene, si, woL, light, &localRays, log);
       if (env) {
         EnvironmentSample es = env->sampleForSurface(sampler.get2D(), si.shading.z);
-        if (es.pdf > 0 && !isBlack(es.radiance) && scene.arrivesFrom(si, es.direction)) {
-          Vec3 wiL = si.shading.toLocal(es.direction);
-          RGB f = material.evaluate(sp, woL, wiL);
-          if (!isBlack(f)) {
-            ++localRays;
-            if (unoccluded(scene, si, es.direction, false, log)) {
-              float w = powerHeuristic(es.pdf, material.pdf(sp, woL, wiL));
-              L += beta * f * es.radiance * (w / es.pdf);
-            }
-          }
-        }
+        if (es.pdf > 0 && !isBlack(es.radiance) && scene.arrivesFrom(si, es.direction)) lightSample = es;
       } else {
         sampler.get2D();  // keep the dimension layout independent of the scene
       }
@@ -178,7 +170,23 @@ RGB pathRadiance(const Scene& scene, const Vec3& origin, const Vec3& direction, 
     Vec2 u2 = sampler.get2D();
     float uc = sampler.get1D();
     float ur = sampler.get1D();
-    auto bs = material.sample(sp, woL, u2, uc);
+    std::optional<BsdfSample> bs;
+    if (lightSample) {
+      // The light sample's f and pdf and the material sample in one call
+      // (material.h: a BTF decodes both directions together).
+      const EnvironmentSample& es = *lightSample;
+      EvaluatedAndSampled m = material.evaluatePdfSample(sp, woL, si.shading.toLocal(es.direction), u2, uc);
+      if (!isBlack(m.f)) {
+        ++localRays;
+        if (unoccluded(scene, si, es.direction, false, log)) {
+          float w = powerHeuristic(es.pdf, m.pdf);
+          L += beta * m.f * es.radiance * (w / es.pdf);
+        }
+      }
+      bs = m.sample;
+    } else {
+      bs = material.sample(sp, woL, u2, uc);
+    }
     if (!bs) break;
     Vec3 wi = si.shading.fromLocal(bs->wi).normalized();
     if (!scene.arrivesFrom(si, wi)) break;  // a shading-normal reflection into the surface: lost

@@ -6,6 +6,7 @@
 #include "dome/btf/synthetic.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/random.h"
+#include "dome/render/integrator.h"
 #include "dome/render/sampling.h"
 #include "dome/render/scene_file.h"
 #include "support/temp_dir.h"
@@ -14,6 +15,9 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <cmath>
 
@@ -139,6 +143,93 @@ TEST(BtfMaterial, SampleWeightIsValueOverPdf) {
   EXPECT_GT(got, 1990);
   EXPECT_EQ(m.pdf(sp, wo, Vec3(0.3f, 0, -0.9f).normalized()), 0.f);
   EXPECT_EQ(m.pdf(sp, Vec3(0, 0.2f, -1).normalized(), fromAngles(10, 0)), 0.f);
+}
+
+// A vertex's joint query is its three separate calls, bit for bit: raw and
+// LPCA (one-pass pair decode), data and cosine sampling, every texel
+// filter, directions below the surface included.
+TEST(BtfMaterial, EvaluatePdfSampleIsItsThreeCalls) {
+  std::vector<std::pair<std::string, std::shared_ptr<const BtfMaterial>>> materials;
+  for (BtfSampling sampling : {BtfSampling::Data, BtfSampling::Cosine}) {
+    BtfMaterialOptions o;
+    o.sampling = sampling;
+    const std::string name = sampling == BtfSampling::Data ? "data" : "cosine";
+    materials.push_back({"raw, " + name, std::make_shared<const BtfMaterial>(glossy().raw, o)});
+    for (auto filter : {LpcaEvaluator::TexelFilter::Exact, LpcaEvaluator::TexelFilter::Dominant,
+                        LpcaEvaluator::TexelFilter::Stochastic}) {
+      o.texelFilter = filter;
+      materials.push_back({"lpca, " + name, std::make_shared<const BtfMaterial>(glossy().lpca, o)});
+    }
+  }
+  dome::Rng rng(11);
+  int joint = 0;
+  for (const auto& [name, m] : materials)
+    for (int i = 0; i < 400; ++i) {
+      ShadingPoint sp = at(rng.uniformFloat(), rng.uniformFloat());
+      sp.filterSample = rng.uniformFloat();
+      const Vec3 wo = i % 50 == 0 ? fromAngles(100, 10) : fromAngles(80 * rng.uniformFloat(), 360 * rng.uniformFloat());
+      const Vec3 wi = i % 20 == 0 ? fromAngles(95, 40) : fromAngles(89 * rng.uniformFloat(), 360 * rng.uniformFloat());
+      const Vec2 u2(rng.uniformFloat(), rng.uniformFloat());
+      const float uc = rng.uniformFloat();
+      const dome::render::EvaluatedAndSampled got = m->evaluatePdfSample(sp, wo, wi, u2, uc);
+      const RGB f = m->evaluate(sp, wo, wi);
+      const float pdf = m->pdf(sp, wo, wi);
+      const std::optional<BsdfSample> s = m->sample(sp, wo, u2, uc);
+      ASSERT_TRUE((got.f == f).all()) << name << ", query " << i;
+      ASSERT_EQ(got.pdf, pdf) << name << ", query " << i;
+      ASSERT_EQ(got.sample.has_value(), s.has_value()) << name << ", query " << i;
+      if (!s) continue;
+      ASSERT_EQ(got.sample->wi, s->wi) << name << ", query " << i;
+      ASSERT_EQ(got.sample->pdf, s->pdf) << name << ", query " << i;
+      ASSERT_TRUE((got.sample->value == s->value).all()) << name << ", query " << i;
+      ASSERT_EQ(got.sample->flags, s->flags) << name << ", query " << i;
+      joint += wi.z() > 0;
+    }
+  EXPECT_GT(joint, 3000);  // most queries decoded two directions
+}
+
+// The integrator asks for a vertex's light and material sample in one call;
+// through the default (three calls) the render is the same, bit for bit.
+TEST(BtfMaterial, RenderWithJointQueriesEqualsSeparateCalls) {
+  // The material's calls one by one: Material's default evaluatePdfSample.
+  class SeparateCalls final : public dome::render::Material {
+   public:
+    explicit SeparateCalls(std::shared_ptr<const dome::render::Material> m) : m_(std::move(m)) {}
+    RGB evaluate(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi) const override {
+      return m_->evaluate(sp, wo, wi);
+    }
+    std::optional<BsdfSample> sample(const ShadingPoint& sp, const Vec3& wo, const Vec2& u2, float uc) const override {
+      return m_->sample(sp, wo, u2, uc);
+    }
+    float pdf(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi) const override { return m_->pdf(sp, wo, wi); }
+    RGB albedo(const ShadingPoint& sp) const override { return m_->albedo(sp); }
+    uint8_t flags() const override { return m_->flags(); }
+
+   private:
+    std::shared_ptr<const dome::render::Material> m_;
+  };
+  dome::TriangleMesh quad;
+  quad.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  quad.normals.assign(4, Eigen::Vector3f::UnitZ());
+  quad.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  quad.triangles = {{0, 1, 2}, {0, 2, 3}};
+  auto btf = std::make_shared<const BtfMaterial>(glossy().lpca);
+  auto renderWith = [&](std::shared_ptr<const dome::render::Material> m) {
+    dome::render::Scene scene;
+    scene.addMesh(quad, std::move(m));
+    scene.setEnvironment(std::make_shared<dome::render::ConstantEnvironment>(RGB(1.0f, 0.8f, 0.6f)));
+    scene.commit();
+    dome::render::RenderSettings s;
+    s.samplesPerPixel = 4, s.maxDepth = 3, s.threads = 2;
+    return dome::render::render(scene, dome::render::makeLookAtCamera({0.3, -2.0, 1.6}, {0, 0, 0}, {0, 0, 1}, 50, 24, 18),
+                                s);
+  };
+  const dome::render::Film joint = renderWith(btf), separate = renderWith(std::make_shared<const SeparateCalls>(btf));
+  ASSERT_EQ(joint.color.pixels.size(), separate.color.pixels.size());
+  EXPECT_EQ(joint.color.pixels, separate.color.pixels);
+  double sum = 0;
+  for (float v : joint.color.pixels) sum += v;
+  EXPECT_GT(sum, 0.0);
 }
 
 // Both samplers estimate the directional albedo without bias; on a glossy

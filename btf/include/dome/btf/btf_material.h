@@ -32,6 +32,7 @@
 #include "dome/btf/lpca_evaluator.h"
 #include "dome/render/material.h"
 
+#include <array>
 #include <filesystem>
 #include <memory>
 
@@ -62,6 +63,14 @@ class BtfMaterial final : public render::Material {
   std::optional<render::BsdfSample> sample(const render::ShadingPoint& sp, const render::Vec3& wo,
                                            const render::Vec2& u2, float uc) const override;
   float pdf(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const override;
+  // evaluate(wi), pdf(wi) and sample(u2, uc), bit for bit, with the two
+  // lookups decoded together (LpcaEvaluator::evaluatePair).
+  render::EvaluatedAndSampled evaluatePdfSample(const render::ShadingPoint& sp, const render::Vec3& wo,
+                                                const render::Vec3& wi, const render::Vec2& u2,
+                                                float uc) const override;
+  // evaluate() at two light directions (as evaluatePdfSample decodes them).
+  std::array<render::RGB, 2> evaluatePair(const render::ShadingPoint& sp, const render::Vec3& wo,
+                                          const render::Vec3& wi0, const render::Vec3& wi1) const;
   // pi times the value at normal light and view: a Lambert surface's albedo.
   render::RGB albedo(const render::ShadingPoint& sp) const override;
   uint8_t flags() const override { return render::kBsdfDiffuse | render::kBsdfGlossy; }
@@ -73,6 +82,13 @@ class BtfMaterial final : public render::Material {
   Eigen::Vector3f lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
                          float u) const;
   int prototypeAt(const Eigen::Vector2f& uv) const;
+  // sample()'s direction and its pdf, before the lookup; nothing when lost.
+  struct Drawn {
+    render::Vec3 wi;
+    float pdf;
+  };
+  std::optional<Drawn> draw(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec2& u2,
+                            float uc) const;
   void buildTables(const Eigen::MatrixXf& prototypes, const DirectionLayout& lights, const DirectionLayout& views);
 
   BtfMaterialOptions options_;

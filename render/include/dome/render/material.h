@@ -43,6 +43,13 @@ struct BsdfSample {
   uint8_t flags = kBsdfDiffuse;
 };
 
+// What Material::evaluatePdfSample returns.
+struct EvaluatedAndSampled {
+  RGB f = RGB::Zero();               // evaluate(wo, wi)
+  float pdf = 0;                     // pdf(wo, wi)
+  std::optional<BsdfSample> sample;  // sample(wo, u2, uc)
+};
+
 class Material {
  public:
   virtual ~Material() = default;
@@ -55,6 +62,16 @@ class Material {
                                            float uc) const = 0;
   // Solid-angle density with which sample() draws wi (non-delta lobes only).
   virtual float pdf(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi) const = 0;
+  // A path vertex's two queries in one call (after Mitsuba 3's
+  // eval_pdf_sample): f and pdf at wi, a light sample's direction, and a
+  // sample drawn with u2 and uc, each what evaluate(), pdf() and sample()
+  // return. A material whose lookups wait on memory (the compressed BTF)
+  // overrides it to decode both directions together; non-delta lobes only
+  // (as pdf()).
+  virtual EvaluatedAndSampled evaluatePdfSample(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi,
+                                                const Vec2& u2, float uc) const {
+    return {evaluate(sp, wo, wi), pdf(sp, wo, wi), sample(sp, wo, u2, uc)};
+  }
   // Diffuse-like reflectance for the albedo AOV (and for denoisers).
   virtual RGB albedo(const ShadingPoint& sp) const = 0;
   // Union of the BsdfFlags this material can produce.

@@ -87,6 +87,10 @@ class EmissiveMaterial final : public Material {
     return base_->sample(sp, wo, u2, uc);
   }
   float pdf(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi) const override { return base_->pdf(sp, wo, wi); }
+  EvaluatedAndSampled evaluatePdfSample(const ShadingPoint& sp, const Vec3& wo, const Vec3& wi, const Vec2& u2,
+                                        float uc) const override {
+    return base_->evaluatePdfSample(sp, wo, wi, u2, uc);
+  }
   RGB albedo(const ShadingPoint& sp) const override { return base_->albedo(sp); }
   uint8_t flags() const override { return base_->flags(); }
   RGB emitted(const ShadingPoint&, const Vec3& wo) const override { return wo.z() > 0 ? radiance_ : RGB::Zero(); }
