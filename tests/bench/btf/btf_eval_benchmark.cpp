@@ -1,17 +1,15 @@
 // BTF evaluation cost against a GGX evaluation (the renderer's budget: a BTF
 // lookup at most 3x a GGX evaluation). Every material is timed on the same
-// query sets (uv, wo, wi), in the same binary and run:
-//   random  uv, wo and wi uniformly random (4096 queries): the worst case for
-//           the caches;
-//   render  the queries a path tracer made, recorded once: the integrator of
-//           dome_render (next-event estimation + material sampling, MIS)
-//           rendering a 48 x 48 image of a UV sphere with the LPCA BTF under
-//           an HDR map, 4 samples per pixel in scanline order; each
-//           evaluate() and sample() of the material is logged in call order.
-// BM_DecodeRatio times each material against GGX interleaved, batch by batch
-// (the ratio that holds on a shared machine). tests/bench/btf/decode_ratio.py
-// runs this binary and prints each BTF material's time over the GGX time on
-// the same query set, both ways.
+// query sets of bench_queries.h (random, render, vertices), in the same
+// binary and run: BM_Evaluate/<queries>/<material> one material after the
+// other, BM_DecodeRatio/<queries>/<material> each against GGX interleaved,
+// batch by batch (the ratio that holds on a shared machine). On the
+// vertices set a BTF decodes a vertex's two lookups together
+// (BtfMaterial::evaluatePair, as the integrator's evaluatePdfSample does),
+// GGX evaluates each. tests/bench/btf/decode_ratio.py runs this binary and
+// prints each BTF material's time over the GGX time on the same query set,
+// both ways.
+#include "bench_queries.h"
 #include "dome/btf/analytic_brdf.h"
 #include "dome/btf/btf_eval.h"
 #include "dome/btf/synthetic.h"
@@ -19,13 +17,8 @@
 
 #ifdef DOME_BTF_BENCH_WITH_RENDER
 #include "dome/btf/btf_material.h"
-#include "dome/btf/codec.h"
 #include "dome/btf/lpca_evaluator.h"
-#include "dome/datasets/mesh.h"
-#include "dome/render/environment.h"
-#include "dome/render/integrator.h"
 #include "dome/render/materials.h"
-#include "dome/render/scene.h"
 
 #include <sys/mman.h>
 
@@ -33,9 +26,9 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #endif
 
 #include <benchmark/benchmark.h>
@@ -43,18 +36,9 @@
 #include <cmath>
 
 using namespace dome::btf;
+using namespace dome::btf::bench;
 
 namespace {
-
-std::vector<Eigen::Vector3f> directions(int n, uint64_t seed) {
-  dome::Rng rng(seed);
-  std::vector<Eigen::Vector3f> out;
-  for (int i = 0; i < n; ++i) {
-    float z = 0.1f + 0.9f * rng.uniformFloat(), phi = 6.2831853f * rng.uniformFloat(), r = std::sqrt(1 - z * z);
-    out.push_back({r * std::cos(phi), r * std::sin(phi), z});
-  }
-  return out;
-}
 
 // Times f(i) for i = 0, 1, 2, ... (the caller wraps i into its query set).
 template <typename F>
@@ -99,123 +83,7 @@ void BM_BtfDirectionLookup(benchmark::State& state) {
 BENCHMARK(BM_BtfDirectionLookup);
 
 #ifdef DOME_BTF_BENCH_WITH_RENDER
-namespace render = dome::render;
-
-struct Query {
-  render::ShadingPoint sp;
-  render::Vec3 wo, wi;
-};
-using QuerySet = std::vector<Query>;
-
-std::shared_ptr<const CompressedBtf> lpcaBtf(int rings) {  // K 16, C 8, 32 x 32 texels
-  SyntheticBtfSpec spec;
-  spec.width = spec.height = 32;
-  spec.lights = spec.views = bonnLayout(rings);
-  return std::make_shared<const CompressedBtf>(
-      makeCodec("lpca", {{"clusters", 16}, {"components", 8}, {"max_iterations", 5}})->encode(syntheticBtf(spec)));
-}
-const std::shared_ptr<const CompressedBtf>& lpca151() {
-  static const auto c = lpcaBtf(10);  // 151 x 151 directions: 23 MB of half blocks
-  return c;
-}
-
-const QuerySet& randomQueries() {
-  static const QuerySet q = [] {
-    QuerySet q;
-    auto wi = directions(4096, 1), wo = directions(4096, 2);
-    dome::Rng rng(5);
-    for (int i = 0; i < 4096; ++i) {
-      Query query;
-      query.sp.uv = {rng.uniformFloat(), rng.uniformFloat()};
-      query.sp.filterSample = rng.uniformFloat();
-      query.wo = wo[size_t(i)], query.wi = wi[size_t(i)];
-      q.push_back(query);
-    }
-    return q;
-  }();
-  return q;
-}
-
-// Logs every evaluate() and sample() of the material it wraps (one thread).
-class RecordingMaterial final : public render::Material {
- public:
-  RecordingMaterial(std::shared_ptr<const render::Material> inner, QuerySet* log) : inner_(std::move(inner)), log_(log) {}
-  render::RGB evaluate(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const override {
-    log_->push_back({sp, wo, wi});
-    return inner_->evaluate(sp, wo, wi);
-  }
-  std::optional<render::BsdfSample> sample(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec2& u2,
-                                           float uc) const override {
-    auto s = inner_->sample(sp, wo, u2, uc);
-    if (s) log_->push_back({sp, wo, s->wi});  // sample() evaluates the BTF at its wi
-    return s;
-  }
-  float pdf(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const override {
-    return inner_->pdf(sp, wo, wi);
-  }
-  render::RGB albedo(const render::ShadingPoint& sp) const override { return inner_->albedo(sp); }
-  uint8_t flags() const override { return inner_->flags(); }
-
- private:
-  std::shared_ptr<const render::Material> inner_;
-  QuerySet* log_;
-};
-
-dome::TriangleMesh uvSphere(int rings, int segments) {  // radius 1, u = phi / 2 pi, v = 1 - theta / pi
-  dome::TriangleMesh m;
-  for (int i = 0; i <= rings; ++i)
-    for (int j = 0; j <= segments; ++j) {
-      float theta = float(M_PI) * float(i) / float(rings), phi = 2 * float(M_PI) * float(j) / float(segments);
-      Eigen::Vector3f p(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
-      m.positions.push_back(p);
-      m.normals.push_back(p);
-      m.uvs.push_back({float(j) / float(segments), 1 - float(i) / float(rings)});
-    }
-  const int w = segments + 1;
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      int a = i * w + j, b = a + 1, c = (i + 1) * w + j + 1, d = (i + 1) * w + j;
-      if (i > 0) m.triangles.push_back({a, d, b});
-      if (i < rings - 1) m.triangles.push_back({b, d, c});
-    }
-  return m;
-}
-
-const QuerySet& renderQueries() {
-  static const QuerySet q = [] {
-    QuerySet log;
-    BtfMaterialOptions o;  // data sampling, as the renderer's default
-    auto btf = std::make_shared<const BtfMaterial>(lpca151(), o);
-    render::Scene scene;
-    scene.addMesh(uvSphere(48, 96), std::make_shared<const RecordingMaterial>(btf, &log));
-    const std::filesystem::path map = "/usr/share/blender/datafiles/studiolights/world/sunset.exr";
-    if (std::filesystem::exists(map))
-      scene.setEnvironment(render::ImageEnvironment::load(map));
-    else
-      scene.setEnvironment(std::make_shared<const render::ConstantEnvironment>(render::RGB(1, 1, 1)));
-    scene.commit();
-    render::RenderSettings settings;
-    settings.maxDepth = 3;
-    const int size = 48, spp = 4;
-    const render::Vec3 eye(0, -3.2f, 0.8f);
-    const render::Vec3 forward = (-eye).normalized(), right = forward.cross(render::Vec3::UnitZ()).normalized(),
-                       up = right.cross(forward);
-    for (int y = 0; y < size; ++y)
-      for (int x = 0; x < size; ++x)
-        for (int s = 0; s < spp; ++s) {
-          render::IndependentSampler sampler(7, uint64_t(y * size + x), uint64_t(s));
-          render::Vec2 jitter = sampler.get2D();
-          float px = (float(x) + jitter.x()) / size * 2 - 1, py = 1 - (float(y) + jitter.y()) / size * 2;
-          render::Vec3 dir = (forward + 0.42f * (px * right + py * up)).normalized();
-          render::pathRadiance(scene, eye, dir, sampler, settings);
-        }
-    return log;
-  }();
-  return q;
-}
-
 using MaterialMaker = std::function<std::shared_ptr<const render::Material>()>;
-std::shared_ptr<const render::Material> ggx();
 
 void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const QuerySet& (*set)()) {
   const std::shared_ptr<const render::Material> m = make();
@@ -236,17 +104,13 @@ void BM_Evaluate(benchmark::State& state, const MaterialMaker& make, const Query
 // seconds, can each catch a different neighbour. Counters: ratio_to_ggx, the
 // median of the per-batch ratios, with its quartiles, and the medians of the
 // per-query times (the time column is that of one pair of batches).
-void BM_DecodeRatio(benchmark::State& state, const MaterialMaker& make, const QuerySet& (*set)()) {
-  const std::shared_ptr<const render::Material> material = make(), reference = ggx();
-  const QuerySet& q = set();
+template <typename Item, typename Material, typename Reference>
+void decodeRatio(benchmark::State& state, const std::vector<Item>& q, Material&& material, Reference&& reference) {
   const size_t n = q.size(), batch = 256;
   using Clock = std::chrono::steady_clock;
-  auto timeBatch = [&](const render::Material& m, size_t first) {
+  auto timeBatch = [&](auto&& decode, size_t first) {
     const auto start = Clock::now();
-    for (size_t i = first; i < first + batch; ++i) {
-      const Query& query = q[i % n];
-      benchmark::DoNotOptimize(m.evaluate(query.sp, query.wo, query.wi));
-    }
+    for (size_t i = first; i < first + batch; ++i) benchmark::DoNotOptimize(decode(q[i % n]));
     return std::chrono::duration<double, std::nano>(Clock::now() - start).count() / double(batch);
   };
   std::vector<double> ratio, materialNs, ggxNs;
@@ -254,11 +118,11 @@ void BM_DecodeRatio(benchmark::State& state, const MaterialMaker& make, const Qu
   for (auto _ : state) {
     double g, m;
     if (ratio.size() % 2 == 0) {
-      g = timeBatch(*reference, first);
-      m = timeBatch(*material, first);
+      g = timeBatch(reference, first);
+      m = timeBatch(material, first);
     } else {
-      m = timeBatch(*material, first);
-      g = timeBatch(*reference, first);
+      m = timeBatch(material, first);
+      g = timeBatch(reference, first);
     }
     ratio.push_back(m / g), materialNs.push_back(m), ggxNs.push_back(g);
     first = (first + batch) % n;
@@ -274,6 +138,60 @@ void BM_DecodeRatio(benchmark::State& state, const MaterialMaker& make, const Qu
   state.counters["material_ns"] = quantile(materialNs, 0.5);
   state.counters["ggx_ns"] = quantile(ggxNs, 0.5);
   state.counters["batches"] = double(ratio.size());
+}
+
+void BM_DecodeRatio(benchmark::State& state, const MaterialMaker& make, const QuerySet& (*set)()) {
+  const std::shared_ptr<const render::Material> material = make(), reference = ggx();
+  decodeRatio(
+      state, set(), [&](const Query& x) { return material->evaluate(x.sp, x.wo, x.wi); },
+      [&](const Query& x) { return reference->evaluate(x.sp, x.wo, x.wi); });
+}
+
+// A path vertex's lookups as the integrator makes them (evaluatePdfSample):
+// the BTF decodes a pair together, GGX evaluates each direction. Both called
+// on their concrete (final) type, so neither pays a virtual call.
+render::RGB decodeVertex(const BtfMaterial& m, const VertexQuery& v) {
+  if (v.count == 1) return m.evaluate(v.sp, v.wo, v.wi[0]);
+  const std::array<render::RGB, 2> f = m.evaluatePair(v.sp, v.wo, v.wi[0], v.wi[1]);
+  return f[0] + f[1];
+}
+render::RGB decodeVertex(const render::ConductorMaterial& m, const VertexQuery& v) {
+  render::RGB f = m.evaluate(v.sp, v.wo, v.wi[0]);
+  if (v.count == 2) f += m.evaluate(v.sp, v.wo, v.wi[1]);
+  return f;
+}
+
+template <typename M>
+const M& as(const std::shared_ptr<const render::Material>& m) {
+  const M* concrete = dynamic_cast<const M*>(m.get());
+  if (!concrete) throw std::logic_error("btf_eval_bench: a vertex benchmark's material has the wrong type");
+  return *concrete;
+}
+
+double lookupsPerVertex(const VertexSet& v) {
+  double lookups = 0;
+  for (const VertexQuery& x : v) lookups += x.count;
+  return lookups / double(v.size());
+}
+
+template <typename M>
+void BM_EvaluateVertices(benchmark::State& state, const MaterialMaker& make) {
+  const std::shared_ptr<const render::Material> made = make();
+  const M& m = as<M>(made);
+  const VertexSet& v = renderVertices();
+  loop(state, [&](size_t i) { return decodeVertex(m, v[i % v.size()]); });
+  state.counters["vertices"] = double(v.size());
+  state.counters["lookups_per_vertex"] = lookupsPerVertex(v);
+}
+
+void BM_DecodeRatioVertices(benchmark::State& state, const MaterialMaker& make) {
+  const std::shared_ptr<const render::Material> made = make(), reference = ggx();
+  const BtfMaterial& m = as<BtfMaterial>(made);
+  const render::ConductorMaterial& g = as<render::ConductorMaterial>(reference);
+  decodeRatio(
+      state, renderVertices(), [&](const VertexQuery& x) { return decodeVertex(m, x); },
+      [&](const VertexQuery& x) { return decodeVertex(g, x); });
+  state.counters["lookups_per_vertex"] = lookupsPerVertex(renderVertices());
 }
 
 // What every LPCA decode pays before it reads a block, on the same queries:
@@ -363,19 +281,6 @@ void BM_BlockReadsOnly(benchmark::State& state, const QuerySet& (*set)()) {
   state.counters["blocks_per_query"] = lines / double(n);
 }
 
-std::shared_ptr<const render::Material> ggx() {
-  return std::make_shared<const render::ConductorMaterial>(
-      render::GgxDistribution(0.2f, 0.3f), render::ConductorFresnel::fromIor({0.2f, 0.9f, 1.1f}, {3.9f, 2.4f, 2.1f}));
-}
-std::shared_ptr<const render::Material> lpcaMaterial(
-    const std::shared_ptr<const CompressedBtf>& c, LpcaEvaluator::TexelFilter filter,
-    LpcaEvaluator::DirectionFilter directions = LpcaEvaluator::DirectionFilter::Interpolate) {
-  BtfMaterialOptions o;
-  o.sampling = BtfSampling::Cosine;  // evaluate() does not use the tables
-  o.texelFilter = filter;
-  o.directionFilter = directions;
-  return std::make_shared<const BtfMaterial>(c, o);
-}
 
 // Sampling cost (data-driven tables vs cosine), per sample() call.
 void BM_BtfMaterialSample(benchmark::State& state) {
@@ -429,6 +334,10 @@ const bool registered = [] {
       // (9 blocks), and one texel and one (view, light) sample (1 block).
       {"lpca151_stochastic_texel", [] { return lpcaMaterial(lpca151(), F::Stochastic); }},
       {"lpca151_stochastic", [] { return lpcaMaterial(lpca151(), F::Stochastic, D::Stochastic); }},
+      // The same material and model size at 128 x 128 texels, as a measured
+      // BTF has them: fewer clusters per bilinear footprint (bench_queries.h).
+      {"lpca151_128_exact", [] { return lpcaMaterial(lpca151Atlas128(), F::Exact); }},
+      {"lpca151_128_dominant", [] { return lpcaMaterial(lpca151Atlas128(), F::Dominant); }},
       // A model that fits in L2 (4 Bonn rings, 27 x 27 directions, 0.7 MB):
       // the compute and lookup cost without the memory latency.
       {"lpca27_exact", [] { static const auto c = lpcaBtf(4); return lpcaMaterial(c, F::Exact); }},
@@ -458,6 +367,12 @@ const bool registered = [] {
       benchmark::RegisterBenchmark(("BM_Evaluate/" + setName + "/" + name).c_str(), BM_Evaluate, once, set);
       if (name != "ggx")
         benchmark::RegisterBenchmark(("BM_DecodeRatio/" + setName + "/" + name).c_str(), BM_DecodeRatio, once, set);
+    }
+    if (name == "ggx") {
+      benchmark::RegisterBenchmark("BM_Evaluate/vertices/ggx", BM_EvaluateVertices<render::ConductorMaterial>, once);
+    } else {
+      benchmark::RegisterBenchmark(("BM_Evaluate/vertices/" + name).c_str(), BM_EvaluateVertices<BtfMaterial>, once);
+      benchmark::RegisterBenchmark(("BM_DecodeRatio/vertices/" + name).c_str(), BM_DecodeRatioVertices, once);
     }
   }
   return true;

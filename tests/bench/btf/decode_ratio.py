@@ -12,6 +12,12 @@ most 3x), two ways:
                the repetitions). On a shared machine this is the
                figure to quote: a slow spell hits both sides of a batch.
 
+Query sets (bench_queries.h): random, render (one lookup at a time) and
+vertices (the render lookups per path vertex, as the integrator makes them:
+a BTF decodes a vertex's light and material sample together, GGX evaluates
+each; times are per vertex, 1.92 lookups on average). The lpca151_128 rows
+build their model first (about 90 s and 7.5 GB).
+
   tests/bench/btf/decode_ratio.py --bench build/tests/bench/btf/btf_eval_bench [--repetitions 5] [--json out.json]
 """
 import argparse
@@ -60,12 +66,12 @@ def main():
                           "interleaved_ratio": ratio, "interleaved_q25": q25, "interleaved_q75": q75})
     print("load average before %.2f %.2f %.2f, after %.2f %.2f %.2f" % (load_before + load_after))
     width = max([len("material")] + [len(r["material"]) for r in table])
-    print("%-8s %-*s %10s %8s %13s %13s" % ("queries", width, "material", "CPU ns", "/ GGX", "interleaved", "quartiles"))
+    print("%-9s %-*s %10s %8s %13s %13s" % ("queries", width, "material", "CPU ns", "/ GGX", "interleaved", "quartiles"))
     nan = float("nan")
     for r in table:
         quartiles = "" if r["interleaved_ratio"] is None else "%.2f-%.2f" % (r["interleaved_q25"], r["interleaved_q75"])
         interleaved_ratio = "-" if r["interleaved_ratio"] is None else "%.2f" % r["interleaved_ratio"]
-        print("%-8s %-*s %10.1f %8.2f %13s %13s" % (r["queries"], width, r["material"], r["cpu_ns"],
+        print("%-9s %-*s %10.1f %8.2f %13s %13s" % (r["queries"], width, r["material"], r["cpu_ns"],
                                                     r["ratio_to_ggx"] or nan, interleaved_ratio, quartiles or "-"))
     if args.json:
         with open(args.json, "w") as f:
