@@ -51,7 +51,7 @@ using VertexSet = std::vector<VertexQuery>;
 // LPCA K 16, C 8 (5 iterations) of the synthetic BTF of size x size texels
 // over the first `rings` Bonn rings (10: 151 x 151 directions, 23 MB of
 // half blocks). The material is the same at every size; the texels are
-// finer: 2 x 2 bilinear footprints span 2.42 clusters on average at 32 x 32
+// finer: 2 x 2 bilinear footprints span 2.07 clusters on average at 32 x 32
 // texels, 1.34 at 128 x 128 (the demo's measured BTF, 128 x 128: 1.44).
 std::shared_ptr<const CompressedBtf> lpcaBtf(int rings, int size = 32);
 const std::shared_ptr<const CompressedBtf>& lpca151();  // lpcaBtf(10), built once
