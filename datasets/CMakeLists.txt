@@ -6,6 +6,7 @@ add_library(dome_datasets
   src/capture.cpp
   src/dome_layout.cpp
   src/image.cpp
+  src/json_file.cpp
   src/json_keys.cpp
   src/mesh.cpp
   src/mesh_check.cpp

@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/datasets/json_keys.h"
 
 #include <Eigen/Dense>
@@ -38,12 +39,7 @@ std::vector<std::array<int, 4>> ColourTarget::boxesFor(int cameraId) const {
 }
 
 ColourTarget readColourTarget(const fs::path& file) {
-  json j;
-  try {
-    j = json::parse(readFile(file));
-  } catch (const json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
+  json j = readJsonFile(file);
   const std::string where = file.string();
   if (!j.is_object()) throw InputError(where + ": expected a JSON object");
   // Written by hand: a misspelt key ("bxo", "nmae") is refused, not ignored.
@@ -155,12 +151,7 @@ void writeColourCalibration(const fs::path& file, const std::map<int, ColourFit>
 }
 
 std::map<int, ColourCorrection> readColourCalibration(const fs::path& file) {
-  json j;
-  try {
-    j = json::parse(readFile(file));
-  } catch (const json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
+  json j = readJsonFile(file);
   if (!j.contains("cameras") || !j["cameras"].is_array())
     throw InputError(file.string() + ": key 'cameras': missing or not an array");
   std::map<int, ColourCorrection> out;

@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/datasets/json_keys.h"
 #include "undistort_avx2.h"
 #include "undistort_avx512.h"
@@ -44,12 +45,7 @@ ResponseCurve srgbResponseCurve(int n) {
 }
 
 ResponseCurve readResponseCurve(const fs::path& file) {
-  json j;
-  try {
-    j = json::parse(readFile(file));
-  } catch (const json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
+  json j = readJsonFile(file);
   auto table = [&](const json& values, const std::string& key) {
     if (!values.is_array() || values.size() < 2)
       throw InputError(file.string() + ": key '" + key + "': expected at least 2 numbers");

@@ -3,6 +3,7 @@
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/dome_layout.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/datasets/json_keys.h"
 
 #include <nlohmann/json.hpp>
@@ -81,12 +82,7 @@ DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
     if (!j["rig"].is_string()) throw InputError(where + ": key 'rig': expected a path to rig.json or a capture folder");
     fs::path rigPath = file.parent_path() / j["rig"].get<std::string>();
     if (fs::is_directory(rigPath)) rigPath /= "rig.json";
-    json rj;
-    try {
-      rj = json::parse(readFile(rigPath));
-    } catch (const json::parse_error& e) {
-      throw InputError(rigPath.string() + ": not valid JSON: " + e.what());
-    }
+    json rj = readJsonFile(rigPath);
     d.rig = rigFromJson(rj, rigPath.string());
   } else if (j.contains("bonn")) {
     const json& b = j["bonn"];
@@ -174,12 +170,7 @@ DomeDescription domeDescriptionFromJson(const json& j, const fs::path& file) {
 }
 
 DomeDescription readDomeDescription(const fs::path& file) {
-  json j;
-  try {
-    j = json::parse(readFile(file));
-  } catch (const json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
+  json j = readJsonFile(file);
   return domeDescriptionFromJson(j, file);
 }
 

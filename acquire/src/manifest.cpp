@@ -3,6 +3,7 @@
 #include "dome/acquire/sha256.h"
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 
 #include <nlohmann/json.hpp>
 
@@ -44,12 +45,7 @@ ManifestEntry manifestEntryFromJson(const json& j, const std::string& where) {
 Manifest::Manifest(fs::path folder) : folder_(std::move(folder)) {
   fs::path manifestFile = folder_ / "manifest.json";
   if (fs::exists(manifestFile)) {
-    json j;
-    try {
-      j = json::parse(readFile(manifestFile));
-    } catch (const json::parse_error& e) {
-      throw InputError(manifestFile.string() + ": not valid JSON: " + e.what());
-    }
+    json j = readJsonFile(manifestFile);
     if (!j.is_object() || !j.contains("images") || !j["images"].is_array())
       throw InputError(manifestFile.string() + ": key 'images': missing or not an array");
     for (const json& entry : j["images"]) insert(manifestEntryFromJson(entry, manifestFile.string()));

@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 
 #include <nlohmann/json.hpp>
 
@@ -299,12 +300,7 @@ Capture readCapture(const fs::path& folder, const CaptureReadOptions& options) {
   fs::path file = folder / "rig.json";
   if (!fs::is_directory(folder)) throw InputError(folder.string() + ": not a capture folder (no such directory)");
   if (!fs::exists(file)) throw InputError(file.string() + ": missing (a capture folder needs rig.json)");
-  json j;
-  try {
-    j = json::parse(readFile(file));
-  } catch (const json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
+  json j = readJsonFile(file);
   Capture capture{folder, rigFromJson(j, file.string())};
   if (options.checkImageSizes) {
     for (const Camera& c : capture.rig.cameras)

@@ -4,6 +4,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/render/scene_file.h"
 
 #include <nlohmann/json.hpp>
@@ -35,12 +36,7 @@ void registerGroundTruthMaterialType() {
         if (it == j.end() || !it->is_string()) throw InputError(where + ": key 'file': missing or not a string");
         std::filesystem::path path = it->get<std::string>();
         if (path.is_relative()) path = baseDir / path;
-        nlohmann::json material;
-        try {
-          material = nlohmann::json::parse(readFile(path));
-        } catch (const nlohmann::json::parse_error& e) {
-          throw InputError(path.string() + ": not valid JSON: " + e.what());
-        }
+        nlohmann::json material = readJsonFile(path);
         return std::make_shared<const GroundTruthMaterial>(mesoMaterialFromJson(material, path.string()));
       });
   // The renderer's tool registers eval's materials through this one call.

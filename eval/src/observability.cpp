@@ -3,6 +3,7 @@
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/camera.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 
 #include <nlohmann/json.hpp>
 
@@ -50,12 +51,7 @@ std::vector<uint8_t> observedVertices(const TriangleMesh& mesh, const Rig& rig) 
 
 Rig readRigFile(const std::filesystem::path& path) {
   std::filesystem::path file = std::filesystem::is_directory(path) ? path / "rig.json" : path;
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(readFile(file));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON (" + e.what() + ")");
-  }
+  nlohmann::json json = readJsonFile(file);
   return rigFromJson(json, file.string());
 }
 

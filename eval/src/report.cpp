@@ -4,6 +4,7 @@
 #include "dome/datasets/capture.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/image.h"
+#include "dome/datasets/json_file.h"
 #include "dome/datasets/mesh.h"
 #include "dome/datasets/ray_caster.h"
 
@@ -198,12 +199,7 @@ void checkCsvColumns(const fs::path& csv, const std::vector<std::string>& column
 
 fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
   fs::path metricsPath = folder / "metrics.json";
-  json metrics;
-  try {
-    metrics = json::parse(readFile(metricsPath));
-  } catch (const json::parse_error& e) {
-    throw InputError(metricsPath.string() + ": not valid JSON: " + e.what());
-  }
+  json metrics = readJsonFile(metricsPath);
   if (!metrics.contains("steps")) throw InputError(metricsPath.string() + ": key 'steps': missing");
   fs::path assets = folder / "report";
   fs::create_directories(assets);

@@ -5,6 +5,7 @@
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/dome_layout.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/datasets/random.h"
 #include "dome/eval/ground_truth_material.h"
 #include "dome/render/integrator.h"
@@ -117,12 +118,7 @@ GroundTruth readGroundTruth(const fs::path& captureFolder) {
   truth.base = readMesh(folder / "base.ply");
   truth.surface = readMesh(folder / "surface.ply");
   fs::path materialFile = folder / "material.json";
-  json material;
-  try {
-    material = json::parse(readFile(materialFile));
-  } catch (const json::parse_error& e) {
-    throw InputError(materialFile.string() + ": not valid JSON: " + e.what());
-  }
+  json material = readJsonFile(materialFile);
   truth.material = mesoMaterialFromJson(material, materialFile.string());
   fs::path generator = folder / "generator.json";
   if (fs::exists(generator)) truth.parameters = json::parse(readFile(generator), nullptr, false);

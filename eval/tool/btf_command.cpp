@@ -4,6 +4,7 @@
 #include "dome/cli/tool.h"
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/datasets/mesh.h"
 #include "dome/eval/btf_error.h"
 #include "eval_commands.h"
@@ -30,12 +31,7 @@ struct BtfArgs {
 
 MesoMaterial readMaterial(const fs::path& path) {
   if (!fs::exists(path)) throw InputError(path.string() + ": missing (not a synthetic capture with ground truth?)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(readFile(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path.string() + ": not valid JSON: " + e.what());
-  }
+  nlohmann::json j = readJsonFile(path);
   return mesoMaterialFromJson(j, path.string());
 }
 

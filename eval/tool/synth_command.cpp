@@ -3,6 +3,7 @@
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/dome_layout.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/eval/synthetic_capture.h"
 #include "eval_commands.h"
 
@@ -59,12 +60,7 @@ void runSynth(SynthArgs& args) {
     // The file's parameters, each missing one at its default (the same
     // defaults --material starts from); its kind is --material's unless the
     // file names one.
-    nlohmann::json parameters;
-    try {
-      parameters = nlohmann::json::parse(readFile(args.materialJson));
-    } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(args.materialJson + ": not valid JSON: " + e.what());
-    }
+    nlohmann::json parameters = readJsonFile(args.materialJson);
     if (!parameters.contains("kind")) parameters["kind"] = args.material;
     spec.material = mesoMaterialFromJson(parameters, args.materialJson);
   }

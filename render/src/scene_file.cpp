@@ -3,6 +3,7 @@
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/capture.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/json_file.h"
 #include "dome/datasets/json_keys.h"
 #include "dome/datasets/shapes.h"
 #include "dome/render/materials.h"
@@ -356,12 +357,7 @@ SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::strin
 }
 
 SceneFile loadSceneFile(const fs::path& path) {
-  json j;
-  try {
-    j = json::parse(readFile(path));
-  } catch (const json::exception& e) {
-    throw InputError(path.string() + ": not valid JSON (" + e.what() + ")");
-  }
+  json j = readJsonFile(path);
   try {
     return sceneFromJson(j, path.parent_path(), path.string());
   } catch (const json::exception& e) {

@@ -5,6 +5,7 @@ dome_add_test_suite(dome_datasets_tests
     capture_test.cpp
     dome_layout_test.cpp
     image_test.cpp
+    json_file_test.cpp
     json_keys_test.cpp
     mesh_test.cpp
     mesh_check_test.cpp
