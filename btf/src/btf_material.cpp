@@ -66,17 +66,23 @@ render::RGB BtfMaterial::evaluate(const render::ShadingPoint& sp, const render::
   return lookup(atlasUv(sp), wi, wo, sp.filterSample).cwiseMax(0.f).array();
 }
 
-std::optional<BtfMaterial::Drawn> BtfMaterial::draw(const render::ShadingPoint& sp, const render::Vec3& wo,
+std::optional<BtfMaterial::TableSite> BtfMaterial::tableSite(const render::ShadingPoint& sp,
+                                                             const render::Vec3& wo) const {
+  if (!tables_ || !(wo.z() > 0)) return std::nullopt;
+  return TableSite{views_.weights(wo), prototypeAt(atlasUv(sp))};
+}
+
+std::optional<BtfMaterial::Drawn> BtfMaterial::draw(const std::optional<TableSite>& site, const render::Vec3& wo,
                                                     const render::Vec2& u2, float uc) const {
   if (wo.z() <= 0) return std::nullopt;
   render::Vec3 wi;
   const float a = options_.cosineFraction;
-  if (!tables_ || uc < a) {
+  if (!site || uc < a) {
     wi = render::sampleCosineHemisphere(u2);
   } else {
     // The remainder of uc picks one of the view tables around wo by its weight.
     float t = std::min((uc - a) / (1 - a), std::nextafter(1.f, 0.f));
-    DirectionWeights vw = views_.weights(wo);
+    const DirectionWeights& vw = site->views;
     int pick = 0;
     float cumulative = 0;
     for (int i = 0; i < 3; ++i) {
@@ -85,10 +91,10 @@ std::optional<BtfMaterial::Drawn> BtfMaterial::draw(const render::ShadingPoint& 
       cumulative += vw.weight[size_t(i)];
       if (t < cumulative) break;
     }
-    wi = tables_->sample(prototypeAt(atlasUv(sp)), vw.index[size_t(pick)], u2, nullptr);
+    wi = tables_->sample(site->prototype, vw.index[size_t(pick)], u2, nullptr);
   }
   if (!(wi.z() > 0)) return std::nullopt;
-  float p = pdf(sp, wo, wi);
+  float p = pdf(site, wo, wi);
   if (!(p > 0)) return std::nullopt;
   return Drawn{wi, p};
 }
@@ -106,7 +112,7 @@ render::BsdfSample bsdfSample(const render::Vec3& wi, float pdf, const render::R
 
 std::optional<render::BsdfSample> BtfMaterial::sample(const render::ShadingPoint& sp, const render::Vec3& wo,
                                                       const render::Vec2& u2, float uc) const {
-  const std::optional<Drawn> d = draw(sp, wo, u2, uc);
+  const std::optional<Drawn> d = draw(tableSite(sp, wo), wo, u2, uc);
   if (!d) return std::nullopt;
   return bsdfSample(d->wi, d->pdf, evaluate(sp, wo, d->wi), tables_ != nullptr);
 }
@@ -124,9 +130,11 @@ std::array<render::RGB, 2> BtfMaterial::evaluatePair(const render::ShadingPoint&
 render::EvaluatedAndSampled BtfMaterial::evaluatePdfSample(const render::ShadingPoint& sp, const render::Vec3& wo,
                                                            const render::Vec3& wi, const render::Vec2& u2,
                                                            float uc) const {
+  // The two directions' pdfs share the table lookups at (sp, wo).
+  const std::optional<TableSite> site = tableSite(sp, wo);
   render::EvaluatedAndSampled r;
-  r.pdf = pdf(sp, wo, wi);
-  const std::optional<Drawn> d = draw(sp, wo, u2, uc);
+  r.pdf = pdf(site, wo, wi);
+  const std::optional<Drawn> d = draw(site, wo, u2, uc);
   if (!d) {
     r.f = evaluate(sp, wo, wi);
     return r;
@@ -138,15 +146,20 @@ render::EvaluatedAndSampled BtfMaterial::evaluatePdfSample(const render::Shading
 }
 
 float BtfMaterial::pdf(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec3& wi) const {
+  if (!(wo.z() > 0 && wi.z() > 0)) return 0.f;  // before the table lookups
+  return pdf(tableSite(sp, wo), wo, wi);
+}
+
+float BtfMaterial::pdf(const std::optional<TableSite>& site, const render::Vec3& wo, const render::Vec3& wi) const {
   if (!(wo.z() > 0 && wi.z() > 0)) return 0.f;
   float cosine = wi.z() / render::kPi;
-  if (!tables_) return cosine;
+  if (!site) return cosine;
   const float a = options_.cosineFraction;
-  DirectionWeights vw = views_.weights(wo);
-  int k = prototypeAt(atlasUv(sp));
+  const DirectionWeights& vw = site->views;
   float data = 0;
   for (int i = 0; i < 3; ++i)
-    if (vw.weight[size_t(i)] > 0) data += vw.weight[size_t(i)] * tables_->pdf(k, vw.index[size_t(i)], wi);
+    if (vw.weight[size_t(i)] > 0)
+      data += vw.weight[size_t(i)] * tables_->pdf(site->prototype, vw.index[size_t(i)], wi);
   return a * cosine + (1 - a) * data;
 }
 

@@ -82,12 +82,21 @@ class BtfMaterial final : public render::Material {
   Eigen::Vector3f lookup(const Eigen::Vector2f& uv, const Eigen::Vector3f& light, const Eigen::Vector3f& view,
                          float u) const;
   int prototypeAt(const Eigen::Vector2f& uv) const;
+  // What data sampling looks up at one shading point and wo, once for the
+  // pdfs and the draw of a vertex: the view tables' weights around wo and
+  // the texel's prototype. Nothing without tables or for wo below the surface.
+  struct TableSite {
+    DirectionWeights views;
+    int prototype = 0;
+  };
+  std::optional<TableSite> tableSite(const render::ShadingPoint& sp, const render::Vec3& wo) const;
+  float pdf(const std::optional<TableSite>& site, const render::Vec3& wo, const render::Vec3& wi) const;
   // sample()'s direction and its pdf, before the lookup; nothing when lost.
   struct Drawn {
     render::Vec3 wi;
     float pdf;
   };
-  std::optional<Drawn> draw(const render::ShadingPoint& sp, const render::Vec3& wo, const render::Vec2& u2,
+  std::optional<Drawn> draw(const std::optional<TableSite>& site, const render::Vec3& wo, const render::Vec2& u2,
                             float uc) const;
   void buildTables(const Eigen::MatrixXf& prototypes, const DirectionLayout& lights, const DirectionLayout& views);
 
