@@ -1,6 +1,5 @@
 #include "dome/acquire/dome_description.h"
 
-#include "dome/datasets/atomic_file.h"
 #include "dome/datasets/dome_layout.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/json_file.h"

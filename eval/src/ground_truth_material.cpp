@@ -2,7 +2,6 @@
 
 #include "dome/eval/vertex_colors_material.h"
 
-#include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/json_file.h"
 #include "dome/render/scene_file.h"

@@ -1,6 +1,5 @@
 #include "dome/eval/observability.h"
 
-#include "dome/datasets/atomic_file.h"
 #include "dome/datasets/camera.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/json_file.h"

@@ -1,6 +1,5 @@
 #include "dome/render/scene_file.h"
 
-#include "dome/datasets/atomic_file.h"
 #include "dome/datasets/capture.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/json_file.h"

@@ -155,10 +155,12 @@ TEST(BtfMaterial, EvaluatePdfSampleIsItsThreeCalls) {
     o.sampling = sampling;
     const std::string name = sampling == BtfSampling::Data ? "data" : "cosine";
     materials.push_back({"raw, " + name, std::make_shared<const BtfMaterial>(glossy().raw, o)});
-    for (auto filter : {LpcaEvaluator::TexelFilter::Exact, LpcaEvaluator::TexelFilter::Dominant,
-                        LpcaEvaluator::TexelFilter::Stochastic}) {
+    for (auto [filter, filterName] : {std::pair{LpcaEvaluator::TexelFilter::Exact, "exact"},
+                                      std::pair{LpcaEvaluator::TexelFilter::Dominant, "dominant"},
+                                      std::pair{LpcaEvaluator::TexelFilter::Stochastic, "stochastic"}}) {
       o.texelFilter = filter;
-      materials.push_back({"lpca, " + name, std::make_shared<const BtfMaterial>(glossy().lpca, o)});
+      materials.push_back(
+          {"lpca, " + name + ", " + filterName, std::make_shared<const BtfMaterial>(glossy().lpca, o)});
     }
   }
   dome::Rng rng(11);

@@ -281,7 +281,6 @@ void BM_BlockReadsOnly(benchmark::State& state, const QuerySet& (*set)()) {
   state.counters["blocks_per_query"] = lines / double(n);
 }
 
-
 // Sampling cost (data-driven tables vs cosine), per sample() call.
 void BM_BtfMaterialSample(benchmark::State& state) {
   BtfMaterialOptions o;

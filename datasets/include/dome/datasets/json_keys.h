@@ -3,8 +3,8 @@
 // default in its place: a wrong render, or a wrong dome, with no error. The
 // files people write by hand (scene files, dome descriptions, response
 // curves, colour targets, ground-truth materials: datasets/README.md) check
-// every object against the keys its reader knows. Files other programs write and
-// later versions may extend (the capture format) do not.
+// every object against the keys its reader knows. Files other programs
+// write and later versions may extend (the capture format) do not.
 #pragma once
 #include <nlohmann/json_fwd.hpp>
 
