@@ -31,6 +31,13 @@ void addThreadsOption(CLI::App& app, CommonOptions& options) {
   app.add_option("-j,--threads", options.threads, "Worker threads (0: all cores)")->check(nonNegative());
 }
 
+void addMemoryOption(CLI::App& app, CommonOptions& options) {
+  app.add_option("--memory", options.memoryGb,
+                 "Memory budget in GB for the large buffers: the work is chunked to fit, and a run that cannot fit "
+                 "says so before it starts")
+      ->check(positive());
+}
+
 namespace {
 CLI::Validator numberCheck(bool allowZero) {
   return CLI::Validator(

@@ -15,6 +15,11 @@ struct CommonOptions {
   bool json = false;
   uint64_t seed = 1;
   int threads = 0;  // 0: OpenMP's default (all cores)
+  // Budget for a run's large buffers, in GB (10^9 bytes). Tools plan their
+  // chunks and passes to stay within it and refuse, before the long work, a
+  // run that cannot; the default leaves room on an 8 GB machine for the rest.
+  double memoryGb = 6.0;
+  size_t memoryBytes() const { return size_t(memoryGb * 1e9); }
 };
 
 // A CLI11 app whose --help shows every default, with --version.
@@ -23,6 +28,7 @@ void addQuietOption(CLI::App& app, CommonOptions& options);
 void addJsonOption(CLI::App& app, CommonOptions& options);
 void addSeedOption(CLI::App& app, CommonOptions& options);
 void addThreadsOption(CLI::App& app, CommonOptions& options);
+void addMemoryOption(CLI::App& app, CommonOptions& options);
 // Checks for numeric options, as CLI11's PositiveNumber and
 // NonNegativeNumber but with a plain message ("--clusters: must be
 // positive, got 0" instead of a range up to DBL_MAX).
