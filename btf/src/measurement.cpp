@@ -3,6 +3,7 @@
 #include "dome/btf/btf_file.h"
 #include "dome/btf/hemisphere.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/parallel_error.h"
 #include "dome/datasets/ray_caster.h"
 
 #include <Eigen/Dense>
@@ -12,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 namespace dome::btf {
 namespace {
@@ -75,16 +77,42 @@ Blend blendFor(const HemisphereTriangulation& triangulation, const std::vector<E
   return blend;
 }
 
-float bilinearChannel(const Image& image, const Eigen::Vector2d& pixel, int c) {
-  // Pixel centres are at integers (the capture spec's convention).
-  double x = std::clamp(pixel.x(), 0.0, double(image.width - 1)), y = std::clamp(pixel.y(), 0.0, double(image.height - 1));
-  int x0 = std::min(int(x), std::max(0, image.width - 2)), y0 = std::min(int(y), std::max(0, image.height - 2));
-  int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
-  float fx = float(x - x0), fy = float(y - y0);
-  float a = image.at(x0, y0)[c], b = image.at(x1, y0)[c], d = image.at(x0, y1)[c], e = image.at(x1, y1)[c];
-  return (1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * d + fx * e);
+// Catmull-Rom (a = -0.5) weights of the 4 samples around fraction t.
+inline void catmullRomWeights(float t, float w[4]) {
+  const float t2 = t * t, t3 = t2 * t;
+  w[0] = -0.5f * t3 + t2 - 0.5f * t;
+  w[1] = 1.5f * t3 - 2.5f * t2 + 1.f;
+  w[2] = -1.5f * t3 + 2.f * t2 + 0.5f * t;
+  w[3] = 0.5f * t3 - 0.5f * t2;
 }
 
+// The image at a sub-pixel position (pixel centres at integers, the capture
+// spec's convention), by Catmull-Rom interpolation clamped to the range of
+// the 2 x 2 pixels around it: sharper than bilinear (each texel's value
+// passes through several resamplings before it is rendered, and bilinear
+// sampling alone cost about 1.2 dB on a checker seen by Cycles), without
+// the cubic's overshoot at edges.
+float sampleChannel(const Image& image, const Eigen::Vector2d& pixel, int c) {
+  const double x = std::clamp(pixel.x(), 0.0, double(image.width - 1)), y = std::clamp(pixel.y(), 0.0, double(image.height - 1));
+  const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+  float wx[4], wy[4];
+  catmullRomWeights(float(x - x0), wx);
+  catmullRomWeights(float(y - y0), wy);
+  float sum = 0, lo = INFINITY, hi = -INFINITY;
+  for (int j = 0; j < 4; ++j) {
+    const int yy = std::clamp(y0 - 1 + j, 0, image.height - 1);
+    float row = 0;
+    for (int i = 0; i < 4; ++i) {
+      const float v = image.at(std::clamp(x0 - 1 + i, 0, image.width - 1), yy)[c];
+      row += wx[i] * v;
+      if ((i == 1 || i == 2) && (j == 1 || j == 2)) lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+    sum += wy[j] * row;
+  }
+  return std::clamp(sum, lo, hi);
+}
+
+// Every camera's (or light's) direction from `centre`, indexed as the rig's.
 std::vector<Eigen::Vector3f> rigDirections(const Rig& rig, bool cameras, const Eigen::Vector3d& centre) {
   std::vector<Eigen::Vector3f> out;
   if (cameras)
@@ -96,7 +124,291 @@ std::vector<Eigen::Vector3f> rigDirections(const Rig& rig, bool cameras, const E
   return out;
 }
 
+// Everything the passes share.
+struct Context {
+  const Capture& capture;
+  const TexelSurface& surface;
+  const MeasurementOptions& options;
+  MeasurementPlan plan;
+  HemisphereTriangulation cameraTriangulation, lightTriangulation;
+  RayCaster caster;
+  std::vector<uint32_t> texels;  // covered texels, in atlas order
+  size_t nCameras, nLights, nTargetLights, nTargetViews;
+};
+
+// One pass: covered texels [first, first + count) of ctx.texels, measured
+// over every camera's images, then resampled onto the common views.
+class Pass {
+ public:
+  Pass(const Context& ctx, size_t first, size_t count) : c_(ctx), first_(first), n_(count) {
+    lit_.assign(n_ * c_.nLights, 0);
+    lightBlends_.resize(n_ * c_.nTargetLights);
+    buffer_.assign(n_ * c_.nCameras * c_.nTargetLights * 3, 0);
+    rowBytes_ = (c_.nCameras * c_.nTargetLights + 7) / 8;
+    presentBits_.assign(n_ * rowBytes_, 0);
+    seen_.assign(n_ * c_.nCameras, 0);
+  }
+
+  // Which lights reach each texel, and each common light's blend.
+  void light() {
+    const Rig& rig = c_.capture.rig;
+    FirstError error;
+    #pragma omp parallel for schedule(dynamic, 64)
+    for (long i = 0; i < long(n_); ++i) error.run([&] {
+      size_t t = texel(size_t(i));
+      const Eigen::Vector3f p = c_.surface.position(t);
+      TexelFrame f = frameOf(c_.surface.normal(t), c_.surface.tangent(t));
+      Eigen::Vector3f origin = p + c_.options.rayOffset * f.z;
+      std::vector<Eigen::Vector3f> fromTexel(c_.nLights);
+      for (size_t l = 0; l < c_.nLights; ++l) {
+        const Light& light = rig.lights[l];
+        Eigen::Vector3f d;
+        float dist = std::numeric_limits<float>::infinity();
+        if (light.type == Light::Type::Point) {
+          d = light.position.cast<float>() - p;
+          dist = d.norm();
+          d /= dist;
+        } else {
+          d = light.direction.normalized().cast<float>();
+        }
+        fromTexel[l] = d;
+        lit_[size_t(i) * c_.nLights + l] = d.dot(f.z) > 0 && !c_.caster.occluded(origin, d, 0.f, dist);
+      }
+      for (size_t k = 0; k < c_.nTargetLights; ++k)
+        lightBlends_[size_t(i) * c_.nTargetLights + k] =
+            blendFor(c_.lightTriangulation, fromTexel, f.world(c_.options.lights.directions[k]), c_.options);
+    });
+    error.rethrow();
+  }
+
+  // Camera c: its images, a group of lights at a time, sampled at every
+  // texel it sees, then interpolated over the lights onto the common ones.
+  void measureCamera(size_t c, std::vector<uint8_t>& imageExists, size_t& imagesRead) {
+    const Rig& rig = c_.capture.rig;
+    const Camera& camera = rig.cameras[c];
+    // Where each texel falls in this camera's images (seen texels only).
+    std::vector<Eigen::Vector2d> pixel(n_);
+    FirstError error;
+    #pragma omp parallel for schedule(dynamic, 64)
+    for (long i = 0; i < long(n_); ++i) error.run([&] {
+      size_t t = texel(size_t(i));
+      const Eigen::Vector3f p = c_.surface.position(t);
+      Eigen::Vector3f nrm = c_.surface.normal(t).normalized();
+      Eigen::Vector3f toEye = camera.center().cast<float>() - p;
+      float dist = toEye.norm();
+      if (toEye.dot(nrm) <= 0) return;
+      auto px = projectToPixel(camera, p.cast<double>());
+      if (!px || px->x() < -0.5 || px->y() < -0.5 || px->x() > camera.width - 0.5 || px->y() > camera.height - 0.5)
+        return;
+      if (c_.caster.occluded(p + c_.options.rayOffset * nrm, toEye / dist, 0.f, dist)) return;
+      seen_[size_t(i) * c_.nCameras + c] = 1;
+      pixel[size_t(i)] = *px;
+    });
+    error.rethrow();
+    // Raw reflectance per (texel, light); NaN where the light does not count
+    // (no image, not lit, not seen).
+    std::vector<float> raw(n_ * c_.nLights * 3, std::numeric_limits<float>::quiet_NaN());
+    const size_t group = std::max<size_t>(1, c_.plan.lightsPerGroup);
+    for (size_t l0 = 0; l0 < c_.nLights; l0 += group) {
+      const size_t l1 = std::min(c_.nLights, l0 + group);
+      std::vector<Image> images(l1 - l0);
+      #pragma omp parallel for schedule(dynamic, 1) reduction(+ : imagesRead)
+      for (size_t l = l0; l < l1; ++l) error.run([&] {
+        if (!c_.capture.hasImage(camera.id, rig.lights[l].id)) return;
+        images[l - l0] = c_.capture.loadImage(camera.id, rig.lights[l].id);
+        imageExists[c * c_.nLights + l] = 1;
+        ++imagesRead;
+      });
+      error.rethrow();
+      #pragma omp parallel for schedule(dynamic, 64)
+      for (long i = 0; i < long(n_); ++i) {
+        if (!seen_[size_t(i) * c_.nCameras + c]) continue;
+        const Eigen::Vector3f p = c_.surface.position(texel(size_t(i)));
+        for (size_t l = l0; l < l1; ++l) {
+          if (images[l - l0].empty() || !lit_[size_t(i) * c_.nLights + l]) continue;
+          const Light& light = rig.lights[l];
+          Eigen::Vector3f scale;
+          if (light.type == Light::Type::Point) {
+            float d2 = (light.position.cast<float>() - p).squaredNorm();
+            scale = (d2 / light.intensity.cast<float>().array()).matrix();
+          } else {
+            scale = (1.f / light.irradiance.cast<float>().array()).matrix();
+          }
+          float* out = &raw[(size_t(i) * c_.nLights + l) * 3];
+          for (int ch = 0; ch < 3; ++ch) out[ch] = sampleChannel(images[l - l0], pixel[size_t(i)], ch) * scale[ch];
+        }
+      }
+    }
+    #pragma omp parallel for schedule(dynamic, 64)
+    for (long i = 0; i < long(n_); ++i) {
+      if (!seen_[size_t(i) * c_.nCameras + c]) continue;
+      const float* values = &raw[size_t(i) * c_.nLights * 3];
+      for (size_t k = 0; k < c_.nTargetLights; ++k) {
+        const Blend& b = lightBlends_[size_t(i) * c_.nTargetLights + k];
+        if (!b.valid) continue;
+        Eigen::Vector3f v = Eigen::Vector3f::Zero();
+        bool ok = true;
+        for (int j = 0; j < 3 && ok; ++j) {
+          if (b.weight[j] == 0) continue;
+          const float* s = values + 3 * b.index[j];
+          ok = !std::isnan(s[0]);
+          if (ok) v += b.weight[j] * Eigen::Vector3f(s[0], s[1], s[2]);
+        }
+        if (!ok) continue;
+        size_t e = (size_t(i) * c_.nCameras + c) * c_.nTargetLights + k, bit = c * c_.nTargetLights + k;
+        for (int ch = 0; ch < 3; ++ch) buffer_[3 * e + size_t(ch)] = floatToHalf(v[ch]);
+        presentBits_[size_t(i) * rowBytes_ + bit / 8] |= uint8_t(1u << (bit % 8));
+      }
+    }
+  }
+
+  // Interpolation over the cameras onto the common views of atlas texels
+  // [atlasFirst, atlasFirst + count) (this pass's covered texels and the
+  // empty ones between them) into `part`; passIndex[t - atlasBase] is atlas
+  // texel t's index in this pass, or -1 for an empty texel.
+  void resampleViews(size_t atlasFirst, size_t count, const std::vector<size_t>& passIndex, size_t atlasBase, Btf& part,
+                     const std::vector<uint8_t>& imageExists, size_t& missingEntries, size_t& complete,
+                     std::array<size_t, kMissingReasonCount>& byReason) const {
+    const Rig& rig = c_.capture.rig;
+    const size_t entries = c_.nTargetViews * c_.nTargetLights;
+    part.missing.assign(count * entries, uint8_t(MissingReason::Uncovered));  // empty texels: no camera sees them
+    std::array<size_t, kMissingReasonCount> partReasons{};
+    size_t partMissing = 0, partComplete = 0;
+    #pragma omp parallel for schedule(dynamic, 16) reduction(+ : partMissing, partComplete)
+    for (long local = 0; local < long(count); ++local) {
+      size_t t = atlasFirst + size_t(local), i = passIndex[t - atlasBase];
+      if (i == size_t(-1)) continue;
+      std::array<size_t, kMissingReasonCount> reasons{};
+      const Eigen::Vector3f p = c_.surface.position(t);
+      TexelFrame f = frameOf(c_.surface.normal(t), c_.surface.tangent(t));
+      std::vector<Eigen::Vector3f> fromTexel(c_.nCameras);
+      for (size_t c = 0; c < c_.nCameras; ++c) fromTexel[c] = (rig.cameras[c].center().cast<float>() - p).normalized();
+      size_t missingHere = 0;
+      for (size_t v = 0; v < c_.nTargetViews; ++v) {
+        Blend b = blendFor(c_.cameraTriangulation, fromTexel, f.world(c_.options.views.directions[v]), c_.options);
+        for (size_t k = 0; k < c_.nTargetLights; ++k) {
+          Eigen::Vector3f value = Eigen::Vector3f::Zero();
+          bool ok = b.valid;
+          for (int j = 0; j < 3 && ok; ++j) {
+            if (b.weight[j] == 0) continue;
+            size_t e = (i * c_.nCameras + b.index[j]) * c_.nTargetLights + k;
+            ok = isPresent(i, size_t(b.index[j]) * c_.nTargetLights + k);
+            if (ok)
+              for (int ch = 0; ch < 3; ++ch) value[ch] += b.weight[j] * halfToFloat(buffer_[3 * e + size_t(ch)]);
+          }
+          uint8_t& mask = part.missing[part.entryIndex(size_t(local), v, k)];
+          if (ok) {
+            part.setRgb(size_t(local), v, k, value);
+            mask = 0;
+          } else {
+            const MissingReason reason = reasonOf(i, b, k, imageExists);
+            mask = uint8_t(reason);
+            ++reasons[size_t(reason)];
+            ++missingHere;
+          }
+        }
+      }
+      partMissing += missingHere;
+      partComplete += missingHere == 0;
+      #pragma omp critical(dome_measurement_reasons)
+      for (size_t r = 0; r < reasons.size(); ++r) partReasons[r] += reasons[r];
+    }
+    missingEntries += partMissing;
+    complete += partComplete;
+    for (size_t r = 0; r < byReason.size(); ++r) byReason[r] += partReasons[r];
+  }
+
+  size_t bufferBytes() const { return buffer_.size() * sizeof(uint16_t) + presentBits_.size(); }
+
+ private:
+  size_t texel(size_t i) const { return c_.texels[first_ + i]; }
+  bool isPresent(size_t i, size_t bit) const { return (presentBits_[i * rowBytes_ + bit / 8] >> (bit % 8)) & 1; }
+
+  // Why entry (view blend vb, common light k) of pass texel i is missing: the
+  // first of the reasons (btf.h's order) that holds for any camera of the
+  // view blend whose light-interpolated value is absent.
+  MissingReason reasonOf(size_t i, const Blend& vb, size_t k, const std::vector<uint8_t>& imageExists) const {
+    const Blend& lb = lightBlends_[i * c_.nTargetLights + k];
+    if (!vb.valid || !lb.valid) return MissingReason::Uncovered;
+    bool occluded = false, shadowed = false, noImage = false;
+    for (int j = 0; j < 3; ++j) {
+      const size_t c = size_t(vb.index[j]);
+      if (vb.weight[j] == 0 || isPresent(i, c * c_.nTargetLights + k)) continue;
+      if (!seen_[i * c_.nCameras + c]) {
+        occluded = true;
+        continue;
+      }
+      for (int jl = 0; jl < 3; ++jl) {
+        if (lb.weight[jl] == 0) continue;
+        const size_t l = size_t(lb.index[jl]);
+        shadowed |= !lit_[i * c_.nLights + l];
+        noImage |= !imageExists[c * c_.nLights + l];
+      }
+    }
+    return occluded ? MissingReason::Occluded
+                    : shadowed ? MissingReason::Shadowed : noImage ? MissingReason::NoImage : MissingReason::Unspecified;
+  }
+
+  const Context& c_;
+  size_t first_, n_, rowBytes_ = 0;
+  std::vector<uint8_t> lit_, presentBits_, seen_;
+  std::vector<Blend> lightBlends_;
+  std::vector<uint16_t> buffer_;
+};
+
 }  // namespace
+
+MeasurementPlan planMeasurement(const Rig& rig, size_t coveredTexels, const MeasurementOptions& options) {
+  // Fewer texels per pass than this would read every image again for too little.
+  constexpr size_t kMinTexelsPerPass = 16;
+  const size_t nCameras = rig.cameras.size(), nLights = rig.lights.size();
+  const size_t nTL = options.lights.size(), entries = nTL * options.views.size();
+  MeasurementPlan plan;
+  plan.coveredTexels = coveredTexels;
+  plan.bytesPerTexel = nCameras * nTL * 3 * sizeof(uint16_t) + (nCameras * nTL + 7) / 8 + nLights +
+                       nTL * sizeof(Blend) + nCameras + nLights * 3 * sizeof(float) + sizeof(Eigen::Vector2d);
+  size_t imageBytes = 0;  // the largest image of the rig, as float RGB
+  for (const Camera& c : rig.cameras) imageBytes = std::max(imageBytes, size_t(c.width) * size_t(c.height) * 3 * sizeof(float));
+  const size_t budget = options.memoryBytes;
+  const size_t perOutputTexel = entries * 7 + 1;  // half RGB + mask byte
+  plan.outputBytes = std::min<size_t>(size_t(256) << 20, budget ? budget / 8 : size_t(256) << 20);
+  plan.outputBytes = std::max(plan.outputBytes, perOutputTexel);
+  // Decoding holds one image per thread beside the group.
+  const size_t decoding = size_t(std::max(1, omp_get_max_threads())) * imageBytes;
+  auto peak = [&](size_t lights, size_t texels) {
+    return plan.outputBytes + decoding + lights * imageBytes + texels * plan.bytesPerTexel;
+  };
+  plan.lightsPerGroup = nLights;
+  plan.texelsPerPass = std::max<size_t>(1, coveredTexels);
+  if (budget > 0 && peak(nLights, coveredTexels) > budget) {
+    // Fewer images at a time costs nothing but smaller batches; fewer texels
+    // per pass costs a re-read of every image. So images go first.
+    size_t groupBudget = budget / 8;
+    plan.lightsPerGroup = std::clamp<size_t>(groupBudget / std::max<size_t>(1, imageBytes), 1, nLights);
+    const size_t fixed = peak(plan.lightsPerGroup, 0);
+    const size_t minimum = std::min<size_t>(std::max<size_t>(1, coveredTexels), kMinTexelsPerPass);
+    if (fixed + minimum * plan.bytesPerTexel > budget) {
+      char message[512];
+      std::snprintf(message, sizeof message,
+                    "BTF measurement of %zu covered texels at %zu x %zu common directions needs at least %.2f GB "
+                    "(%.1f KB per texel and pass, %zu images of %.1f MB at a time), more than the memory budget of "
+                    "%.2f GB: raise --memory, or use fewer texels (--texel-size) or directions",
+                    coveredTexels, options.views.size(), nTL, double(fixed + minimum * plan.bytesPerTexel) / 1e9,
+                    double(plan.bytesPerTexel) / 1e3, plan.lightsPerGroup, double(imageBytes) / 1e6, double(budget) / 1e9);
+      throw InputError(message);
+    }
+    plan.texelsPerPass = std::min(std::max<size_t>(1, coveredTexels), (budget - fixed) / plan.bytesPerTexel);
+  }
+  plan.passes = coveredTexels == 0 ? 1 : (coveredTexels + plan.texelsPerPass - 1) / plan.texelsPerPass;
+  plan.peakBytes = peak(plan.lightsPerGroup, std::min(plan.texelsPerPass, coveredTexels));
+  return plan;
+}
+
+size_t coveredTexelCount(const TexelSurface& surface) {
+  size_t n = 0;
+  for (size_t t = 0; t < surface.size(); ++t) n += surface.kindOf(t) != TexelKind::Empty;
+  return n;
+}
 
 void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const TexelSurface& surface,
                          const MeasurementOptions& options, const BtfChunkSink& sink, MeasurementReport* report,
@@ -104,219 +416,58 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
   auto start = std::chrono::steady_clock::now();
   const Rig& rig = capture.rig;
   const size_t nTexels = surface.size(), nCameras = rig.cameras.size(), nLights = rig.lights.size();
-  const size_t nTargetLights = options.lights.size(), nTargetViews = options.views.size();
   if (surface.px.size() != nTexels || surface.nx.size() != nTexels || surface.tx.size() != nTexels ||
       surface.kind.size() != nTexels)
     throw std::invalid_argument("measureBtf: texel surface arrays do not match the atlas size");
   if (nCameras == 0 || nLights == 0) throw InputError(capture.folder.string() + ": the rig has no cameras or no lights");
   if (nCameras > 65535 || nLights > 65535) throw InputError("measureBtf: at most 65535 cameras and lights");
+  for (const Eigen::Vector3f& p : hull.positions)
+    if (!p.allFinite()) throw InputError("measureBtf: the hull has a vertex that is not finite");
 
   // The rig's directions seen from the object's centre give the triangulations.
-  Eigen::AlignedBox3f box = boundingBox(hull);
-  Eigen::Vector3d centre = box.center().cast<double>();
-  HemisphereTriangulation cameraTriangulation, lightTriangulation;
+  Eigen::Vector3d centre = boundingBox(hull).center().cast<double>();
+  Context ctx{capture, surface, options, MeasurementPlan{}, {}, {}, RayCaster(hull), {},
+              nCameras, nLights, options.lights.size(), options.views.size()};
   try {
-    cameraTriangulation = HemisphereTriangulation(rigDirections(rig, true, centre));
-    lightTriangulation = HemisphereTriangulation(rigDirections(rig, false, centre));
+    ctx.cameraTriangulation = HemisphereTriangulation(rigDirections(rig, true, centre));
+    ctx.lightTriangulation = HemisphereTriangulation(rigDirections(rig, false, centre));
   } catch (const std::invalid_argument& e) {
     throw InputError(capture.folder.string() + "/rig.json: the rig's directions cannot be triangulated over the "
                      "hemisphere (" + e.what() + "); BTF measurement needs a dome of cameras and lights above the object");
   }
-  RayCaster caster(hull);
-
-  std::vector<uint32_t> texels;  // covered texels, in atlas order
   for (size_t t = 0; t < nTexels; ++t)
-    if (surface.kindOf(t) != TexelKind::Empty) texels.push_back(uint32_t(t));
-  const size_t n = texels.size();
+    if (surface.kindOf(t) != TexelKind::Empty) ctx.texels.push_back(uint32_t(t));
+  const size_t n = ctx.texels.size();
+  ctx.plan = planMeasurement(rig, n, options);
+  const MeasurementPlan& plan = ctx.plan;
 
-  // Per covered texel: which lights reach it, and the light blend of each common light direction.
-  std::vector<uint8_t> lit(n * nLights, 0);
-  std::vector<Blend> lightBlends(n * nTargetLights);
-  #pragma omp parallel for schedule(dynamic, 64)
-  for (long i = 0; i < long(n); ++i) {
-    size_t t = texels[size_t(i)];
-    const Eigen::Vector3f p = surface.position(t);
-    TexelFrame f = frameOf(surface.normal(t), surface.tangent(t));
-    Eigen::Vector3f origin = p + options.rayOffset * f.z;
-    std::vector<Eigen::Vector3f> fromTexel(nLights);
-    for (size_t l = 0; l < nLights; ++l) {
-      const Light& light = rig.lights[l];
-      Eigen::Vector3f d;
-      float dist = std::numeric_limits<float>::infinity();
-      if (light.type == Light::Type::Point) {
-        d = light.position.cast<float>() - p;
-        dist = d.norm();
-        d /= dist;
-      } else {
-        d = light.direction.normalized().cast<float>();
-      }
-      fromTexel[l] = d;
-      lit[size_t(i) * nLights + l] = d.dot(f.z) > 0 && !caster.occluded(origin, d, 0.f, dist);
-    }
-    for (size_t k = 0; k < nTargetLights; ++k) {
-      lightBlends[size_t(i) * nTargetLights + k] =
-          blendFor(lightTriangulation, fromTexel, f.world(options.lights.directions[k]), options);
-    }
-  }
-
-  // Pass 1, camera by camera: measurements interpolated over lights.
-  std::vector<uint16_t> buffer(n * nCameras * nTargetLights * 3, 0);
-  // Present bits, one padded row of bytes per texel (so threads never share a byte).
-  const size_t rowBytes = (nCameras * nTargetLights + 7) / 8;
-  std::vector<uint8_t> presentBits(n * rowBytes, 0);
-  auto isPresent = [&](size_t i, size_t bit) { return (presentBits[i * rowBytes + bit / 8] >> (bit % 8)) & 1; };
-  // For the missing entries' reasons: which cameras see each texel, which
-  // (camera, light) images exist.
-  std::vector<uint8_t> seen(n * nCameras, 0), imageExists(nCameras * nLights, 0);
-  size_t imagesRead = 0;
-  for (size_t c = 0; c < nCameras; ++c) {
-    const Camera& camera = rig.cameras[c];
-    std::vector<Image> images(nLights);
-    std::vector<uint8_t> present(nLights, 0);
-    #pragma omp parallel for schedule(dynamic, 1) reduction(+ : imagesRead)
-    for (size_t l = 0; l < nLights; ++l) {
-      if (!capture.hasImage(camera.id, rig.lights[l].id)) continue;
-      images[l] = capture.loadImage(camera.id, rig.lights[l].id);
-      present[l] = 1;
-      imageExists[c * nLights + l] = 1;
-      ++imagesRead;
-    }
-    const Eigen::Vector3f eye = camera.center().cast<float>();
-    #pragma omp parallel for schedule(dynamic, 64)
-    for (long i = 0; i < long(n); ++i) {
-      size_t t = texels[size_t(i)];
-      const Eigen::Vector3f p = surface.position(t);
-      Eigen::Vector3f nrm = surface.normal(t).normalized();
-      Eigen::Vector3f toEye = eye - p;
-      float dist = toEye.norm();
-      if (toEye.dot(nrm) <= 0) continue;
-      auto pixel = projectToPixel(camera, p.cast<double>());
-      if (!pixel || pixel->x() < -0.5 || pixel->y() < -0.5 || pixel->x() > camera.width - 0.5 ||
-          pixel->y() > camera.height - 0.5)
-        continue;
-      if (caster.occluded(p + options.rayOffset * nrm, toEye / dist, 0.f, dist)) continue;
-      seen[size_t(i) * nCameras + c] = 1;
-      // Raw reflectance under each light.
-      float raw[3 * 1024];
-      std::vector<float> rawHeap;
-      float* values = raw;
-      if (nLights > 1024) {
-        rawHeap.resize(3 * nLights);
-        values = rawHeap.data();
-      }
-      std::vector<uint8_t> usable(nLights, 0);
-      for (size_t l = 0; l < nLights; ++l) {
-        if (!present[l] || !lit[size_t(i) * nLights + l]) continue;
-        const Light& light = rig.lights[l];
-        Eigen::Vector3f scale;
-        if (light.type == Light::Type::Point) {
-          float d2 = (light.position.cast<float>() - p).squaredNorm();
-          scale = (d2 / light.intensity.cast<float>().array()).matrix();
-        } else {
-          scale = (1.f / light.irradiance.cast<float>().array()).matrix();
-        }
-        for (int ch = 0; ch < 3; ++ch) values[3 * l + size_t(ch)] = bilinearChannel(images[l], *pixel, ch) * scale[ch];
-        usable[l] = 1;
-      }
-      for (size_t k = 0; k < nTargetLights; ++k) {
-        const Blend& b = lightBlends[size_t(i) * nTargetLights + k];
-        if (!b.valid) continue;
-        Eigen::Vector3f v = Eigen::Vector3f::Zero();
-        bool ok = true;
-        for (int j = 0; j < 3 && ok; ++j) {
-          if (b.weight[j] == 0) continue;
-          ok = usable[b.index[j]];
-          if (ok) v += b.weight[j] * Eigen::Vector3f(values[3 * b.index[j]], values[3 * b.index[j] + 1], values[3 * b.index[j] + 2]);
-        }
-        if (!ok) continue;
-        size_t e = (size_t(i) * nCameras + c) * nTargetLights + k, bit = c * nTargetLights + k;
-        for (int ch = 0; ch < 3; ++ch) buffer[3 * e + size_t(ch)] = floatToHalf(v[ch]);
-        presentBits[size_t(i) * rowBytes + bit / 8] |= uint8_t(1u << (bit % 8));
-      }
-    }
-    advance(progress);
-  }
-
-  // Pass 2: interpolate over cameras onto the common view directions, a
-  // chunk of texels at a time, handed to the sink in atlas order.
-  const size_t entries = nTargetViews * nTargetLights;
-  // Why entry (view blend vb, common light k) of covered texel i is missing:
-  // the first of the reasons (btf.h's order) that holds for any camera of
-  // the view blend whose light-interpolated value is absent.
-  auto reasonOf = [&](size_t i, const Blend& vb, size_t k) {
-    const Blend& lb = lightBlends[i * nTargetLights + k];
-    if (!vb.valid || !lb.valid) return MissingReason::Uncovered;
-    bool occluded = false, shadowed = false, noImage = false;
-    for (int j = 0; j < 3; ++j) {
-      const size_t c = size_t(vb.index[j]);
-      if (vb.weight[j] == 0 || isPresent(i, c * nTargetLights + k)) continue;
-      if (!seen[i * nCameras + c]) {
-        occluded = true;
-        continue;
-      }
-      for (int jl = 0; jl < 3; ++jl) {
-        if (lb.weight[jl] == 0) continue;
-        const size_t l = size_t(lb.index[jl]);
-        shadowed |= !lit[i * nLights + l];
-        noImage |= !imageExists[c * nLights + l];
-      }
-    }
-    return occluded ? MissingReason::Occluded
-                    : shadowed ? MissingReason::Shadowed : noImage ? MissingReason::NoImage : MissingReason::Unspecified;
-  };
-  size_t missingEntries = 0, complete = 0;
+  const size_t entries = ctx.nTargetViews * ctx.nTargetLights;
+  const size_t outputChunk = std::max<size_t>(1, plan.outputBytes / (entries * 7 + 1));
+  std::vector<uint8_t> imageExists(nCameras * nLights, 0);
+  size_t imagesRead = 0, missingEntries = 0, complete = 0, bufferBytes = 0, atlasNext = 0, first = 0;
   std::array<size_t, kMissingReasonCount> byReason{};
-  std::vector<size_t> coveredIndex(nTexels, size_t(-1));
-  for (size_t i = 0; i < n; ++i) coveredIndex[texels[i]] = i;
-  const size_t chunk = std::max<size_t>(1, std::min<size_t>(nTexels, (size_t(256) << 20) / (entries * 7 + 1)));
-  for (size_t first = 0; first < nTexels; first += chunk) {
-    size_t count = std::min(chunk, nTexels - first);
-    Btf part = makeBtf(int(count), 1, options.lights, options.views);
-    // Empty texels (outside every chart) are Uncovered: no camera sees them.
-    part.missing.assign(count * entries, uint8_t(MissingReason::Uncovered));
-    std::array<size_t, kMissingReasonCount> partReasons{};
-    #pragma omp parallel for schedule(dynamic, 16) reduction(+ : missingEntries, complete)
-    for (long local = 0; local < long(count); ++local) {
-      size_t t = first + size_t(local), i = coveredIndex[t];
-      if (i == size_t(-1)) continue;
-      std::array<size_t, kMissingReasonCount> reasons{};
-      const Eigen::Vector3f p = surface.position(t);
-      TexelFrame f = frameOf(surface.normal(t), surface.tangent(t));
-      std::vector<Eigen::Vector3f> fromTexel(nCameras);
-      for (size_t c = 0; c < nCameras; ++c) fromTexel[c] = (rig.cameras[c].center().cast<float>() - p).normalized();
-      size_t missingHere = 0;
-      for (size_t v = 0; v < nTargetViews; ++v) {
-        Blend b = blendFor(cameraTriangulation, fromTexel, f.world(options.views.directions[v]), options);
-        for (size_t k = 0; k < nTargetLights; ++k) {
-          Eigen::Vector3f value = Eigen::Vector3f::Zero();
-          bool ok = b.valid;
-          for (int j = 0; j < 3 && ok; ++j) {
-            if (b.weight[j] == 0) continue;
-            size_t e = (i * nCameras + b.index[j]) * nTargetLights + k;
-            ok = isPresent(i, size_t(b.index[j]) * nTargetLights + k);
-            if (ok)
-              for (int ch = 0; ch < 3; ++ch) value[ch] += b.weight[j] * halfToFloat(buffer[3 * e + size_t(ch)]);
-          }
-          uint8_t& mask = part.missing[part.entryIndex(size_t(local), v, k)];
-          if (ok) {
-            part.setRgb(size_t(local), v, k, value);
-            mask = 0;
-          } else {
-            const MissingReason reason = reasonOf(i, b, k);
-            mask = uint8_t(reason);
-            ++reasons[size_t(reason)];
-            ++missingHere;
-          }
-        }
-      }
-      missingEntries += missingHere;
-      complete += missingHere == 0;
-      #pragma omp critical(dome_measurement_reasons)
-      for (size_t r = 0; r < reasons.size(); ++r) partReasons[r] += reasons[r];
+  do {
+    const size_t count = std::min(plan.texelsPerPass, n - first);
+    Pass pass(ctx, first, count);
+    pass.light();
+    for (size_t c = 0; c < nCameras; ++c) {
+      pass.measureCamera(c, imageExists, imagesRead);
+      advance(progress);
     }
-    for (size_t r = 0; r < byReason.size(); ++r) byReason[r] += partReasons[r];
-    sink(first, part);
-  }
+    bufferBytes = std::max(bufferBytes, pass.bufferBytes());
+    // This pass writes the atlas up to the next pass's first texel.
+    const size_t atlasEnd = first + count >= n ? nTexels : ctx.texels[first + count];
+    std::vector<size_t> index(atlasEnd - atlasNext, size_t(-1));
+    for (size_t i = 0; i < count; ++i) index[ctx.texels[first + i] - atlasNext] = i;
+    for (size_t a = atlasNext; a < atlasEnd; a += outputChunk) {
+      const size_t part = std::min(outputChunk, atlasEnd - a);
+      Btf chunk = makeBtf(int(part), 1, options.lights, options.views);
+      pass.resampleViews(a, part, index, atlasNext, chunk, imageExists, missingEntries, complete, byReason);
+      sink(a, chunk);
+    }
+    atlasNext = atlasEnd;
+    first += count;
+  } while (first < n);
   if (report) {
     report->texels = nTexels;
     report->coveredTexels = n;
@@ -325,7 +476,8 @@ void measureBtfStreaming(const Capture& capture, const TriangleMesh& hull, const
     report->missingEntries = missingEntries;
     report->missingByReason = byReason;
     report->imagesRead = imagesRead;
-    report->bufferBytes = buffer.size() * sizeof(uint16_t) + presentBits.size();
+    report->bufferBytes = bufferBytes;
+    report->passes = plan.passes;
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 }

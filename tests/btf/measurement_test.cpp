@@ -7,7 +7,12 @@
 #include "dome/datasets/ground_truth_objects.h"
 #include "dome/datasets/shapes.h"
 #include "dome/eval/synthetic_capture.h"
+#include "dome/datasets/error.h"
 #include "support/temp_dir.h"
+
+#include <omp.h>
+#include <filesystem>
+#include <limits>
 
 using namespace dome;
 using namespace dome::btf;
@@ -163,4 +168,88 @@ TEST(BtfMeasurement, EntriesBlockedByABumpAreExactlyTheMissingOnes) {
   EXPECT_EQ(sum, report.missingEntries);
   EXPECT_EQ(report.missingByReason[size_t(MissingReason::Unspecified)], 0u);
   EXPECT_GE(report.missingByReason[size_t(MissingReason::Occluded)], occluded);
+}
+
+namespace {
+
+// A 4-ring synthetic capture of a bumpy sample (textured, so values differ
+// from texel to texel and from light to light) and its texels.
+struct SampleCapture {
+  test::TempDir dir;
+  Capture capture;
+  eval::GroundTruth truth;
+  TexelSurface texels;
+  MeasurementOptions options;
+  SampleCapture() {
+    eval::SynthSpec spec;
+    spec.object.shape = "sample";
+    spec.object.size = 0.08;
+    spec.material = makeMesoMaterial("leather");
+    spec.rings = 4;
+    spec.width = 48;
+    spec.height = 36;
+    spec.target = Eigen::Vector3d(0, 0, 0.004);
+    eval::writeSyntheticCapture(spec, dir.path());
+    capture = readCapture(dir.path());
+    truth = eval::readGroundTruth(dir.path());
+    options.lights = options.views = bonnLayout(4);
+    texels = planarTexels(9, 7, 0.005f, 0.004f);
+    texels.kind[10] = uint8_t(TexelKind::Empty);  // an empty texel between covered ones
+  }
+};
+
+}  // namespace
+
+TEST(BtfMeasurement, PassesAndLightGroupsGiveTheSameBtfBitForBit) {
+  SampleCapture s;
+  const Btf whole = measureBtf(s.capture, s.truth.surface, s.texels, s.options);
+  // A budget that holds a few texels per pass and a few images at a time.
+  MeasurementPlan unlimited = planMeasurement(s.capture.rig, coveredTexelCount(s.texels), s.options);
+  EXPECT_EQ(unlimited.passes, 1u);
+  EXPECT_EQ(unlimited.lightsPerGroup, s.capture.rig.lights.size());
+  MeasurementOptions tight = s.options;
+  const size_t image = 48 * 36 * 3 * sizeof(float);
+  // (an eighth each for the output chunk and the images of a group, the
+  // decoding buffers, and what is left for the texels of a pass)
+  tight.memoryBytes = size_t(omp_get_max_threads()) * image * 4 / 3 + 28 * unlimited.bytesPerTexel;
+  MeasurementPlan plan = planMeasurement(s.capture.rig, coveredTexelCount(s.texels), tight);
+  ASSERT_GT(plan.passes, 2u);
+  ASSERT_LT(plan.lightsPerGroup, s.capture.rig.lights.size());
+  EXPECT_LE(plan.peakBytes, tight.memoryBytes);
+  MeasurementReport report;
+  const Btf parts = measureBtf(s.capture, s.truth.surface, s.texels, tight, &report);
+  EXPECT_EQ(report.passes, plan.passes);
+  EXPECT_EQ(parts.values, whole.values);
+  EXPECT_EQ(parts.missing, whole.missing);
+}
+
+TEST(BtfMeasurement, TooSmallABudgetIsRefusedBeforeAnyWork) {
+  SampleCapture s;
+  MeasurementOptions tiny = s.options;
+  tiny.memoryBytes = 1000;
+  try {
+    planMeasurement(s.capture.rig, 5000, tiny);
+    FAIL() << "a 1000-byte budget was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--memory"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BtfMeasurement, AnUnreadableImageIsAnInputErrorAndLeavesNoOutput) {
+  SampleCapture s;
+  // A zero-byte image in the middle of the capture.
+  const Camera& camera = s.capture.rig.cameras[5];
+  std::filesystem::resize_file(s.capture.imagePath(camera.id, s.capture.rig.lights[7].id), 0);
+  const std::filesystem::path out = s.dir / "out.btf";
+  EXPECT_THROW(measureBtfToFile(s.capture, s.truth.surface, s.texels, s.options, out), InputError);
+  EXPECT_FALSE(std::filesystem::exists(out));
+  for (const auto& entry : std::filesystem::directory_iterator(s.dir.path()))
+    EXPECT_EQ(entry.path().filename().string().find(".out.partial"), std::string::npos) << entry.path();
+}
+
+TEST(BtfMeasurement, ANonFiniteHullVertexIsAnInputError) {
+  SampleCapture s;
+  TriangleMesh hull = s.truth.surface;
+  hull.positions[3].x() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(measureBtf(s.capture, hull, s.texels, s.options), InputError);
 }

@@ -7,7 +7,7 @@
 // pair: the point is seen when it faces the camera, projects into its image
 // and the segment to the camera centre misses the hull; it is lit when the
 // segment to the light misses the hull and the light is above its tangent
-// plane. Seen and lit, the image value at the projection (bilinear, lens
+// plane. Seen and lit, the image value at the projection (Catmull-Rom, lens
 // distortion applied) becomes the stored quantity of btf.h by undoing the
 // light's falloff: rho = L * d^2 / I (point light at distance d), or L / E
 // (directional). Resampling is separable, as the data arrive: while a
@@ -20,6 +20,14 @@
 // measurement, or when no measured direction lies within maxGapDeg of it;
 // the mask records why (MissingReason: uncovered, occluded, shadowed, no
 // image; texels outside every chart are uncovered).
+//
+// Memory: the intermediate buffer holds, per covered texel, every camera's
+// values interpolated onto the common lights (half floats). Under a memory
+// budget the covered texels are measured in passes (each pass reads every
+// image again) and a camera's images are read a group of lights at a time;
+// planMeasurement says how, before any work, and refuses a budget too small
+// for even 16 texels per pass. The result is the same bit for bit
+// whatever the passes and groups.
 #pragma once
 #include "dome/btf/btf.h"
 #include "dome/btf/texel_surface.h"
@@ -40,7 +48,21 @@ struct MeasurementOptions {
   float maxGapDeg = 12.f;   // see above; the Bonn rings are 6.5 to 12.5 degrees apart
   float minWeight = 1e-3f;  // smaller interpolation weights are dropped (exact at sample directions)
   float rayOffset = 1e-4f;  // m: visibility rays start this far off the surface
+  size_t memoryBytes = 0;   // budget for buffers and images; 0: no limit (one pass, a camera's images at once)
 };
+
+struct MeasurementPlan {
+  size_t coveredTexels = 0;
+  size_t texelsPerPass = 0, passes = 1;  // covered texels measured per pass over all images
+  size_t lightsPerGroup = 0;             // images of one camera in memory at a time
+  size_t bytesPerTexel = 0;              // buffers per covered texel of a pass
+  size_t outputBytes = 0;                // one chunk handed to the sink
+  size_t peakBytes = 0;                  // estimate of the measurement's own peak
+};
+// InputError when the budget cannot hold 16 texels per pass (naming the
+// figures and the options that fix it).
+MeasurementPlan planMeasurement(const Rig& rig, size_t coveredTexels, const MeasurementOptions& options);
+size_t coveredTexelCount(const TexelSurface& surface);
 
 struct MeasurementReport {
   size_t texels = 0, coveredTexels = 0, completeTexels = 0;
@@ -48,7 +70,8 @@ struct MeasurementReport {
   std::array<size_t, kMissingReasonCount> missingByReason{};  // the same by MissingReason (btf.h)
   size_t imagesRead = 0;
   double seconds = 0;
-  size_t bufferBytes = 0;  // the intermediate light-resampled buffer
+  size_t bufferBytes = 0;  // the intermediate light-resampled buffer (of the largest pass)
+  size_t passes = 1;       // passes over the images (planMeasurement)
 };
 
 // Measure a BTF over the atlas of `surface` (texel_surface.h); empty texels
