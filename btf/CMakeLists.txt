@@ -17,6 +17,7 @@ add_library(dome_btf
   src/lpca_decode.cpp
   src/lpca_decode_fused.cpp
   src/lpca_stream.cpp
+  src/rig_layout.cpp
   src/synthetic.cpp
   src/ubo2014.cpp
 )

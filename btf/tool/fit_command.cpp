@@ -3,6 +3,7 @@
 #include "dome/btf/btf_file.h"
 #include "dome/btf/measurement.h"
 #include "dome/btf/parameterisation.h"
+#include "dome/btf/rig_layout.h"
 #include "dome/cli/tool.h"
 #include "dome/datasets/capture.h"
 #include "dome/datasets/error.h"
@@ -24,9 +25,29 @@ struct FitArgs {
   double texelSizeMm = 0;
   int atlasResolution = 256;
   int gutter = 2;
+  std::string directions = "rig";
   int layoutRings = 10;
+  float maxGapDeg = 0;  // 0: from the rig (rig directions) or 12 (Bonn)
   MeasurementOptions measurement;
 };
+
+// The common directions and their gap, as --directions says; JSON for the figures.
+nlohmann::json chooseDirections(const FitArgs& a, const Capture& capture, const TriangleMesh& hull,
+                                MeasurementOptions& m) {
+  nlohmann::json j{{"source", a.directions}};
+  if (a.directions == "bonn") {
+    m.lights = m.views = bonnLayout(a.layoutRings);
+    m.maxGapDeg = a.maxGapDeg > 0 ? a.maxGapDeg : 12.f;
+  } else {
+    RigLayout layout = rigLayout(capture.rig, boundingBox(hull).center().cast<double>());
+    m.views = layout.views, m.lights = layout.lights;
+    m.maxGapDeg = a.maxGapDeg > 0 ? a.maxGapDeg : layout.maxGapDeg;
+    j["rig_views"] = layout.rigViews, j["rig_lights"] = layout.rigLights;
+    j["spacing_deg"] = layout.spacingDeg;
+  }
+  j["views"] = m.views.size(), j["lights"] = m.lights.size(), j["max_gap_deg"] = m.maxGapDeg;
+  return j;
+}
 
 void runFit(FitArgs& a) {
   cli::applyThreads(a.common);
@@ -46,8 +67,10 @@ void runFit(FitArgs& a) {
   AtlasParameterisation atlas = parameterise(hull, param);
   if (!a.uvMesh.empty()) writeUvMesh(a.uvMesh, atlas);
 
-  a.measurement.lights = a.measurement.views = bonnLayout(a.layoutRings);
-  ProgressBar progress("measure", capture.rig.cameras.size(), a.common.quiet);
+  nlohmann::json directions = chooseDirections(a, capture, hull, a.measurement);
+  a.measurement.memoryBytes = a.common.memoryBytes();
+  const MeasurementPlan plan = planMeasurement(capture.rig, coveredTexelCount(atlas.texels), a.measurement);
+  ProgressBar progress("measure", plan.passes * capture.rig.cameras.size(), a.common.quiet);
   MeasurementReport report;
   measureBtfToFile(capture, hull, atlas.texels, a.measurement, a.output, &report, &progress);
   progress.finish();
@@ -59,6 +82,12 @@ void runFit(FitArgs& a) {
   nlohmann::json figures{
       {"btf", a.output},
       {"parameterisation", reportToJson(atlas.report)},
+      {"directions", directions},
+      {"plan",
+       {{"passes", plan.passes},
+        {"texels_per_pass", plan.texelsPerPass},
+        {"lights_per_group", plan.lightsPerGroup},
+        {"peak_bytes_estimate", plan.peakBytes}}},
       {"measurement",
        {{"texels", report.texels},
         {"covered_texels", report.coveredTexels},
@@ -107,15 +136,30 @@ void addFitCommand(CLI::App& app) {
   cmd->add_option("--atlas", a->atlasResolution, "Atlas resolution (square) when no texel size is given")
       ->check(dome::cli::positive());
   cmd->add_option("--gutter", a->gutter, "Free texels around each chart")->check(dome::cli::nonNegative());
-  cmd->add_option("--rings", a->layoutRings, "Common directions: the first N rings of the Bonn layout")
-      ->check(CLI::Range(1, 10));
-  cmd->add_option("--max-gap", a->measurement.maxGapDeg,
-                  "A common direction farther than this (degrees) from the measured ones is missing");
+  cmd->add_option("--directions", a->directions,
+                  "Common directions: rig (the rig's own camera and light directions seen from the object, with "
+                  "fill directions where the rig leaves the hemisphere uncovered) or bonn (the Bonn layout, --rings)")
+      ->check(CLI::IsMember({"rig", "bonn"}));
+  CLI::Option* rings = cmd->add_option("--rings", a->layoutRings,
+                                       "The first N rings of the Bonn layout (implies --directions bonn)")
+                           ->check(CLI::Range(1, 10));
+  cmd->add_option("--max-gap", a->maxGapDeg,
+                  "A common direction farther than this (degrees) from the measured ones is missing (0: 1.25 x the "
+                  "rig's largest nearest-neighbour angle for rig directions, 12 for bonn)")
+      ->check(dome::cli::nonNegative());
   cmd->add_option("--report", a->report, "Also write the figures as JSON to this file");
   cli::addThreadsOption(*cmd, a->common);
+  cli::addMemoryOption(*cmd, a->common);
   cli::addQuietOption(*cmd, a->common);
   cli::addJsonOption(*cmd, a->common);
-  cmd->callback([a] { runFit(*a); });
+  cmd->callback([a, cmd, rings] {
+    if (rings->count() > 0) {
+      if (cmd->get_option("--directions")->count() > 0 && a->directions != "bonn")
+        throw InputError("--rings selects Bonn directions: it cannot go with --directions " + a->directions);
+      a->directions = "bonn";
+    }
+    runFit(*a);
+  });
 }
 
 }  // namespace dome::btf
