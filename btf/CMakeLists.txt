@@ -10,6 +10,7 @@ add_library(dome_btf
   src/codec.cpp
   src/codec_analytic.cpp
   src/completion.cpp
+  src/completion_benchmark.cpp
   src/hemisphere.cpp
   src/linalg.cpp
   src/lpca.cpp
@@ -17,6 +18,7 @@ add_library(dome_btf
   src/lpca_decode.cpp
   src/lpca_decode_fused.cpp
   src/lpca_stream.cpp
+  src/masked_lpca.cpp
   src/rig_layout.cpp
   src/synthetic.cpp
   src/ubo2014.cpp
@@ -33,10 +35,10 @@ target_link_libraries(dome_btf
   PRIVATE OpenMP::OpenMP_CXX Ceres::ceres ZLIB::ZLIB)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tool/fit_command.cpp AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/texel_surface.cpp)
-  dome_add_stage_tool(btf tool/btf_tool.cpp tool/fit_command.cpp)
+  dome_add_stage_tool(btf tool/btf_tool.cpp tool/fit_command.cpp tool/complete_command.cpp)
   target_compile_definitions(dome_btf_tool PRIVATE DOME_BTF_HAVE_FIT)
 else()
-  dome_add_stage_tool(btf tool/btf_tool.cpp)
+  dome_add_stage_tool(btf tool/btf_tool.cpp tool/complete_command.cpp)
 endif()
 target_link_libraries(dome_btf_tool PRIVATE OpenMP::OpenMP_CXX)
 

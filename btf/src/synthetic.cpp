@@ -144,8 +144,11 @@ void hideEntries(Btf& btf, HidePattern pattern, double fraction, double texelFra
       score[i] = {std::max(l.dot(al), v.dot(av)), i};  // larger: closer to a cone axis
     }
     std::sort(score.begin(), score.end(), std::greater<>());
-    size_t hide = size_t(std::lround(fraction * double(e)));
-    for (size_t i = 0; i < hide; ++i) mask[score[i].second] = 1;
+    // Of the entries still present (a measured BTF misses some already).
+    const size_t present = size_t(std::count(mask, mask + e, uint8_t(0)));
+    size_t hide = size_t(std::lround(fraction * double(present)));
+    for (size_t i = 0; i < e && hide > 0; ++i)
+      if (!mask[score[i].second]) mask[score[i].second] = 1, --hide;
   }
 }
 

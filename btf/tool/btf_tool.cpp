@@ -3,6 +3,7 @@
 #include "dome/btf/btf_file.h"
 #include "dome/btf/codec.h"
 #include "dome/btf/completion.h"
+#include "dome/btf/completion_benchmark.h"
 #include "dome/btf/lpca.h"
 #include "dome/btf/lpca_stream.h"
 #include "dome/btf/synthetic.h"
@@ -97,6 +98,8 @@ struct BenchArgs {
   double ridge = CompletionOptions{}.ridge;  // completion: LPCA's ridge weight
   bool ridgeFromData = false;
   std::string save;   // rd: folder for the reference and every compressed BTF
+  size_t benchTexels = 4096;   // completion: seen texels sampled from the input
+  double texelFraction = 0.5;  // completion: texels whose entries are hidden
 };
 
 Btf benchBtf(const BenchArgs& b, uint64_t seed) {
@@ -199,59 +202,33 @@ std::vector<std::vector<uint8_t>> measuredMasks(const std::string& path, const B
   return masks;
 }
 
-// Completion benchmark: CSV rows pattern,fraction,method,rmse_hidden,seconds
+// Completion benchmark (completion_benchmark.h): CSV rows.
 void benchCompletion(const BenchArgs& b, const CodecArgs& a, const cli::CommonOptions& common) {
-  Btf truth = benchBtf(b, common.seed);
-  std::vector<std::vector<uint8_t>> masks;
-  if (!b.masks.empty()) masks = measuredMasks(b.masks, truth, 4096, common.seed);
-  // (pattern, fraction): the synthetic patterns over a sweep, then the
-  // measured masks once (their fraction is whatever they hide).
-  std::vector<std::pair<std::string, double>> runs;
-  for (const char* pattern : {"random", "cones"})
-    for (double fraction : {0.1, 0.2, 0.4, 0.6, 0.8}) runs.emplace_back(pattern, fraction);
-  if (!masks.empty()) runs.emplace_back("measured", 0.0);
-  std::cout << "pattern,fraction,method,hidden_entries,rmse_hidden,relative_rmse_hidden,seconds\n";
-  for (const auto& [pattern, sweepFraction] : runs)
-    for (const char* method : {"lpca", "zero", "mean", "nearest"}) {
-      Btf btf = truth;
-      btf.missing.clear();
-      double fraction = sweepFraction;
-      if (pattern == "measured") {
-        hideByMasks(btf, masks, 0.5, common.seed);
-        size_t chosen = 0;
-        for (size_t t = 0; t < btf.texelCount(); ++t)
-          chosen += std::any_of(btf.missing.begin() + long(t * btf.entriesPerTexel()),
-                                btf.missing.begin() + long((t + 1) * btf.entriesPerTexel()), [](uint8_t x) { return x != 0; });
-        fraction = double(btf.missingCount()) / double(std::max<size_t>(1, chosen * btf.entriesPerTexel()));
-      } else {
-        hideEntries(btf, pattern == "random" ? HidePattern::Random : HidePattern::Cones, fraction, 0.5, common.seed);
-      }
-      std::vector<uint8_t> hidden = btf.missing;
-      CompletionOptions options;
-      options.method = completionMethodFromName(method);
-      options.lpca.clusters = a.clusters;
-      options.lpca.components = a.components;
-      options.lpca.seed = common.seed;
-      options.ridge = b.ridge;
-      options.ridgeFromData = b.ridgeFromData;
-      auto t = std::chrono::steady_clock::now();
-      completeBtf(btf, options);
-      double seconds = secondsSince(t);
-      double sum = 0, ref = 0;
-      size_t n = 0;
-      for (size_t i = 0; i < hidden.size(); ++i)
-        if (hidden[i]) {
-          for (int c = 0; c < 3; ++c) {
-            double d = halfToFloat(btf.values[3 * i + size_t(c)]) - halfToFloat(truth.values[3 * i + size_t(c)]);
-            sum += d * d;
-            ref += std::pow(halfToFloat(truth.values[3 * i + size_t(c)]), 2);
-          }
-          ++n;
-        }
-      std::printf("%s,%.3f,%s,%zu,%.6g,%.6g,%.3f\n", pattern.c_str(), fraction, method, n,
-                  std::sqrt(sum / double(3 * std::max<size_t>(1, n))), std::sqrt(sum / std::max(1e-30, ref)), seconds);
-      std::fflush(stdout);
-    }
+  Btf input = benchBtf(b, common.seed);
+  CompletionBenchmarkOptions options;
+  if (!b.masks.empty()) options.masks = measuredMasks(b.masks, input, 4096, common.seed);
+  options.completion.lpca.clusters = a.clusters;
+  options.completion.lpca.components = a.components;
+  options.completion.lpca.seed = common.seed;
+  options.completion.ridge = b.ridge;
+  options.completion.ridgeFromData = b.ridgeFromData;
+  options.maxTexels = b.benchTexels;
+  options.texelFraction = b.texelFraction;
+  options.seed = common.seed;
+  std::cout << "pattern,fraction,method,hidden_entries,rmse_hidden,relative_rmse_hidden,compression_rmse_hidden,"
+               "completion_over_compression,seconds,note\n";
+  benchmarkCompletion(input, options, [](const CompletionBenchmarkRow& r) {
+    std::string note = r.note;
+    std::replace(note.begin(), note.end(), ',', ';');
+    if (r.skipped)
+      std::printf("%s,%.3f,%s,%zu,,,,,%.3f,skipped: %s\n", r.pattern.c_str(), r.fraction, r.method.c_str(), r.hiddenEntries,
+                  r.seconds, note.c_str());
+    else
+      std::printf("%s,%.3f,%s,%zu,%.6g,%.6g,%.6g,%.4g,%.3f,\n", r.pattern.c_str(), r.fraction, r.method.c_str(),
+                  r.hiddenEntries, r.rmse, r.relativeRmse, r.compressionRmse,
+                  r.rmse / std::max(1e-30, r.compressionRmse), r.seconds);
+    std::fflush(stdout);
+  });
 }
 
 // Rate-distortion: CSV rows codec,params,bytes,ratio,rmse,psnr,encode_s,decode_s
@@ -313,6 +290,7 @@ namespace dome::btf {
 #ifdef DOME_BTF_HAVE_FIT
 void addFitCommand(CLI::App& app);  // fit_command.cpp
 #endif
+void addCompleteCommand(CLI::App& app);  // complete_command.cpp
 }
 
 int runBtfTool(int argc, char** argv) {
@@ -325,6 +303,7 @@ int runBtfTool(int argc, char** argv) {
 #ifdef DOME_BTF_HAVE_FIT
   addFitCommand(app);
 #endif
+  addCompleteCommand(app);
 
   // info
   std::string infoPath;
@@ -365,12 +344,34 @@ int runBtfTool(int argc, char** argv) {
   addCodecOptions(compress, codecArgs);
   bool stream = false;
   size_t sampleTexels = 16384, chunkTexels = 1024;
-  compress->add_flag("--stream", stream, "lpca: fit on a sample of texels, encode the file chunk by chunk (BTFs larger than memory)");
+  compress->add_flag("--stream", stream,
+                     "lpca: fit on a sample of texels, encode the file chunk by chunk (BTFs larger than memory; "
+                     "chosen by itself when the BTF would not fit in --memory)");
   compress->add_option("--sample-texels", sampleTexels, "--stream: texels the model is fitted on")->check(dome::cli::positive())->capture_default_str();
   compress->add_option("--chunk-texels", chunkTexels, "--stream: texels read and encoded at a time")->check(dome::cli::positive())->capture_default_str();
-  for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*compress, common);
+  for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption,
+                  &cli::addMemoryOption})
+    f(*compress, common);
   compress->callback([&] {
     cli::applyThreads(common);
+    if (!stream && btfFileKind(inPath) == "raw") {
+      // In memory the codec holds the half floats, a float copy and a decode
+      // beside them: about 12 bytes per value.
+      BtfReader reader(inPath);
+      const double values = double(reader.width()) * double(reader.height()) * 3.0 *
+                            double(reader.lights().size() * reader.views().size());
+      const double need = 12.0 * values;
+      if (need > double(common.memoryBytes())) {
+        if (codecArgs.codec != "lpca")
+          throw InputError(inPath + ": compressing it in memory needs about " + std::to_string(need / 1e9) +
+                           " GB, more than --memory " + std::to_string(common.memoryGb) +
+                           ": raise --memory, or use --codec lpca, which streams");
+        if (!common.quiet)
+          std::fprintf(stderr, "dome-btf compress: %s needs about %.1f GB in memory (--memory %.1f): streaming it\n",
+                       inPath.c_str(), need / 1e9, common.memoryGb);
+        stream = true;
+      }
+    }
     if (stream) {
       if (codecArgs.codec != "lpca") throw InputError("--stream is for --codec lpca");
       if (btfFileKind(inPath) != "raw") throw InputError(inPath + ": --stream reads a raw BTF");
@@ -382,7 +383,15 @@ int runBtfTool(int argc, char** argv) {
       o.lpca.powerIterations = codecArgs.powerIterations;
       o.lpca.reducedRank = codecArgs.reducedRank;
       o.lpca.seed = common.seed;
-      o.sampleTexels = sampleTexels;
+      // The sample is held as floats: at most half the budget.
+      BtfReader header(inPath);
+      const size_t rowBytes = 12 * header.lights().size() * header.views().size();
+      const size_t fits = common.memoryBytes() / 2 / std::max<size_t>(1, rowBytes);
+      if (fits < size_t(codecArgs.clusters) * size_t(codecArgs.components + 1))
+        throw InputError(inPath + ": a sample of " + std::to_string(codecArgs.clusters * (codecArgs.components + 1)) +
+                         " texels (K (C + 1)) does not fit in --memory " + std::to_string(common.memoryGb) +
+                         " GB: raise --memory");
+      o.sampleTexels = std::min(sampleTexels, fits);
       o.chunkTexels = chunkTexels;
       o.half = codecArgs.half;
       ProgressBar bar("lpca iterations", size_t(codecArgs.maxIterations), common.quiet);
@@ -425,47 +434,6 @@ int runBtfTool(int argc, char** argv) {
   decompress->add_option("input", inPath, "Compressed BTF file")->required();
   decompress->add_option("output", outPath, "Raw BTF file to write")->required();
   decompress->callback([&] { writeBtf(outPath, decodeCompressed(readCompressedBtf(inPath))); });
-
-  // complete
-  std::string method = "lpca";
-  CompletionOptions completion;
-  CLI::App* complete = app.add_subcommand("complete", "Fill the missing entries of a measured BTF");
-  complete->add_option("input", inPath, "Raw BTF file with missing entries")->required();
-  complete->add_option("output", outPath, "Completed raw BTF file to write")->required();
-  complete->add_option("--method", method, "lpca | zero | mean | nearest")->check(CLI::IsMember({"lpca", "zero", "mean", "nearest"}));
-  complete->add_option("-k,--clusters", completion.lpca.clusters, "LPCA clusters K")->check(dome::cli::positive());
-  complete->add_option("-c,--components", completion.lpca.components, "LPCA components C")->check(dome::cli::positive());
-  complete->add_option("--ridge", completion.ridge, "Ridge weight (relative to the present fraction)")->capture_default_str();
-  complete->add_flag("--ridge-from-data", completion.ridgeFromData,
-                     "lpca: per cluster and component the probabilistic-PCA weight (residual variance / coefficient variance "
-                     "of the training texels) instead of --ridge");
-  complete->add_option("--min-present", completion.minPresent, "Fewest present entries to complete a texel (0: C + 1)");
-  complete->add_option("--refit", completion.refitIterations, "Refit LPCA on the completed vectors this many times");
-  std::string unseenFill = "mean";
-  complete->add_option("--unseen", unseenFill,
-                       "Texels with no present entry: mean (the mean ABRDF of all seen texels after completion) | zero")
-      ->check(CLI::IsMember({"mean", "zero"}))
-      ->capture_default_str();
-  for (auto* f : {&cli::addQuietOption, &cli::addJsonOption, &cli::addSeedOption, &cli::addThreadsOption}) f(*complete, common);
-  complete->callback([&] {
-    cli::applyThreads(common);
-    Btf btf = readBtf(inPath);
-    completion.method = completionMethodFromName(method);
-    completion.unseen = unseenFillFromName(unseenFill);
-    completion.lpca.seed = common.seed;
-    CompletionReport r = completeBtf(btf, completion);
-    writeBtf(outPath, btf);
-    json j = {{"method", method}, {"complete_texels", r.completeTexels}, {"incomplete_texels", r.incompleteTexels},
-              {"filled_entries", r.filledEntries}, {"too_few_texels", r.tooFewTexels.size()},
-              {"unseen_texels", r.unseenTexels.size()}, {"unseen_fill", unseenFill}, {"lpca_rmse", r.lpcaRmse}, {"seconds", r.seconds}};
-    std::ostringstream text;
-    text << method << ": filled " << r.filledEntries << " entries in " << r.incompleteTexels << " texels (" << r.completeTexels
-         << " complete) in " << r.seconds << " s\n";
-    if (!r.tooFewTexels.empty()) text << "  " << r.tooFewTexels.size() << " texels had too few entries and got their mean\n";
-    if (!r.unseenTexels.empty())
-      text << "  " << r.unseenTexels.size() << " texels had no entry at all and got " << (unseenFill == "mean" ? "the mean ABRDF" : "zeros") << "\n";
-    print(common, j, text.str());
-  });
 
   // import / export
   bool keepCompressed = false;
@@ -520,9 +488,15 @@ int runBtfTool(int argc, char** argv) {
   benchCmd->add_option("--what", bench.what, "lpca | completion | rd")->check(CLI::IsMember({"lpca", "completion", "rd"}));
   benchCmd->add_option("--input", bench.input, "BTF file to use instead of a synthetic one");
   benchCmd->add_option("--masks", bench.masks,
-                       "completion: also hide the missing masks of this measured BTF's incomplete texels (pattern "
-                       "'measured'; same layouts)");
+                       "completion: also hide, on top of their own, the missing masks of this measured BTF's incomplete "
+                       "texels (pattern 'measured'; same layouts)");
   benchCmd->add_option("--ridge", bench.ridge, "completion: LPCA ridge weight (as dome-btf complete)")->capture_default_str();
+  benchCmd->add_option("--bench-texels", bench.benchTexels,
+                       "completion: at most this many seen texels of the input, strided")
+      ->check(dome::cli::positive());
+  benchCmd->add_option("--texel-fraction", bench.texelFraction,
+                       "completion: fraction of the texels whose present entries are hidden")
+      ->check(CLI::Range(0.0, 1.0));
   benchCmd->add_flag("--ridge-from-data", bench.ridgeFromData, "completion: LPCA's probabilistic-PCA ridge (as dome-btf complete)");
   benchCmd->add_option("--size", bench.size, "Synthetic atlas width = height")->check(dome::cli::positive());
   benchCmd->add_option("--rings", bench.rings, "Synthetic: Bonn dome rings (7: 79 directions)")->check(CLI::Range(2, 10));

@@ -10,6 +10,7 @@ dome_add_test_suite(dome_btf_tests
     hemisphere_test.cpp
     lpca_stream_test.cpp
     lpca_test.cpp
+    masked_lpca_test.cpp
     rig_layout_test.cpp
     ubo2014_test.cpp
   LIBS dome_btf OpenMP::OpenMP_CXX)

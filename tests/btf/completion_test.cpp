@@ -1,4 +1,5 @@
 #include "dome/btf/completion.h"
+#include "dome/btf/btf_file.h"
 #include "dome/btf/synthetic.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/random.h"
@@ -7,7 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <set>
+
+#include "support/temp_dir.h"
 
 using namespace dome::btf;
 
@@ -78,12 +82,15 @@ TEST(Completion, VectorInSubspaceIsCompletedExactly) {
 }
 
 TEST(Completion, LpcaCompletesHiddenEntriesOfSubspaceTexels) {
+  for (CompletionMethod method : {CompletionMethod::Paper, CompletionMethod::MaskedLpca}) {
+  SCOPED_TRACE(completionMethodName(method));
   Btf truth = subspaceBtf(3, 3, 12, 12, 5, nullptr);
   Btf btf = truth;
   hideEntries(btf, HidePattern::Cones, 0.4, 0.5, 9);
   std::vector<uint8_t> hidden = btf.missing;
   ASSERT_GT(btf.missingCount(), 0u);
   CompletionOptions options;
+  options.method = method;
   options.lpca.clusters = 3;
   options.lpca.components = 3;
   options.ridge = 1e-7;
@@ -105,6 +112,7 @@ TEST(Completion, LpcaCompletesHiddenEntriesOfSubspaceTexels) {
     o.method = completionMethodFromName(method);
     completeBtf(other, o);
     EXPECT_GT(hiddenRmse(truth, other, hidden), 10 * hiddenRmse(truth, btf, hidden)) << method;
+  }
   }
 }
 
@@ -235,6 +243,7 @@ TEST(Completion, RidgeFromDataIsExactOnSubspacesAndShrinksOnNoisyData) {
   hideEntries(exact, HidePattern::Cones, 0.4, 0.5, 9);
   const std::vector<uint8_t> hidden = exact.missing;
   CompletionOptions options;
+  options.method = CompletionMethod::Paper;
   options.lpca.clusters = 3;
   options.lpca.components = 3;
   options.ridgeFromData = true;
@@ -294,4 +303,99 @@ TEST(Completion, HideByMasksCopiesAGivenMaskIntoThePickedTexels) {
   Btf other = truth;
   EXPECT_THROW(hideByMasks(other, {}, 0.5, 1), std::invalid_argument);
   EXPECT_THROW(hideByMasks(other, {std::vector<uint8_t>(e + 1, 1)}, 0.5, 1), std::invalid_argument);
+}
+
+// Every texel misses a cone of entries: no complete texel at all. The
+// paper's method refuses before any work, naming the method that runs; the
+// masked methods complete the hidden entries of subspace data.
+TEST(Completion, MaskedMethodsNeedNoCompleteTexel) {
+  Btf truth = subspaceBtf(3, 3, 12, 12, 5, nullptr);
+  Btf btf = truth;
+  hideEntries(btf, HidePattern::Cones, 0.4, 1.0, 9);
+  const std::vector<uint8_t> complete = completeTexels(btf);
+  ASSERT_EQ(std::count(complete.begin(), complete.end(), uint8_t(1)), 0);
+  const std::vector<uint8_t> hidden = btf.missing;
+  CompletionOptions options;
+  options.lpca.clusters = 3;
+  options.lpca.components = 3;
+  options.ridge = 1e-7;
+  Btf paper = btf;
+  options.method = CompletionMethod::Paper;
+  try {
+    completeBtf(paper, options);
+    FAIL() << "the paper's method ran without complete texels";
+  } catch (const dome::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("masked-lpca"), std::string::npos) << e.what();
+  }
+  options.method = CompletionMethod::MaskedLpca;
+  Btf masked = btf;
+  CompletionReport report = completeBtf(masked, options);
+  EXPECT_EQ(report.completeTexels, 0u);
+  EXPECT_EQ(report.trainingTexels, btf.texelCount());
+  EXPECT_LT(hiddenRmse(truth, masked, hidden), 3e-3);
+  Btf nearest = btf;
+  options.method = CompletionMethod::Nearest;
+  completeBtf(nearest, options);
+  EXPECT_GT(hiddenRmse(truth, nearest, hidden), 10 * hiddenRmse(truth, masked, hidden));
+
+  // One subspace: the global PCA alone is exact too.
+  Btf single = subspaceBtf(1, 4, 10, 10, 8, nullptr), pca = single;
+  hideEntries(pca, HidePattern::Random, 0.6, 1.0, 3);
+  const std::vector<uint8_t> singleHidden = pca.missing;
+  options.method = CompletionMethod::MaskedPca;
+  options.lpca.components = 4;
+  completeBtf(pca, options);
+  EXPECT_LT(hiddenRmse(single, pca, singleHidden), 2e-3);
+}
+
+// Fitted on a strided sample of the texels, the model still completes the rest.
+TEST(Completion, MaskedModelFromASampleCompletesEveryTexel) {
+  Btf truth = subspaceBtf(2, 3, 16, 16, 12, nullptr);
+  Btf btf = truth;
+  hideEntries(btf, HidePattern::Random, 0.5, 1.0, 4);
+  const std::vector<uint8_t> hidden = btf.missing;
+  CompletionOptions options;
+  options.lpca.clusters = 2;
+  options.lpca.components = 3;
+  options.ridge = 1e-7;
+  options.sampleTexels = 60;
+  CompletionReport report = completeBtf(btf, options);
+  EXPECT_EQ(report.trainingTexels, 60u);
+  EXPECT_LT(hiddenRmse(truth, btf, hidden), 3e-3);
+}
+
+// completeBtfFile streams the same completion as completeBtf in memory.
+TEST(Completion, FileCompletionEqualsInMemoryCompletion) {
+  Btf truth = subspaceBtf(2, 3, 9, 7, 14, nullptr);
+  Btf btf = truth;
+  hideEntries(btf, HidePattern::Cones, 0.3, 0.8, 5);
+  for (size_t i = 0; i < btf.entriesPerTexel(); ++i) btf.missing[4 * btf.entriesPerTexel() + i] = 2;  // texel 4 unseen
+  dome::test::TempDir dir;
+  writeBtf(dir / "in.btf", btf);
+  for (CompletionMethod method : {CompletionMethod::MaskedLpca, CompletionMethod::Paper, CompletionMethod::Nearest}) {
+    SCOPED_TRACE(completionMethodName(method));
+    CompletionOptions options;
+    options.method = method;
+    options.lpca.clusters = 2;
+    options.lpca.components = 3;
+    Btf memory = btf;
+    CompletionReport a = completeBtf(memory, options);
+    CompletionReport b = completeBtfFile(dir / "in.btf", dir / "out.btf", options);
+    Btf file = readBtf(dir / "out.btf");
+    EXPECT_TRUE(file.completed);
+    EXPECT_EQ(file.values, memory.values);
+    EXPECT_EQ(file.missing, btf.missing);
+    EXPECT_EQ(a.unseenTexels, b.unseenTexels);
+    EXPECT_EQ(a.tooFewTexels, b.tooFewTexels);
+  }
+  // A budget too small for the sample is refused, naming --memory.
+  CompletionOptions tight;
+  tight.memoryBytes = 1000;
+  try {
+    completeBtfFile(dir / "in.btf", dir / "tight.btf", tight);
+    FAIL() << "a 1000-byte budget was accepted";
+  } catch (const dome::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--memory"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "tight.btf"));
 }

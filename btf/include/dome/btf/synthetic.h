@@ -41,7 +41,9 @@ namespace dome::btf {
 // random: each (view, light) entry with probability `fraction`;
 // cones: the shapes occlusion makes, every entry whose light lies in a cone
 // around a random light axis or whose view lies in a cone around a random
-// view axis, the cones grown until `fraction` of the entries are hidden.
+// view axis, the cones grown until `fraction` of the present entries are
+// hidden. Entries already missing stay missing (with their reason); new
+// ones are marked 1 (unspecified).
 enum class HidePattern { Random, Cones };
 void hideEntries(Btf& btf, HidePattern pattern, double fraction, double texelFraction, uint64_t seed);
 // The shapes a real measurement leaves: in the same texels, each gets the
