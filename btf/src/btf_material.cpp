@@ -189,10 +189,12 @@ std::shared_ptr<const render::Material> loadBtfMaterial(const std::filesystem::p
     if (compressed->codec == "lpca") return std::make_shared<const BtfMaterial>(compressed, options);
     return std::make_shared<const BtfMaterial>(std::make_shared<const Btf>(decodeCompressed(*compressed)), options);
   }
-  auto btf = std::make_shared<const Btf>(readBtf(path));
-  if (!btf->usable())
+  Btf raw = readBtf(path);
+  if (!raw.usable())
     throw InputError(path.string() + ": the raw BTF has missing entries and is not completed; run `dome-btf complete` first");
-  return std::make_shared<const BtfMaterial>(btf, options);
+  // A completed BTF's mask is provenance only: rendering never reads it.
+  raw.missing = {};
+  return std::make_shared<const BtfMaterial>(std::make_shared<const Btf>(std::move(raw)), options);
 }
 
 void registerBtfMaterialType() {
