@@ -74,9 +74,11 @@ def parse_args():
     p.add_argument("--backdrop", default="black", choices=["black", "holder"])
     p.add_argument("--pairs", default="all", choices=["all", "diagonal"])
     p.add_argument("--novel-spp", type=int, default=256)
-    p.add_argument("--novel-width", type=int, default=320)
-    p.add_argument("--novel-height", type=int, default=240)
+    p.add_argument("--novel-width", type=int, default=0, help="0: the capture's width")
+    p.add_argument("--novel-height", type=int, default=0, help="0: the capture's height")
+    p.add_argument("--novel-distance", type=float, default=0, help="novel cameras' distance (m); 0: --radius")
     p.add_argument("--novel-maps", default="forest.exr,interior.exr", help="blender-data world maps (comma list)")
+    p.add_argument("--novel-only", action="store_true", help="only the novel views (into an existing capture)")
     p.add_argument("--threads", type=int, default=0, help="0: all cores")
     p.add_argument("--seed", type=int, default=1)
     return p.parse_args(argv)
@@ -418,8 +420,8 @@ def main():
         settings.exr_codec = "ZIP"
         scene.view_settings.view_transform = "Standard"  # EXR output stays linear scene values
     start, done = time.time(), 0
-    total = len(cameras) * (len(lights) if a.pairs == "all" else 1)
-    for c in cameras:
+    total = 0 if a.novel_only else len(cameras) * (len(lights) if a.pairs == "all" else 1)
+    for c in [] if a.novel_only else cameras:
         place_camera(cam, c["K"], c["R"], c["t"], a.width, a.height)
         for l in lights if a.pairs == "all" else [lights[c["flash"]]]:
             flash.location = l["position"]
@@ -430,10 +432,15 @@ def main():
                 el = time.time() - start
                 print("cycles_capture: %d / %d images, %.0f s, about %.0f s left" % (done, total, el, el / done * (total - done)),
                       file=sys.stderr, flush=True)
-    with open(os.path.join(a.out, "rig.json"), "w") as f:
-        json.dump(rig, f, indent=1)
+    if not a.novel_only:
+        with open(os.path.join(a.out, "rig.json"), "w") as f:
+            json.dump(rig, f, indent=1)
 
-    # Novel views under HDR maps: cameras between the rig's, nearer than the dome.
+    # Novel views under HDR maps: cameras between the rig's, at the rig's
+    # distance and resolution (the capture's pixel footprint on the object).
+    a.novel_width = a.novel_width or a.width
+    a.novel_height = a.novel_height or a.height
+    distance = a.novel_distance or a.radius
     flash.hide_render = True
     novel = {"views": []}
     scene.cycles.samples = a.novel_spp
@@ -441,9 +448,10 @@ def main():
     scene.cycles.diffuse_bounces = scene.cycles.glossy_bounces = max(a.bounces, 4)
     scene.render.resolution_x, scene.render.resolution_y = a.novel_width, a.novel_height
     settings.file_format, settings.color_mode, settings.color_depth = "OPEN_EXR", "RGBA", "32"
-    fov_y = 2 * math.degrees(math.atan(1.15 * bound / (0.8 * a.radius)))
+    # The capture's focal length scaled to the novel size and distance.
+    fov_y = 2 * math.degrees(math.atan(0.5 * a.novel_height / (focal * a.novel_height / a.height * distance / a.radius)))
     for k, (theta, phi) in enumerate([(40.0, 22.0), (62.0, 200.0)]):
-        eye = centre + 0.8 * a.radius * Vector((math.sin(math.radians(theta)) * math.cos(math.radians(phi)),
+        eye = centre + distance * Vector((math.sin(math.radians(theta)) * math.cos(math.radians(phi)),
                                                 math.sin(math.radians(theta)) * math.sin(math.radians(phi)),
                                                 math.cos(math.radians(theta))))
         f = 0.5 * a.novel_height / math.tan(math.radians(fov_y) / 2)
