@@ -216,6 +216,7 @@ class Pass {
       for (size_t l = l0; l < l1; ++l) error.run([&] {
         if (!c_.capture.hasImage(camera.id, rig.lights[l].id)) return;
         images[l - l0] = c_.capture.loadImage(camera.id, rig.lights[l].id);
+        if (c_.options.sharpenSigmaPx > 0) sharpenImage(images[l - l0], c_.options.sharpenSigmaPx, c_.options.sharpenAmount);
         imageExists[c * c_.nLights + l] = 1;
         ++imagesRead;
       });
@@ -357,6 +358,35 @@ class Pass {
 };
 
 }  // namespace
+
+void sharpenImage(Image& image, float sigmaPx, float amount) {
+  if (!(sigmaPx > 0) || image.empty()) return;
+  const int r = std::max(1, int(std::ceil(3 * sigmaPx)));
+  std::vector<float> kernel(size_t(2 * r + 1));
+  float sum = 0;
+  for (int i = -r; i <= r; ++i) sum += kernel[size_t(i + r)] = std::exp(-0.5f * float(i * i) / (sigmaPx * sigmaPx));
+  for (float& k : kernel) k /= sum;
+  const int w = image.width, h = image.height;
+  // Separable blur with the edge pixels repeated.
+  std::vector<float> tmp(image.pixels.size()), blur(image.pixels.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        float v = 0;
+        for (int i = -r; i <= r; ++i) v += kernel[size_t(i + r)] * image.at(std::clamp(x + i, 0, w - 1), y)[c];
+        tmp[(size_t(y) * size_t(w) + size_t(x)) * 3 + size_t(c)] = v;
+      }
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        float v = 0;
+        for (int i = -r; i <= r; ++i)
+          v += kernel[size_t(i + r)] * tmp[(size_t(std::clamp(y + i, 0, h - 1)) * size_t(w) + size_t(x)) * 3 + size_t(c)];
+        blur[(size_t(y) * size_t(w) + size_t(x)) * 3 + size_t(c)] = v;
+      }
+  for (size_t i = 0; i < image.pixels.size(); ++i)
+    image.pixels[i] = std::max(0.f, image.pixels[i] + amount * (image.pixels[i] - blur[i]));
+}
 
 MeasurementPlan planMeasurement(const Rig& rig, size_t coveredTexels, const MeasurementOptions& options) {
   // Fewer texels per pass than this would read every image again for too little.

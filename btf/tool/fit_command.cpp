@@ -147,6 +147,11 @@ void addFitCommand(CLI::App& app) {
                   "A common direction farther than this (degrees) from the measured ones is missing (0: 1.25 x the "
                   "rig's largest nearest-neighbour angle for rig directions, 12 for bonn)")
       ->check(dome::cli::nonNegative());
+  cmd->add_option("--sharpen", a->measurement.sharpenSigmaPx,
+                  "Deblur every image before sampling it by an unsharp mask of this Gaussian sigma (pixels; 0: none)")
+      ->check(dome::cli::nonNegative());
+  cmd->add_option("--sharpen-amount", a->measurement.sharpenAmount, "Strength of --sharpen")
+      ->check(dome::cli::nonNegative());
   cmd->add_option("--report", a->report, "Also write the figures as JSON to this file");
   cli::addThreadsOption(*cmd, a->common);
   cli::addMemoryOption(*cmd, a->common);

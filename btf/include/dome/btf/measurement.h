@@ -48,6 +48,9 @@ struct MeasurementOptions {
   float maxGapDeg = 12.f;   // see above; the Bonn rings are 6.5 to 12.5 degrees apart
   float minWeight = 1e-3f;  // smaller interpolation weights are dropped (exact at sample directions)
   float rayOffset = 1e-4f;  // m: visibility rays start this far off the surface
+  // Deblurring of every image before it is sampled: I + amount (I - G_sigma * I),
+  // G_sigma a Gaussian of sigma pixels (0: none). See sharpenImage.
+  float sharpenSigmaPx = 0.f, sharpenAmount = 1.f;
   size_t memoryBytes = 0;   // budget for buffers and images; 0: no limit (one pass, a camera's images at once)
 };
 
@@ -61,6 +64,12 @@ struct MeasurementPlan {
 };
 // InputError when the budget cannot hold 16 texels per pass (naming the
 // figures and the options that fix it).
+// I + amount (I - G_sigma * I), clamped at 0: an unsharp mask that undoes
+// about as much blur as a Gaussian of sigma pixels adds. A texel's value is
+// sampled from images that already carry the camera's blur (its pixels
+// integrate over their area, its lens adds more) and the renderer filters
+// its pixels again, so without it a rendered edge is blurred twice.
+void sharpenImage(Image& image, float sigmaPx, float amount);
 MeasurementPlan planMeasurement(const Rig& rig, size_t coveredTexels, const MeasurementOptions& options);
 size_t coveredTexelCount(const TexelSurface& surface);
 
