@@ -52,6 +52,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/texel_surface.cpp)
     src/chart_segmentation.cpp
     src/map_distortion.cpp
     src/parameterisation.cpp
+    src/texel_footprint.cpp
     src/texel_surface.cpp
   )
   target_sources(dome_btf PRIVATE ${DOME_BTF_PARAM_SOURCES})

@@ -24,6 +24,7 @@ dome_add_test_suite(dome_btf_param_tests
     chart_segmentation_test.cpp
     map_distortion_test.cpp
     parameterisation_test.cpp
+    texel_footprint_test.cpp
     texel_surface_test.cpp
   LIBS dome_btf OpenMP::OpenMP_CXX)
 
