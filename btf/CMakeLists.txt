@@ -48,6 +48,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/texel_surface.cpp)
   # Texture-atlas parameterisation (charts, LSCM + ARAP, packing, texel surface).
   set(DOME_BTF_PARAM_SOURCES
     src/atlas_packing.cpp
+    src/atlas_raster_packing.cpp
     src/chart_flattening.cpp
     src/chart_segmentation.cpp
     src/map_distortion.cpp

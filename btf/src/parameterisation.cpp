@@ -3,6 +3,7 @@
 #include "dome/datasets/error.h"
 
 #include <algorithm>
+#include <chrono>
 
 namespace dome::btf {
 namespace {
@@ -16,6 +17,7 @@ bool withinBounds(const FlatChart& chart, const ParameterisationOptions& options
 }  // namespace
 
 AtlasParameterisation parameterise(const TriangleMesh& mesh, const ParameterisationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
   if (mesh.triangleCount() == 0) throw InputError("parameterisation: the mesh has no triangles");
   for (const Eigen::Vector3i& t : mesh.triangles)
     if (t.minCoeff() < 0 || size_t(t.maxCoeff()) >= mesh.vertexCount())
@@ -57,8 +59,9 @@ AtlasParameterisation parameterise(const TriangleMesh& mesh, const Parameterisat
 
   AtlasParameterisation atlas;
   std::vector<std::vector<Eigen::Vector2d>> chartUvs;
-  for (const FlatChart& chart : done) chartUvs.push_back(chart.uv);
-  atlas.layout = packCharts(chartUvs, options.packing);
+  std::vector<std::vector<Eigen::Vector3i>> chartTriangles;
+  for (const FlatChart& chart : done) chartUvs.push_back(chart.uv), chartTriangles.push_back(chart.triangles);
+  atlas.layout = packCharts(chartUvs, chartTriangles, options.packing);
   const AtlasLayout& layout = atlas.layout;
 
   // The uv mesh: one vertex per (chart, input vertex).
@@ -100,10 +103,13 @@ AtlasParameterisation parameterise(const TriangleMesh& mesh, const Parameterisat
   r.texelSize = layout.texelSize;
   r.gutter = layout.gutter;
   r.splitRounds = rounds;
-  r.rectangleUtilisation = layout.rectangleUtilisation;
+  r.packedFraction = layout.packedFraction;
   const double texels = double(atlas.texels.size());
-  r.utilisation = atlas.texels.count(TexelKind::Interior) / texels;
-  r.filledFraction = 1.0 - atlas.texels.count(TexelKind::Empty) / texels;
+  const double interior = double(atlas.texels.count(TexelKind::Interior)), edge = double(atlas.texels.count(TexelKind::Edge));
+  r.utilisation = interior / texels;
+  r.usedFraction = (interior + edge) / texels;
+  r.gutterFraction = double(atlas.texels.count(TexelKind::Gutter)) / texels;
+  r.filledFraction = 1.0 - double(atlas.texels.count(TexelKind::Empty)) / texels;
   DistortionAccumulator all;
   std::vector<DistortionAccumulator> perChart(done.size());
   for (size_t c = 0; c < done.size(); ++c) {
@@ -123,6 +129,7 @@ AtlasParameterisation parameterise(const TriangleMesh& mesh, const Parameterisat
     r.invalidCharts += !done[c].valid();
     r.perChart.push_back(cr);
   }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return atlas;
 }
 
@@ -151,7 +158,10 @@ nlohmann::json reportToJson(const ParameterisationReport& r) {
           {"gutter", r.gutter},
           {"utilisation", r.utilisation},
           {"filled_fraction", r.filledFraction},
-          {"rectangle_utilisation", r.rectangleUtilisation},
+          {"used_fraction", r.usedFraction},
+          {"gutter_fraction", r.gutterFraction},
+          {"packed_fraction", r.packedFraction},
+          {"seconds", r.seconds},
           {"split_rounds", r.splitRounds},
           {"invalid_charts", r.invalidCharts},
           {"distortion", distortionToJson(r.overall)},

@@ -44,9 +44,10 @@ Eigen::Vector3d closestOnTriangle(const Eigen::Vector2d* v, const Eigen::Vector2
   return best;
 }
 
-// Separating-axis test of a triangle against the texel square [i, i+1] x [j, j+1].
-bool overlapsTexel(const Eigen::Vector2d* v, int i, int j) {
-  const Eigen::Vector2d corner[4] = {{double(i), double(j)}, {i + 1.0, double(j)}, {i + 1.0, j + 1.0}, {double(i), j + 1.0}};
+// Separating-axis test of a triangle against the square [x0, x1] x [y0, y1]
+// (the square's own axes are tested by the caller's bounding box).
+bool overlapsSquare(const Eigen::Vector2d* v, double x0, double y0, double x1, double y1) {
+  const Eigen::Vector2d corner[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
   for (int e = 0; e < 3; ++e) {
     const Eigen::Vector2d d = v[(e + 1) % 3] - v[e];
     const Eigen::Vector2d axis(-d.y(), d.x());
@@ -56,8 +57,10 @@ bool overlapsTexel(const Eigen::Vector2d* v, int i, int j) {
     for (const Eigen::Vector2d& c : corner) bmin = std::min(bmin, axis.dot(c)), bmax = std::max(bmax, axis.dot(c));
     if (bmax < tmin || bmin > tmax) return false;
   }
-  return true;  // the box axes were tested by the caller's bounding box
+  return true;
 }
+
+bool overlapsTexel(const Eigen::Vector2d* v, int i, int j) { return overlapsSquare(v, i, j, i + 1.0, j + 1.0); }
 
 }  // namespace
 
@@ -153,39 +156,56 @@ TexelSurface computeTexelSurface(const TriangleMesh& uvMesh, const std::vector<i
   for (long long k = 0; k < (long long)texels; ++k)
     if (s.triangle[k] >= 0) fill(size_t(k));
 
-  // Gutter: ring by ring, an empty texel next to a filled one copies the
-  // nearest source among its neighbours' sources.
-  std::vector<int64_t> source(texels, -1);
-  for (size_t k = 0; k < texels; ++k)
-    if (s.kind[k] != uint8_t(TexelKind::Empty)) source[k] = int64_t(k);
-  for (int ring = 0; ring < gutter; ++ring) {
-    std::vector<std::pair<size_t, int64_t>> added;
-    for (int j = 0; j < height; ++j)
-      for (int i = 0; i < width; ++i) {
+  // Gutter: an empty texel whose centre is within `gutter` texels (in each
+  // axis) of a chart triangle belongs to the nearest such triangle's chart
+  // (distance from the centre, ties to the lower triangle) and copies that
+  // chart's nearest Interior or Edge texel (ties to the lower index).
+  if (gutter <= 0) return s;
+  std::vector<double> gutterDistance(texels, std::numeric_limits<double>::infinity());
+  std::vector<int> gutterTriangle(texels, -1);
+  for (size_t t = 0; t < uvMesh.triangleCount(); ++t) {
+    const Eigen::Vector3i& tri = uvMesh.triangles[t];
+    const Eigen::Vector2d v[3] = {atlasOf(tri[0]), atlasOf(tri[1]), atlasOf(tri[2])};
+    const Eigen::Vector2d lo = v[0].cwiseMin(v[1]).cwiseMin(v[2]), hi = v[0].cwiseMax(v[1]).cwiseMax(v[2]);
+    // Centres c with lo - gutter <= c <= hi + gutter.
+    const int i0 = std::max(0, int(std::ceil(lo.x() - gutter - 0.5))), i1 = std::min(width - 1, int(std::floor(hi.x() + gutter - 0.5)));
+    const int j0 = std::max(0, int(std::ceil(lo.y() - gutter - 0.5))), j1 = std::min(height - 1, int(std::floor(hi.y() + gutter - 0.5)));
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
         const size_t k = s.index(i, j);
-        if (source[k] >= 0) continue;
-        int64_t best = -1;
-        double bestD = std::numeric_limits<double>::infinity();
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int di = -1; di <= 1; ++di) {
-            const int ni = i + di, nj = j + dj;
-            if (ni < 0 || nj < 0 || ni >= width || nj >= height) continue;
-            const int64_t src = source[s.index(ni, nj)];
-            if (src < 0) continue;
-            const double si = double(src % width) - i, sj = double(src / width) - j;
-            const double d = si * si + sj * sj;
-            if (d < bestD || (d == bestD && src < best)) bestD = d, best = src;
-          }
-        if (best >= 0) added.emplace_back(k, best);
+        if (s.triangle[k] >= 0) continue;
+        const Eigen::Vector2d q(i + 0.5, j + 0.5);
+        if (!overlapsSquare(v, q.x() - gutter, q.y() - gutter, q.x() + gutter, q.y() + gutter)) continue;
+        const Eigen::Vector3d w = closestOnTriangle(v, q);
+        const double d = (w[0] * v[0] + w[1] * v[1] + w[2] * v[2] - q).norm();
+        if (d < gutterDistance[k]) gutterDistance[k] = d, gutterTriangle[k] = int(t);
       }
-    if (added.empty()) break;
-    for (auto [k, src] : added) {
-      source[k] = src;
-      for (auto* a : {&s.px, &s.py, &s.pz, &s.nx, &s.ny, &s.nz, &s.tx, &s.ty, &s.tz, &s.bx, &s.by, &s.bz}) (*a)[k] = (*a)[src];
-      s.chart[k] = s.chart[src];
-      s.triangle[k] = s.triangle[src];
-      s.kind[k] = uint8_t(TexelKind::Gutter);
-    }
+  }
+  std::vector<int64_t> source(texels, -1);
+  const int reach = gutter + 1;  // a chart within `gutter` of a centre touches a texel this close
+#pragma omp parallel for schedule(static)
+  for (long long k = 0; k < (long long)texels; ++k) {
+    if (gutterTriangle[size_t(k)] < 0) continue;
+    const int chart = chartOfFace[size_t(gutterTriangle[size_t(k)])];
+    const int i = int(k % width), j = int(k / width);
+    int64_t best = -1;
+    long long bestD = std::numeric_limits<long long>::max();
+    for (int nj = std::max(0, j - reach); nj <= std::min(height - 1, j + reach); ++nj)
+      for (int ni = std::max(0, i - reach); ni <= std::min(width - 1, i + reach); ++ni) {
+        const size_t n = s.index(ni, nj);
+        if (s.triangle[n] < 0 || s.chart[n] != chart) continue;
+        const long long d = (long long)(ni - i) * (ni - i) + (long long)(nj - j) * (nj - j);
+        if (d < bestD) bestD = d, best = int64_t(n);  // scanned in index order: ties keep the lower
+      }
+    source[size_t(k)] = best;
+  }
+  for (size_t k = 0; k < texels; ++k) {
+    const int64_t src = source[k];
+    if (src < 0) continue;
+    for (auto* a : {&s.px, &s.py, &s.pz, &s.nx, &s.ny, &s.nz, &s.tx, &s.ty, &s.tz, &s.bx, &s.by, &s.bz}) (*a)[k] = (*a)[size_t(src)];
+    s.chart[k] = s.chart[size_t(src)];
+    s.triangle[k] = s.triangle[size_t(src)];
+    s.kind[k] = uint8_t(TexelKind::Gutter);
   }
   return s;
 }

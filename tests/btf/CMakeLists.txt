@@ -20,6 +20,7 @@ target_compile_definitions(dome_btf_tests PRIVATE
 dome_add_test_suite(dome_btf_param_tests
   SOURCES
     atlas_packing_test.cpp
+    atlas_raster_test.cpp
     chart_flattening_test.cpp
     chart_segmentation_test.cpp
     map_distortion_test.cpp

@@ -37,8 +37,6 @@ Charts randomCharts(int n, uint64_t seed) {
   return c;
 }
 
-// Conservative rasterisation: texels whose square a triangle overlaps, by
-// sampling the square's 8 x 8 grid, its corners and the triangle's own points.
 bool pointInTriangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   auto side = [](const Eigen::Vector2d& o, const Eigen::Vector2d& u, const Eigen::Vector2d& v) {
     return (u.x() - o.x()) * (v.y() - o.y()) - (u.y() - o.y()) * (v.x() - o.x());
@@ -46,45 +44,46 @@ bool pointInTriangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const E
   const double d1 = side(a, b, p), d2 = side(b, c, p), d3 = side(c, a, p);
   return (d1 >= 0 && d2 >= 0 && d3 >= 0) || (d1 <= 0 && d2 <= 0 && d3 <= 0);
 }
-std::vector<int> rasterise(const AtlasLayout& layout, const Charts& charts) {
+
+// The chart owning each texel whose centre is within `reach` texels (in each
+// axis) of one of its triangles, by sampling: reach 0.5 gives the texels a
+// chart touches, reach = gutter those its bilinear lookups read. A square
+// counts as touched when one of its 17 x 17 grid points is in a triangle,
+// or a triangle's corner or one of 64 points along each edge is in the square.
+// Every such texel must lie in the atlas, and none may belong to two charts.
+std::vector<int> rasterise(const AtlasLayout& layout, const Charts& charts, double reach = 0.5) {
   std::vector<int> owner(size_t(layout.width) * layout.height, -1);
   for (size_t c = 0; c < charts.uv.size(); ++c)
     for (const Eigen::Vector3i& t : charts.tris[c]) {
       Eigen::Vector2d v[3];
       for (int i = 0; i < 3; ++i) v[i] = atlasFromChart(layout, int(c), charts.uv[c][t[i]]);
       const Eigen::Vector2d lo = v[0].cwiseMin(v[1]).cwiseMin(v[2]), hi = v[0].cwiseMax(v[1]).cwiseMax(v[2]);
-      for (int j = int(std::floor(lo.y())); j <= int(std::floor(hi.y())); ++j)
-        for (int i = int(std::floor(lo.x())); i <= int(std::floor(hi.x())); ++i) {
+      for (int j = int(std::floor(lo.y() - reach)) - 1; j <= int(std::floor(hi.y() + reach)) + 1; ++j)
+        for (int i = int(std::floor(lo.x() - reach)) - 1; i <= int(std::floor(hi.x() + reach)) + 1; ++i) {
+          const double x0 = i + 0.5 - reach, y0 = j + 0.5 - reach, side = 2 * reach;
+          auto inSquare = [&](const Eigen::Vector2d& q) { return q.x() >= x0 && q.x() <= x0 + side && q.y() >= y0 && q.y() <= y0 + side; };
+          bool touched = false;
+          for (int s = 0; s <= 16 && !touched; ++s)
+            for (int r = 0; r <= 16 && !touched; ++r)
+              touched = pointInTriangle(Eigen::Vector2d(x0 + side * r / 16, y0 + side * s / 16), v[0], v[1], v[2]);
+          for (int e = 0; e < 3 && !touched; ++e)
+            for (int k = 0; k <= 64 && !touched; ++k) touched = inSquare(v[e] + (v[(e + 1) % 3] - v[e]) * (k / 64.0));
+          if (!touched) continue;
           EXPECT_TRUE(i >= 0 && j >= 0 && i < layout.width && j < layout.height) << i << " " << j;
           if (!(i >= 0 && j >= 0 && i < layout.width && j < layout.height)) continue;
-          bool touched = false;
-          for (int s = 0; s <= 8 && !touched; ++s)
-            for (int r = 0; r <= 8 && !touched; ++r) touched = pointInTriangle(Eigen::Vector2d(i + r / 8.0, j + s / 8.0), v[0], v[1], v[2]);
-          for (int k = 0; k < 3 && !touched; ++k) touched = v[k].x() >= i && v[k].x() <= i + 1 && v[k].y() >= j && v[k].y() <= j + 1;
-          if (!touched) continue;
           int& o = owner[size_t(j) * layout.width + i];
-          EXPECT_TRUE(o == -1 || o == int(c)) << "texel " << i << "," << j << " in charts " << o << " and " << c;
+          EXPECT_TRUE(o == -1 || o == int(c)) << "texel " << i << "," << j << " in charts " << o << " and " << c << " (reach " << reach << ")";
           o = int(c);
         }
     }
   return owner;
 }
 
-// Every texel within `gutter` (Chebyshev) of a chart's texels belongs to no other chart.
-void expectGutters(const AtlasLayout& layout, const std::vector<int>& owner) {
-  const int g = layout.gutter;
-  for (int j = 0; j < layout.height; ++j)
-    for (int i = 0; i < layout.width; ++i) {
-      const int o = owner[size_t(j) * layout.width + i];
-      if (o < 0) continue;
-      for (int dj = -2 * g; dj <= 2 * g; ++dj)
-        for (int di = -2 * g; di <= 2 * g; ++di) {
-          const int ni = i + di, nj = j + dj;
-          if (ni < 0 || nj < 0 || ni >= layout.width || nj >= layout.height) continue;
-          const int other = owner[size_t(nj) * layout.width + ni];
-          EXPECT_TRUE(other < 0 || other == o) << "charts " << o << " and " << other << " closer than 2 gutters";
-        }
-    }
+// No texel in two charts, and no texel that one chart's bilinear lookups
+// read in another chart or its gutter.
+void expectGutters(const AtlasLayout& layout, const Charts& charts) {
+  rasterise(layout, charts, 0.5);
+  if (layout.gutter >= 1) rasterise(layout, charts, layout.gutter);
 }
 
 TEST(AtlasPacking, MinimalRectangleOfARotatedRectangle) {
@@ -109,12 +108,11 @@ TEST(AtlasPacking, NoOverlapsAndGuttersAtATexelSize) {
     AtlasPackingOptions options;
     options.texelSize = 0.0005;
     options.gutter = gutter;
-    const AtlasLayout layout = packCharts(charts.uv, options);
+    const AtlasLayout layout = packCharts(charts.uv, charts.tris, options);
     EXPECT_EQ(layout.texelSize, 0.0005);
-    EXPECT_GT(layout.rectangleUtilisation, 0.5);
-    EXPECT_LE(layout.rectangleUtilisation, 1.0);
-    const std::vector<int> owner = rasterise(layout, charts);
-    expectGutters(layout, owner);
+    EXPECT_GT(layout.packedFraction, 0.5);
+    EXPECT_LE(layout.packedFraction, 1.0);
+    expectGutters(layout, charts);
     // The map into the atlas is a similarity with scale 1 / texelSize.
     for (size_t c = 0; c < charts.uv.size(); ++c) {
       const Eigen::Vector2d d = atlasFromChart(layout, int(c), charts.uv[c][1]) - atlasFromChart(layout, int(c), charts.uv[c][2]);
@@ -128,16 +126,16 @@ TEST(AtlasPacking, FitsAGivenResolution) {
   AtlasPackingOptions options;
   options.atlasResolution = 200;
   options.gutter = 2;
-  const AtlasLayout layout = packCharts(charts.uv, options);
+  const AtlasLayout layout = packCharts(charts.uv, charts.tris, options);
   EXPECT_EQ(layout.width, 200);
   EXPECT_EQ(layout.height, 200);
   EXPECT_GT(layout.texelSize, 0);
-  EXPECT_GT(layout.rectangleUtilisation, 0.4);
-  expectGutters(layout, rasterise(layout, charts));
+  EXPECT_GT(layout.packedFraction, 0.4);
+  expectGutters(layout, charts);
   // A far too small atlas is refused.
   options.atlasResolution = 8;
-  EXPECT_ANY_THROW(packCharts(charts.uv, options));
-  EXPECT_ANY_THROW(packCharts(charts.uv, AtlasPackingOptions{}));
+  EXPECT_ANY_THROW(packCharts(charts.uv, charts.tris, options));
+  EXPECT_ANY_THROW(packCharts(charts.uv, charts.tris, AtlasPackingOptions{}));
 }
 
 }  // namespace

@@ -114,29 +114,40 @@ TEST(TexelSurface, TangentFollowsTheChartUAxis) {
   EXPECT_GT(pairs, 1000);
 }
 
+// Bilinear lookups at points of every triangle (random ones, its corners and
+// edge midpoints, where a lookup reaches farthest out) read filled texels of
+// that triangle's chart, for the smallest gutter that promises it and a wider one.
 TEST(TexelSurface, BilinearLookupsInsideChartsReadFilledTexelsOfTheirChart) {
   const TriangleMesh sphere = makeIcosphere(0.05, 2);
-  const AtlasParameterisation atlas = parameterise(sphere, smallOptions(0.002));
-  const TexelSurface& s = atlas.texels;
-  const TriangleMesh& m = atlas.uvMesh;
-  Rng rng(5);
-  for (size_t t = 0; t < m.triangleCount(); ++t)
-    for (int sample = 0; sample < 20; ++sample) {
-      double a = rng.uniformDouble(), b = rng.uniformDouble();
-      if (a + b > 1) a = 1 - a, b = 1 - b;
-      const Eigen::Vector3i& tri = m.triangles[t];
-      const Eigen::Vector2d uv = ((1 - a - b) * m.uvs[tri[0]] + a * m.uvs[tri[1]] + b * m.uvs[tri[2]]).cast<double>();
-      // The four texels a bilinear lookup at uv blends.
-      const double x = uv.x() * s.width - 0.5, y = uv.y() * s.height - 0.5;
-      const int i0 = int(std::floor(x)), j0 = int(std::floor(y));
-      for (int dj = 0; dj < 2; ++dj)
-        for (int di = 0; di < 2; ++di) {
-          const int i = std::clamp(i0 + di, 0, s.width - 1), j = std::clamp(j0 + dj, 0, s.height - 1);
-          const size_t k = s.index(i, j);
-          ASSERT_NE(s.kindOf(k), TexelKind::Empty) << "triangle " << t << " texel " << i << "," << j;
-          ASSERT_EQ(s.chart[k], atlas.chartOfFace[t]);
+  for (int gutter : {1, 2}) {
+    ParameterisationOptions options = smallOptions(0.002);
+    options.packing.gutter = gutter;
+    const AtlasParameterisation atlas = parameterise(sphere, options);
+    const TexelSurface& s = atlas.texels;
+    const TriangleMesh& m = atlas.uvMesh;
+    Rng rng(5);
+    for (size_t t = 0; t < m.triangleCount(); ++t)
+      for (int sample = 0; sample < 26; ++sample) {
+        double a = rng.uniformDouble(), b = rng.uniformDouble();
+        if (a + b > 1) a = 1 - a, b = 1 - b;
+        if (sample >= 20) {
+          const double fixed[6][2] = {{0, 0}, {1, 0}, {0, 1}, {0.5, 0}, {0, 0.5}, {0.5, 0.5}};
+          a = fixed[sample - 20][0], b = fixed[sample - 20][1];
         }
-    }
+        const Eigen::Vector3i& tri = m.triangles[t];
+        const Eigen::Vector2d uv = ((1 - a - b) * m.uvs[tri[0]] + a * m.uvs[tri[1]] + b * m.uvs[tri[2]]).cast<double>();
+        // The four texels a bilinear lookup at uv blends.
+        const double x = uv.x() * s.width - 0.5, y = uv.y() * s.height - 0.5;
+        const int i0 = int(std::floor(x)), j0 = int(std::floor(y));
+        for (int dj = 0; dj < 2; ++dj)
+          for (int di = 0; di < 2; ++di) {
+            const int i = std::clamp(i0 + di, 0, s.width - 1), j = std::clamp(j0 + dj, 0, s.height - 1);
+            const size_t k = s.index(i, j);
+            ASSERT_NE(s.kindOf(k), TexelKind::Empty) << "gutter " << gutter << " triangle " << t << " texel " << i << "," << j;
+            ASSERT_EQ(s.chart[k], atlas.chartOfFace[t]) << "gutter " << gutter;
+          }
+      }
+  }
 }
 
 TEST(TexelSurface, RejectsAMeshWithoutUvs) {

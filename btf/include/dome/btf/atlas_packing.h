@@ -1,7 +1,10 @@
 // Packing flattened charts into one texture atlas: every chart is scaled to a
 // common texel size, rotated to its minimal-area bounding rectangle (rotating
-// calipers over its convex hull) and placed by a bottom-left skyline packer,
-// with a gutter of free texels around it.
+// calipers over its convex hull) and a few angles beyond, rasterised into the
+// texels it needs (those it touches and its gutter), and placed by those
+// texels, not its bounding rectangle (atlas_raster.h): bottom-left fill in a
+// strip, in the orientation and quarter turn whose texels' centroid comes
+// lowest, filling holes between earlier charts.
 //
 // Atlas coordinates are in texels: texel (i, j) covers [i, i+1] x [j, j+1]
 // and is stored at index j * width + i.
@@ -14,17 +17,28 @@ namespace dome::btf {
 
 struct AtlasPackingOptions {
   double texelSize = 0;     // surface length per texel (mesh units); used when > 0
-  int atlasResolution = 0;  // else: largest texel size whose atlas fits this square
-  int gutter = 2;           // free texels kept around every chart on each side
+  int atlasResolution = 0;  // else: smallest texel size whose charts pack into this square
+  // Gutter: the texels whose centre is within this many texels (in each
+  // axis) of a chart belong to it (the texel surface fills the ones it does
+  // not touch with copies of its texels) and to no other chart. A bilinear
+  // lookup reads texels whose centres are less than one texel away, so 1 is
+  // what level-0 lookups need to read only their chart's texels; 0 only
+  // keeps charts from sharing texels.
+  int gutter = 1;
+  // Orientations tried per chart within a quarter turn (each in its four
+  // quarter turns): the minimal rectangle's, then evenly spaced.
+  int orientations = 8;
 };
 
 // The similarity that maps a chart's uv into the atlas:
-// atlas = rotation(angle) * uv / texelSize - origin + offset + (gutter, gutter).
+// atlas = Q^quarterTurns (rotation(angle) * uv / texelSize) - origin + offset + (gutter, gutter),
+// Q the counter-clockwise quarter turn (applied exactly, no trigonometry).
 struct PackedChart {
-  double angle = 0;                          // radians
-  Eigen::Vector2d origin = Eigen::Vector2d::Zero();  // min corner of the rotated, scaled chart
-  Eigen::Vector2i offset = Eigen::Vector2i::Zero();  // lower-left texel of the chart's rectangle
-  Eigen::Vector2i size = Eigen::Vector2i::Zero();    // rectangle in texels, gutters included
+  double angle = 0;                                  // radians
+  int quarterTurns = 0;                              // 0..3
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  Eigen::Vector2i offset = Eigen::Vector2i::Zero();  // lower-left texel of the chart's grown mask
+  Eigen::Vector2i size = Eigen::Vector2i::Zero();    // grown mask in texels, gutters included
 };
 
 struct AtlasLayout {
@@ -32,16 +46,23 @@ struct AtlasLayout {
   double texelSize = 0;
   int gutter = 0;
   std::vector<PackedChart> charts;
-  double rectangleUtilisation = 0;  // sum of rectangles (gutters included) over the atlas
+  double coveredFraction = 0;  // texels the charts touch (conservative) over the atlas
+  double packedFraction = 0;   // texels of the charts grown by the gutter over the atlas
 };
 
 // Angle that rotates the points so that their axis-aligned bounding box has
 // minimal area, the box then lying wider than tall.
 double minimalAreaRectangleAngle(const std::vector<Eigen::Vector2d>& points);
 
-// Packs charts given by their uv points (in mesh units). Throws InputError
-// when neither a texel size nor a resolution is set, or a resolution is too small.
-AtlasLayout packCharts(const std::vector<std::vector<Eigen::Vector2d>>& chartUvs, const AtlasPackingOptions& options);
+// Packs charts given by their uv points (in mesh units) and triangles (over
+// those points). With a texel size, the atlas is the bounding box of the
+// best of a few strip widths (any aspect); with a resolution, the square of
+// that side, at the smallest texel size found by bisection whose charts pack
+// into it. Throws InputError when neither is set, a resolution is too small,
+// or the lists differ in length.
+AtlasLayout packCharts(const std::vector<std::vector<Eigen::Vector2d>>& chartUvs,
+                       const std::vector<std::vector<Eigen::Vector3i>>& chartTriangles,
+                       const AtlasPackingOptions& options);
 
 Eigen::Vector2d atlasFromChart(const AtlasLayout& layout, int chart, const Eigen::Vector2d& uv);
 

@@ -38,13 +38,16 @@ struct ParameterisationReport {
   int width = 0, height = 0;
   double texelSize = 0;
   int gutter = 0;
-  double utilisation = 0;           // Interior texels over all texels
-  double filledFraction = 0;        // Interior, Edge and Gutter texels over all texels
-  double rectangleUtilisation = 0;  // chart rectangles (with gutters) over the atlas
+  double utilisation = 0;     // Interior texels over all texels
+  double usedFraction = 0;    // Interior and Edge texels (those that carry surface samples) over all texels
+  double gutterFraction = 0;  // Gutter texels over all texels
+  double filledFraction = 0;  // Interior, Edge and Gutter texels over all texels
+  double packedFraction = 0;  // the packer's chart masks (gutters included) over all texels
   int splitRounds = 0;
   int invalidCharts = 0;            // charts left with flips or overlaps (0 unless a lone triangle degenerates)
   DistortionStats overall;          // over the whole atlas map
   std::vector<ChartReport> perChart;
+  double seconds = 0;  // wall time of parameterise()
 };
 
 struct AtlasParameterisation {

@@ -6,9 +6,12 @@
 // Interior texels have their centre inside a chart triangle (barycentric
 // interpolation there). Edge texels overlap a chart triangle but have their
 // centre outside every one: they take the closest point of the nearest such
-// triangle of their chart. Gutter texels, up to `gutter` texels (8-connected)
-// around the chart, copy the nearest Interior or Edge texel, so a bilinear
-// lookup anywhere in a chart reads filled texels of that chart only.
+// triangle of their chart. Gutter texels have their centre within `gutter`
+// texels (in each axis) of a chart triangle and copy the nearest Interior or
+// Edge texel of that chart; a bilinear lookup at a point reads texels whose
+// centres are less than one texel away in each axis, so with gutter >= 1 a
+// lookup anywhere in a chart reads filled texels of that chart only (when no
+// other chart comes that close: the packer's guarantee).
 //
 // The tangent is dp/du of the chart map (constant per triangle) made
 // orthogonal to the normal, so it follows the atlas u axis; bitangent = n x t.
