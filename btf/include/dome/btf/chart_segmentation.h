@@ -13,14 +13,19 @@ namespace dome::btf {
 
 struct ChartSegmentationOptions {
   int facesPerChart = 2000;       // initial seed count is faces / facesPerChart
-  double maxNormalAngleDeg = 55;  // a face joins a chart only inside this cone of its mean normal
-  double compactness = 0.5;       // weight of distance from the seed (in chart radii) against 1 - cos
+  // A face joins a chart only inside this cone of its mean normal. Wide: the
+  // distortion bounds of the flattening, not the cone, should limit charts.
+  double maxNormalAngleDeg = 75;
+  // Weight of distance from the seed (in chart radii) against 1 - cos: round
+  // charts nest better in the atlas.
+  double compactness = 1;
   int lloydIterations = 3;        // reseed at each chart's best-fitting face and regrow
   int minChartFaces = 12;         // smaller charts are merged into a neighbour when that stays a disc
   // Passes of averaging each face normal with its edge neighbours (area
-  // weighted) before clustering, so that the face-to-face noise of a carved
-  // hull does not break charts up; flattening uses the true geometry.
-  int normalSmoothingIterations = 2;
+  // weighted) before clustering, so that the staircase of a marching-cubes
+  // hull (normals that jump by up to 90 degrees from face to face) does not
+  // break charts up; flattening uses the true geometry.
+  int normalSmoothingIterations = 6;
 };
 
 // Neighbour of each face across its edge (v[i], v[i+1]); -1 on a boundary or
