@@ -1,6 +1,7 @@
 #include "dome/btf/atlas_packing.h"
 
 #include "dome/datasets/random.h"
+#include "param_test_meshes.h"
 
 #include <Eigen/Geometry>
 
@@ -37,53 +38,21 @@ Charts randomCharts(int n, uint64_t seed) {
   return c;
 }
 
-bool pointInTriangle(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
-  auto side = [](const Eigen::Vector2d& o, const Eigen::Vector2d& u, const Eigen::Vector2d& v) {
-    return (u.x() - o.x()) * (v.y() - o.y()) - (u.y() - o.y()) * (v.x() - o.x());
-  };
-  const double d1 = side(a, b, p), d2 = side(b, c, p), d3 = side(c, a, p);
-  return (d1 >= 0 && d2 >= 0 && d3 >= 0) || (d1 <= 0 && d2 <= 0 && d3 <= 0);
-}
-
-// The chart owning each texel whose centre is within `reach` texels (in each
-// axis) of one of its triangles, by sampling: reach 0.5 gives the texels a
-// chart touches, reach = gutter those its bilinear lookups read. A square
-// counts as touched when one of its 17 x 17 grid points is in a triangle,
-// or a triangle's corner or one of 64 points along each edge is in the square.
-// Every such texel must lie in the atlas, and none may belong to two charts.
-std::vector<int> rasterise(const AtlasLayout& layout, const Charts& charts, double reach = 0.5) {
-  std::vector<int> owner(size_t(layout.width) * layout.height, -1);
-  for (size_t c = 0; c < charts.uv.size(); ++c)
-    for (const Eigen::Vector3i& t : charts.tris[c]) {
-      Eigen::Vector2d v[3];
-      for (int i = 0; i < 3; ++i) v[i] = atlasFromChart(layout, int(c), charts.uv[c][t[i]]);
-      const Eigen::Vector2d lo = v[0].cwiseMin(v[1]).cwiseMin(v[2]), hi = v[0].cwiseMax(v[1]).cwiseMax(v[2]);
-      for (int j = int(std::floor(lo.y() - reach)) - 1; j <= int(std::floor(hi.y() + reach)) + 1; ++j)
-        for (int i = int(std::floor(lo.x() - reach)) - 1; i <= int(std::floor(hi.x() + reach)) + 1; ++i) {
-          const double x0 = i + 0.5 - reach, y0 = j + 0.5 - reach, side = 2 * reach;
-          auto inSquare = [&](const Eigen::Vector2d& q) { return q.x() >= x0 && q.x() <= x0 + side && q.y() >= y0 && q.y() <= y0 + side; };
-          bool touched = false;
-          for (int s = 0; s <= 16 && !touched; ++s)
-            for (int r = 0; r <= 16 && !touched; ++r)
-              touched = pointInTriangle(Eigen::Vector2d(x0 + side * r / 16, y0 + side * s / 16), v[0], v[1], v[2]);
-          for (int e = 0; e < 3 && !touched; ++e)
-            for (int k = 0; k <= 64 && !touched; ++k) touched = inSquare(v[e] + (v[(e + 1) % 3] - v[e]) * (k / 64.0));
-          if (!touched) continue;
-          EXPECT_TRUE(i >= 0 && j >= 0 && i < layout.width && j < layout.height) << i << " " << j;
-          if (!(i >= 0 && j >= 0 && i < layout.width && j < layout.height)) continue;
-          int& o = owner[size_t(j) * layout.width + i];
-          EXPECT_TRUE(o == -1 || o == int(c)) << "texel " << i << "," << j << " in charts " << o << " and " << c << " (reach " << reach << ")";
-          o = int(c);
-        }
-    }
-  return owner;
-}
-
-// No texel in two charts, and no texel that one chart's bilinear lookups
-// read in another chart or its gutter.
+// No texel in two charts, none outside the atlas, and no texel that one
+// chart's bilinear lookups read in another chart or its gutter (sampled,
+// independently of the packer's rasterisation).
 void expectGutters(const AtlasLayout& layout, const Charts& charts) {
-  rasterise(layout, charts, 0.5);
-  if (layout.gutter >= 1) rasterise(layout, charts, layout.gutter);
+  std::vector<std::vector<std::array<Eigen::Vector2d, 3>>> atlas(charts.uv.size());
+  for (size_t c = 0; c < charts.uv.size(); ++c)
+    for (const Eigen::Vector3i& t : charts.tris[c])
+      atlas[c].push_back({atlasFromChart(layout, int(c), charts.uv[c][t[0]]), atlasFromChart(layout, int(c), charts.uv[c][t[1]]),
+                          atlasFromChart(layout, int(c), charts.uv[c][t[2]])});
+  for (double reach : {0.5, double(layout.gutter)}) {
+    if (reach < 0.5) continue;
+    const testing::TexelOwners owners = testing::texelOwners(layout.width, layout.height, atlas, reach);
+    EXPECT_EQ(owners.outside, 0) << "reach " << reach;
+    EXPECT_EQ(owners.shared, 0) << "reach " << reach;
+  }
 }
 
 TEST(AtlasPacking, MinimalRectangleOfARotatedRectangle) {

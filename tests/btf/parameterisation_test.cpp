@@ -9,6 +9,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace dome::btf {
@@ -150,6 +152,56 @@ TEST(Parameterisation, SameResultForAnyThreadCount) {
   EXPECT_EQ(one.texels.nz, many.texels.nz);
   EXPECT_EQ(one.texels.ty, many.texels.ty);
   EXPECT_EQ(one.texels.kind, many.texels.kind);
+}
+
+// A hull-like mesh: a lumpy blob meshed by marching tetrahedra on a 64^3
+// grid (the staircase and slivers of a carved hull), at texels of the grid's
+// cell size. The atlas keeps every invariant (checked by sampling, apart from
+// the library's rasterisation) and is used densely.
+TEST(Parameterisation, HullLikeMeshPacksDenselyWithItsInvariants) {
+  const auto blob = [](const Eigen::Vector3d& p) {
+    const double r = p.norm(), theta = std::acos(std::clamp(p.z() / std::max(r, 1e-12), -1.0, 1.0)),
+                 phi = std::atan2(p.y(), p.x());
+    return p.cwiseProduct(Eigen::Vector3d(1, 1.3, 0.8)).norm() - 0.045 * (1 + 0.25 * std::sin(5 * theta) * std::cos(4 * phi));
+  };
+  const int cells = 64;
+  const TriangleMesh hull = testing::marchingTetrahedra(blob, 0.08, cells);
+  ASSERT_TRUE(checkMesh(hull).watertight());
+  ParameterisationOptions options;
+  options.packing.texelSize = 0.16 / cells;
+  const AtlasParameterisation atlas = parameterise(hull, options);
+  const ParameterisationReport& r = atlas.report;
+  const TexelSurface& s = atlas.texels;
+  EXPECT_EQ(r.invalidCharts, 0);
+  EXPECT_EQ(r.overall.flipped, 0);
+  EXPECT_LT(r.overall.angleMean, options.maxChartAngleDistortion);
+  // Used: texels carrying surface samples, over the whole atlas.
+  const double texels = double(s.size());
+  EXPECT_DOUBLE_EQ(r.usedFraction, double(s.count(TexelKind::Interior) + s.count(TexelKind::Edge)) / texels);
+  EXPECT_DOUBLE_EQ(r.gutterFraction, double(s.count(TexelKind::Gutter)) / texels);
+  EXPECT_GE(r.usedFraction, 0.65);
+  EXPECT_GT(r.packedFraction, r.usedFraction);
+  // The charts in atlas texels: none touches a texel of another, or comes
+  // within the gutter of one; the texels a chart touches carry its samples,
+  // those within the gutter belong to it.
+  std::vector<std::vector<std::array<Eigen::Vector2d, 3>>> charts(size_t(r.charts));
+  const Eigen::Vector2d size(s.width, s.height);
+  for (size_t f = 0; f < atlas.uvMesh.triangleCount(); ++f) {
+    std::array<Eigen::Vector2d, 3> v;
+    for (int i = 0; i < 3; ++i) v[size_t(i)] = atlas.uvMesh.uvs[atlas.uvMesh.triangles[f][i]].cast<double>().cwiseProduct(size);
+    charts[size_t(atlas.chartOfFace[f])].push_back(v);
+  }
+  const testing::TexelOwners touched = testing::texelOwners(s.width, s.height, charts, 0.5);
+  const testing::TexelOwners read = testing::texelOwners(s.width, s.height, charts, options.packing.gutter);
+  EXPECT_EQ(touched.outside + touched.shared + read.outside + read.shared, 0);
+  int wrong = 0;
+  for (size_t k = 0; k < s.size(); ++k) {
+    if (touched.owner[k] >= 0)
+      wrong += !(s.kindOf(k) == TexelKind::Interior || s.kindOf(k) == TexelKind::Edge) || s.chart[k] != touched.owner[k];
+    else if (read.owner[k] >= 0)
+      wrong += s.kindOf(k) == TexelKind::Empty || s.chart[k] != read.owner[k];
+  }
+  EXPECT_EQ(wrong, 0);
 }
 
 TEST(Parameterisation, RejectsBadInput) {
