@@ -3,6 +3,7 @@
 #include "dome/btf/btf_file.h"
 #include "dome/btf/measurement.h"
 #include "dome/btf/parameterisation.h"
+#include "dome/btf/texel_footprint.h"
 #include "dome/cli/tool.h"
 #include "dome/datasets/capture.h"
 #include "dome/datasets/error.h"
@@ -14,6 +15,8 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
+#include <string>
 
 namespace dome::btf {
 namespace {
@@ -21,9 +24,9 @@ namespace {
 struct FitArgs {
   cli::CommonOptions common;
   std::string capture, hull, output, uvMesh, report;
-  double texelSizeMm = 0;
-  int atlasResolution = 256;
-  int gutter = 2;
+  double texelSizeMm = 0;  // 0: from --atlas, else from the rig
+  int atlasResolution = 0;
+  int gutter = 1;
   int layoutRings = 10;
   MeasurementOptions measurement;
 };
@@ -35,12 +38,20 @@ void runFit(FitArgs& a) {
   TriangleMesh hull = readMesh(a.hull);
   if (hull.normals.size() != hull.positions.size()) hull.normals = computeVertexNormals(hull);
 
+  // Texel size: --texel-size, else the one that fills --atlas, else the
+  // captures' mean pixel footprint on the hull (texel_footprint.h).
   ParameterisationOptions param;
+  std::string texelFrom = "texel-size";
+  std::optional<RigFootprint> footprint;
   if (a.texelSizeMm > 0) {
     param.packing.texelSize = a.texelSizeMm * 1e-3;
-    param.packing.atlasResolution = 0;
-  } else {
+  } else if (a.atlasResolution > 0) {
     param.packing.atlasResolution = a.atlasResolution;
+    texelFrom = "atlas";
+  } else {
+    footprint = rigFootprint(hull, capture.rig);
+    param.packing.texelSize = footprint->texelSize;
+    texelFrom = "rig";
   }
   param.packing.gutter = a.gutter;
   AtlasParameterisation atlas = parameterise(hull, param);
@@ -56,8 +67,18 @@ void runFit(FitArgs& a) {
   nlohmann::json byReason = nlohmann::json::object();
   for (int r = 1; r < kMissingReasonCount; ++r)
     if (report.missingByReason[size_t(r)]) byReason[missingReasonName(MissingReason(r))] = report.missingByReason[size_t(r)];
+  nlohmann::json atlasFigures{{"width", atlas.report.width},
+                              {"height", atlas.report.height},
+                              {"texel_size_mm", atlas.report.texelSize * 1e3},
+                              {"texel_size_from", texelFrom},
+                              {"gutter", atlas.report.gutter},
+                              {"used_fraction", atlas.report.usedFraction}};
+  if (footprint)
+    atlasFigures["rig_footprint"] = {{"seen_area_fraction", footprint->seenArea / footprint->totalArea},
+                                     {"cameras_per_face", footprint->meanCamerasPerFace}};
   nlohmann::json figures{
       {"btf", a.output},
+      {"atlas", atlasFigures},
       {"parameterisation", reportToJson(atlas.report)},
       {"measurement",
        {{"texels", report.texels},
@@ -81,8 +102,10 @@ void runFit(FitArgs& a) {
   if (a.common.json) {
     std::printf("%s\n", figures.dump(2).c_str());
   } else {
-    std::printf("btf               %s\natlas             %d x %d texels, %d charts\n", a.output.c_str(),
-                atlas.report.width, atlas.report.height, atlas.report.charts);
+    std::printf("btf               %s\natlas             %d x %d texels, %d charts, %.1f%% used\n", a.output.c_str(),
+                atlas.report.width, atlas.report.height, atlas.report.charts, 100.0 * atlas.report.usedFraction);
+    std::printf("texel size        %.4g mm (from %s)\n", atlas.report.texelSize * 1e3,
+                texelFrom == "rig" ? "the rig's pixel footprint" : texelFrom == "atlas" ? "--atlas" : "--texel-size");
     std::printf("covered texels    %zu (%zu complete)\nmissing entries   %.2f%%\n", report.coveredTexels,
                 report.completeTexels,
                 report.entries ? 100.0 * double(report.missingEntries) / double(report.entries) : 0.0);
@@ -103,10 +126,18 @@ void addFitCommand(CLI::App& app) {
   cmd->add_option("hull", a->hull, "Hull mesh (PLY/OBJ/OFF), e.g. from dome-recon hull")->required();
   cmd->add_option("-o,--output", a->output, "BTF file to write (a .btf folder)")->required();
   cmd->add_option("--uv-mesh", a->uvMesh, "Also write the hull with its atlas uvs (PLY), for rendering");
-  cmd->add_option("--texel-size", a->texelSizeMm, "Texel size in millimetres (overrides --atlas)");
-  cmd->add_option("--atlas", a->atlasResolution, "Atlas resolution (square) when no texel size is given")
-      ->check(dome::cli::positive());
-  cmd->add_option("--gutter", a->gutter, "Free texels around each chart")->check(dome::cli::nonNegative());
+  cmd->add_option("--texel-size", a->texelSizeMm,
+                  "Texel size in millimetres (overrides --atlas). Default, with neither: the captures' mean pixel "
+                  "footprint on the hull (per face seen, the mean over the cameras that see it of depth / focal "
+                  "length in pixels; area-weighted), the atlas then as large as the charts need")
+      ->default_str("rig footprint");
+  cmd->add_option("--atlas", a->atlasResolution,
+                  "Square atlas of this resolution, at the finest texel size whose charts fit it")
+      ->check(dome::cli::positive())
+      ->default_str("none");
+  cmd->add_option("--gutter", a->gutter,
+                  "Texels around each chart that only it may use (1: what bilinear lookups read)")
+      ->check(dome::cli::nonNegative());
   cmd->add_option("--rings", a->layoutRings, "Common directions: the first N rings of the Bonn layout")
       ->check(CLI::Range(1, 10));
   cmd->add_option("--max-gap", a->measurement.maxGapDeg,
