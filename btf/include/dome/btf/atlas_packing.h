@@ -37,8 +37,8 @@ struct PackedChart {
   double angle = 0;                                  // radians
   int quarterTurns = 0;                              // 0..3
   Eigen::Vector2d origin = Eigen::Vector2d::Zero();
-  Eigen::Vector2i offset = Eigen::Vector2i::Zero();  // lower-left texel of the chart's grown mask
-  Eigen::Vector2i size = Eigen::Vector2i::Zero();    // grown mask in texels, gutters included
+  Eigen::Vector2i offset = Eigen::Vector2i::Zero();  // lower-left texel of the chart's mask
+  Eigen::Vector2i size = Eigen::Vector2i::Zero();    // its mask's grid in texels, gutters included
 };
 
 struct AtlasLayout {
@@ -47,7 +47,7 @@ struct AtlasLayout {
   int gutter = 0;
   std::vector<PackedChart> charts;
   double coveredFraction = 0;  // texels the charts touch (conservative) over the atlas
-  double packedFraction = 0;   // texels of the charts grown by the gutter over the atlas
+  double packedFraction = 0;   // texels of the charts' masks (gutters included) over the atlas
 };
 
 // Angle that rotates the points so that their axis-aligned bounding box has
@@ -56,7 +56,7 @@ double minimalAreaRectangleAngle(const std::vector<Eigen::Vector2d>& points);
 
 // Packs charts given by their uv points (in mesh units) and triangles (over
 // those points). With a texel size, the atlas is the bounding box of the
-// best of a few strip widths (any aspect); with a resolution, the square of
+// best of 24 strip widths (any aspect); with a resolution, the square of
 // that side, at the smallest texel size found by bisection whose charts pack
 // into it. Throws InputError when neither is set, a resolution is too small,
 // or the lists differ in length.
