@@ -22,10 +22,12 @@ target_compile_definitions(dome_btf_tests PRIVATE
 dome_add_test_suite(dome_btf_param_tests
   SOURCES
     atlas_packing_test.cpp
+    atlas_raster_test.cpp
     chart_flattening_test.cpp
     chart_segmentation_test.cpp
     map_distortion_test.cpp
     parameterisation_test.cpp
+    texel_footprint_test.cpp
     texel_surface_test.cpp
   LIBS dome_btf OpenMP::OpenMP_CXX)
 
