@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <optional>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -44,14 +45,6 @@ UnseenFill unseenFillFromName(const std::string& name) {
   throw InputError("unknown unseen-texel fill '" + name + "' (mean, zero)");
 }
 
-namespace {
-Eigen::MatrixXd fixedRidge(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge);
-}
-
-int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector) {
-  return completeVector(model, present, fixedRidge(model, present, ridge), vector);
-}
-
 Eigen::MatrixXd dataRidgeWeights(const LpcaResult& fit, const RowMatrixXf& training) {
   const LpcaModel& m = fit.model;
   int k = m.clusters(), c = m.components();
@@ -76,62 +69,54 @@ Eigen::MatrixXd dataRidgeWeights(const LpcaResult& fit, const RowMatrixXf& train
   return weights;
 }
 
-namespace {
 
-// The least squares of every cluster over the present entries; the
-// reconstruction of the cluster of least residual into `full`.
-int reconstructInto(const LpcaModel& model, const std::vector<uint8_t>& present, const Eigen::MatrixXd& ridgeWeights,
-                    const float* vector, Eigen::VectorXf& full) {
-  size_t entries = present.size();
-  std::vector<Eigen::Index> rows;
-  for (size_t e = 0; e < entries; ++e)
-    if (present[e])
-      for (int c = 0; c < 3; ++c) rows.push_back(Eigen::Index(3 * e + size_t(c)));
-  int components = model.components();
-  Eigen::Index p = Eigen::Index(rows.size());
+CompletionModel::CompletionModel(const LpcaModel& model) : model_(model) {
+  for (const Eigen::MatrixXf& b : model.bases) rowMajor_.emplace_back(b);
+}
+
+int CompletionModel::reconstruct(const float* vector, const std::vector<uint8_t>& present, double ridge,
+                                 const Eigen::MatrixXd* ridgeWeights, float* full) const {
+  const int c = model_.components();
   int best = 0;
   double bestResidual = INFINITY;
-  Eigen::VectorXd bestCoeffs = Eigen::VectorXd::Zero(components);
-  for (int k = 0; k < model.clusters(); ++k) {
-    Eigen::MatrixXd a(p, components);
-    Eigen::VectorXd b(p);
-    for (Eigen::Index i = 0; i < p; ++i) {
-      a.row(i) = model.bases[size_t(k)].row(rows[size_t(i)]).cast<double>();
-      b[i] = double(vector[rows[size_t(i)]]) - double(model.means(k, rows[size_t(i)]));
-    }
-    Eigen::MatrixXd normal = a.transpose() * a;
-    normal.diagonal() += ridgeWeights.row(k).transpose();
-    Eigen::VectorXd coeffs = normal.ldlt().solve(a.transpose() * b);
-    double residual = (a * coeffs - b).squaredNorm();
-    if (residual < bestResidual) bestResidual = residual, best = k, bestCoeffs = coeffs;
+  Eigen::VectorXf z(c), bestZ = Eigen::VectorXf::Zero(c);
+  for (int k = 0; k < model_.clusters(); ++k) {
+    const Eigen::VectorXf mean = model_.means.row(k).transpose();
+    Eigen::VectorXd diagonal;
+    if (ridgeWeights) diagonal = ridgeWeights->row(k).transpose();
+    const double residual = maskedLeastSquares(vector, present.data(), present.size(), mean.data(),
+                                               rowMajor_[size_t(k)].data(), c, ridge, z.data(),
+                                               ridgeWeights ? diagonal.data() : nullptr);
+    if (residual < bestResidual) bestResidual = residual, best = k, bestZ = z;
   }
-  full = model.means.row(best).transpose() + model.bases[size_t(best)] * bestCoeffs.cast<float>();
+  Eigen::Map<Eigen::VectorXf>(full, model_.dimension()) =
+      model_.means.row(best).transpose() + model_.bases[size_t(best)] * bestZ;
   return best;
 }
 
-Eigen::MatrixXd fixedRidge(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge) {
-  double lambda = ridge * double(std::count(present.begin(), present.end(), uint8_t(1))) / double(present.size());
-  return Eigen::MatrixXd::Constant(model.clusters(), model.components(), lambda);
+int CompletionModel::complete(float* vector, const std::vector<uint8_t>& present, double ridge,
+                              const Eigen::MatrixXd* ridgeWeights) const {
+  thread_local std::vector<float> full;
+  full.resize(size_t(model_.dimension()));
+  const int best = reconstruct(vector, present, ridge, ridgeWeights, full.data());
+  for (size_t e = 0; e < present.size(); ++e)
+    if (!present[e])
+      for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = full[3 * e + size_t(c)];
+  return best;
 }
 
-}  // namespace
+int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector) {
+  return CompletionModel(model).complete(vector, present, ridge);
+}
 
 int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, const Eigen::MatrixXd& ridgeWeights,
                    float* vector) {
-  Eigen::VectorXf full;
-  int best = reconstructInto(model, present, ridgeWeights, vector, full);
-  for (size_t e = 0; e < present.size(); ++e)
-    if (!present[e])
-      for (int c = 0; c < 3; ++c) vector[3 * e + size_t(c)] = full[Eigen::Index(3 * e + size_t(c))];
-  return best;
+  return CompletionModel(model).complete(vector, present, 0, &ridgeWeights);
 }
 
 int reconstructVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, const float* vector,
                       float* reconstruction) {
-  Eigen::VectorXf full;
-  int best = reconstructInto(model, present, fixedRidge(model, present, ridge), vector, full);
-  std::copy(full.data(), full.data() + full.size(), reconstruction);
-  return best;
+  return CompletionModel(model).reconstruct(vector, present, ridge, nullptr, reconstruction);
 }
 
 namespace {
@@ -252,7 +237,7 @@ struct Completer {
   const CompletionOptions& options;
   size_t entries, lights;
   int minPresent;
-  LpcaModel model, global;          // global: masked methods' PCA for texels with too few entries
+  std::optional<CompletionModel> model, global;  // global: masked methods' PCA for texels with too few entries
   Eigen::MatrixXd dataWeights;      // paper with ridgeFromData
   std::vector<std::vector<std::pair<float, int>>> lightOrder, viewOrder;  // nearest
 
@@ -269,13 +254,12 @@ struct Completer {
       case CompletionMethod::Nearest: fillNearest(row, present, lights, lightOrder, viewOrder); return false;
       case CompletionMethod::Paper:
         if (count < size_t(minPresent)) return fillMean(row, present), true;
-        options.ridgeFromData ? completeVector(model, present, dataWeights, row)
-                              : completeVector(model, present, options.ridge, row);
+        model->complete(row, present, options.ridge, options.ridgeFromData ? &dataWeights : nullptr);
         return false;
       case CompletionMethod::MaskedLpca:
       case CompletionMethod::MaskedPca:
-        if (count < size_t(minPresent)) return completeVector(global, present, options.ridge, row), true;
-        completeVector(model, present, options.ridge, row);
+        if (count < size_t(minPresent)) return global->complete(row, present, options.ridge), true;
+        model->complete(row, present, options.ridge);
         return false;
     }
     return false;
@@ -353,8 +337,8 @@ CompletionReport completeStore(const TexelStore& store, const CompletionOptions&
       m.progress = &bar;
       MaskedLpcaResult fit = fitMaskedLpca(rows, present, store.views, store.lights, m);
       bar.finish();
-      completer.model = std::move(fit.model);
-      completer.global = std::move(fit.global);
+      completer.model.emplace(fit.model);
+      completer.global.emplace(fit.global);
       report.lpcaRmse = fit.presentRmse;
       report.trainingTexels = seenSample.size();
     } else {
@@ -369,11 +353,8 @@ CompletionReport completeStore(const TexelStore& store, const CompletionOptions&
       for (int round = 0; round <= options.refitIterations; ++round) {
         LpcaResult fit = fitLpca(training, options.lpca);
         if (round == 0) report.lpcaRmse = fit.rmse;
-        completer.model = std::move(fit.model);
-        if (options.ridgeFromData) {
-          fit.model = completer.model;
-          completer.dataWeights = dataRidgeWeights(fit, training);
-        }
+        if (options.ridgeFromData) completer.dataWeights = dataRidgeWeights(fit, training);
+        completer.model.emplace(fit.model);
         if (round == options.refitIterations) break;
         // The next round trains on the complete texels plus the sample's incomplete ones, completed.
         std::vector<Eigen::Index> incompleteRows;

@@ -49,38 +49,11 @@ std::vector<int> nearestUsableEntry(const std::vector<uint8_t>& usable, const Di
   return out;
 }
 
-// Masked least squares of one row under (mu, W): (W_P^T W_P + lambda I) z =
-// W_P^T (x_P - mu_P). Returns the squared error over the present entries.
 double solveRow(const float* x, const uint8_t* present, size_t entries, const float* mu, const RowMatrixXfW& w,
                 double ridge, Eigen::VectorXd& z) {
-  const int c = int(w.cols());
-  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(c, c);
-  Eigen::VectorXd r = Eigen::VectorXd::Zero(c);
-  size_t count = 0;
-  for (size_t e = 0; e < entries; ++e) {
-    if (!present[e]) continue;
-    ++count;
-    for (size_t d = 3 * e; d < 3 * e + 3; ++d) {
-      const Eigen::Map<const Eigen::VectorXf> wd(w.row(Eigen::Index(d)).data(), c);
-      const double res = double(x[d]) - double(mu[d]);
-      g.selfadjointView<Eigen::Lower>().rankUpdate(wd.cast<double>());
-      r += res * wd.cast<double>();
-    }
-  }
-  if (count == 0) {
-    z = Eigen::VectorXd::Zero(c);
-    return 0;
-  }
-  g.diagonal().array() += ridge * double(count) / double(entries);
-  z = g.selfadjointView<Eigen::Lower>().ldlt().solve(r);
-  double error = 0;
-  for (size_t e = 0; e < entries; ++e) {
-    if (!present[e]) continue;
-    for (size_t d = 3 * e; d < 3 * e + 3; ++d) {
-      const double p = double(mu[d]) + w.row(Eigen::Index(d)).cast<double>().dot(z);
-      error += (double(x[d]) - p) * (double(x[d]) - p);
-    }
-  }
+  Eigen::VectorXf zf(w.cols());
+  const double error = maskedLeastSquares(x, present, entries, mu, w.data(), int(w.cols()), ridge, zf.data());
+  z = zf.cast<double>();
   return error;
 }
 
@@ -106,6 +79,40 @@ void orthonormalise(GlobalPca& m) {
 }
 
 }  // namespace
+
+double maskedLeastSquares(const float* x, const uint8_t* present, size_t entries, const float* mean,
+                          const float* basis, int components, double ridge, float* z, const double* ridgeDiagonal) {
+  // The present rows of the basis and the residuals, gathered once: the
+  // normal equations are then one small product (per-thread scratch).
+  thread_local Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> a;
+  thread_local Eigen::VectorXf b;
+  const int c = components;
+  size_t count = 0;
+  for (size_t e = 0; e < entries; ++e) count += present[e] != 0;
+  Eigen::Map<Eigen::VectorXf> zOut(z, c);
+  if (count == 0) {
+    zOut.setZero();
+    return 0;
+  }
+  a.resize(Eigen::Index(3 * count), c);
+  b.resize(Eigen::Index(3 * count));
+  Eigen::Index row = 0;
+  for (size_t e = 0; e < entries; ++e) {
+    if (!present[e]) continue;
+    for (size_t d = 3 * e; d < 3 * e + 3; ++d, ++row) {
+      std::copy(basis + d * size_t(c), basis + (d + 1) * size_t(c), a.row(row).data());
+      b[row] = x[d] - mean[d];
+    }
+  }
+  Eigen::MatrixXd g = (a.transpose() * a).cast<double>();
+  if (ridgeDiagonal)
+    g.diagonal() += Eigen::Map<const Eigen::VectorXd>(ridgeDiagonal, c);
+  else
+    g.diagonal().array() += ridge * double(count) / double(entries);
+  const Eigen::VectorXd zd = g.ldlt().solve((a.transpose() * b).cast<double>());
+  zOut = zd.cast<float>();
+  return double((a * zOut - b).squaredNorm());
+}
 
 MaskedLpcaResult fitMaskedLpca(RowMatrixXf& rows, const std::vector<uint8_t>& present, const DirectionLayout& views,
                                const DirectionLayout& lights, const MaskedLpcaOptions& options) {
@@ -212,7 +219,8 @@ MaskedLpcaResult fitMaskedLpca(RowMatrixXf& rows, const std::vector<uint8_t>& pr
 #pragma omp parallel for schedule(dynamic, 1)
     for (long b = 0; b < long((entries + block - 1) / block); ++b) {
       const size_t e0 = size_t(b) * block, e1 = std::min(entries, e0 + block);
-      std::vector<Eigen::MatrixXd> a(3 * (e1 - e0), Eigen::MatrixXd::Zero(c + 1, c + 1));
+      // The three channels of an entry share the rows that have it, so its normal matrix.
+      std::vector<Eigen::MatrixXd> a(e1 - e0, Eigen::MatrixXd::Zero(c + 1, c + 1));
       std::vector<Eigen::VectorXd> rhs(3 * (e1 - e0), Eigen::VectorXd::Zero(c + 1));
       Eigen::VectorXd u(c + 1);
       for (Eigen::Index k = 0; k < s; ++k) {
@@ -226,19 +234,18 @@ MaskedLpcaResult fitMaskedLpca(RowMatrixXf& rows, const std::vector<uint8_t>& pr
         const Eigen::MatrixXd outer = u * u.transpose();
         for (size_t e = e0; e < e1; ++e) {
           if (!m[e]) continue;
-          for (size_t ch = 0; ch < 3; ++ch) {
-            a[3 * (e - e0) + ch] += outer;
-            rhs[3 * (e - e0) + ch] += double(x[3 * e + ch]) * u;
-          }
+          a[e - e0] += outer;
+          for (size_t ch = 0; ch < 3; ++ch) rhs[3 * (e - e0) + ch] += double(x[3 * e + ch]) * u;
         }
       }
       for (size_t e = e0; e < e1; ++e) {
         if (!wellObserved[e]) continue;
+        Eigen::MatrixXd& ad = a[e - e0];
+        const double lambda = options.ridge * std::max(1e-12, ad.diagonal().tail(c).sum() / double(c));
+        ad.diagonal().tail(c).array() += lambda;
+        const Eigen::LDLT<Eigen::MatrixXd> solver(ad);
         for (size_t ch = 0; ch < 3; ++ch) {
-          Eigen::MatrixXd& ad = a[3 * (e - e0) + ch];
-          const double lambda = options.ridge * std::max(1e-12, ad.diagonal().tail(c).sum() / double(c));
-          ad.diagonal().tail(c).array() += lambda;
-          const Eigen::VectorXd sol = ad.ldlt().solve(rhs[3 * (e - e0) + ch]);
+          const Eigen::VectorXd sol = solver.solve(rhs[3 * (e - e0) + ch]);
           const Eigen::Index d = Eigen::Index(3 * e + ch);
           g.mu[d] = float(sol[0]);
           g.w.row(d) = sol.tail(c).cast<float>().transpose();

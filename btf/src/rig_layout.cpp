@@ -22,10 +22,14 @@ float median(std::vector<float> v) {
   return v[v.size() / 2];
 }
 
-// Fill candidates on rings of spacing s down to `lowestDeg`, those farther than
-// `gapDeg` from every rig direction.
+// Fill candidates on rings of spacing s down to `lowestDeg`, those where the
+// rig leaves the hemisphere uncovered: farther than `gapDeg` from every rig
+// direction and lower than the rig's lowest one, or farther than twice the
+// gap (a hole inside the rig's extent, wider than its own holes).
 std::vector<Eigen::Vector3f> fillDirections(const std::vector<Eigen::Vector3f>& rig, float s, float gapDeg,
                                             float lowestDeg) {
+  float rigLowest = 0;
+  for (const Eigen::Vector3f& r : rig) rigLowest = std::max(rigLowest, polarDeg(r));
   std::vector<Eigen::Vector3f> fill;
   int rings = std::max(1, int(std::lround(lowestDeg / s)));
   for (int j = 0; j <= rings; ++j) {
@@ -37,7 +41,7 @@ std::vector<Eigen::Vector3f> fillDirections(const std::vector<Eigen::Vector3f>& 
       Eigen::Vector3f d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta));
       float nearest = 180.f;
       for (const Eigen::Vector3f& r : rig) nearest = std::min(nearest, angleDeg(d, r));
-      if (nearest > gapDeg) fill.push_back(d);
+      if ((nearest > gapDeg && polarDeg(d) > rigLowest) || nearest > 2 * gapDeg) fill.push_back(d);
     }
   }
   return fill;

@@ -28,10 +28,19 @@ struct FitArgs {
   double texelSizeMm = 0;  // 0: from --atlas, else from the rig
   int atlasResolution = 0;
   int gutter = 1;
+  double texelScale = 0.5;  // rig texel size: this times the mean pixel footprint
+  double maxBtfGb = 4;      // rig texel size: no finer than keeps the raw BTF within this
   std::string directions = "rig";
   int layoutRings = 10;
   float maxGapDeg = 0;  // 0: from the rig (rig directions) or 12 (Bonn)
-  MeasurementOptions measurement;
+  MeasurementOptions measurement = [] {
+    MeasurementOptions m;
+    // Half a pixel: about the blur of a pixel's own area, which every
+    // capture has (on a Cycles capture +1.2 dB of render PSNR, on a Dome one
+    // +0.4 dB; a sigma of 1 pixel over-sharpens both).
+    m.sharpenSigmaPx = 0.5f;
+    return m;
+  }();
 };
 
 // The common directions and their gap, as --directions says; JSON for the figures.
@@ -69,16 +78,25 @@ void runFit(FitArgs& a) {
   } else if (a.atlasResolution > 0) {
     param.packing.atlasResolution = a.atlasResolution;
     texelFrom = "atlas";
-  } else {
+  }
+  // The directions first: the rig's texel size depends on how many there are.
+  nlohmann::json directions = chooseDirections(a, capture, hull, a.measurement);
+  if (a.texelSizeMm <= 0 && a.atlasResolution <= 0) {
+    // Half a pixel's footprint: each texel is resampled again when it is
+    // rendered, so texels as large as the pixels blur what the images show
+    // (measured on a Cycles capture: 1.2 dB of render PSNR). Coarser where
+    // the raw BTF (half floats and a mask byte per entry, the atlas about
+    // 3/4 charts) would pass --max-btf.
     footprint = rigFootprint(hull, capture.rig);
-    param.packing.texelSize = footprint->texelSize;
-    texelFrom = "rig";
+    const double entries = double(a.measurement.views.size() * a.measurement.lights.size());
+    const double cap = std::sqrt(footprint->totalArea * entries * 7.0 / (0.75 * a.maxBtfGb * 1e9));
+    param.packing.texelSize = std::max(a.texelScale * footprint->texelSize, cap);
+    texelFrom = param.packing.texelSize > a.texelScale * footprint->texelSize ? "rig, --max-btf" : "rig";
   }
   param.packing.gutter = a.gutter;
   AtlasParameterisation atlas = parameterise(hull, param);
   if (!a.uvMesh.empty()) writeUvMesh(a.uvMesh, atlas);
 
-  nlohmann::json directions = chooseDirections(a, capture, hull, a.measurement);
   a.measurement.memoryBytes = a.common.memoryBytes();
   const MeasurementPlan plan = planMeasurement(capture.rig, coveredTexelCount(atlas.texels), a.measurement);
   ProgressBar progress("measure", plan.passes * capture.rig.cameras.size(), a.common.quiet);
@@ -97,7 +115,8 @@ void runFit(FitArgs& a) {
                               {"gutter", atlas.report.gutter},
                               {"used_fraction", atlas.report.usedFraction}};
   if (footprint)
-    atlasFigures["rig_footprint"] = {{"seen_area_fraction", footprint->seenArea / footprint->totalArea},
+    atlasFigures["rig_footprint"] = {{"footprint_mm", footprint->texelSize * 1e3},
+                                     {"seen_area_fraction", footprint->seenArea / footprint->totalArea},
                                      {"cameras_per_face", footprint->meanCamerasPerFace}};
   nlohmann::json figures{
       {"btf", a.output},
@@ -134,7 +153,10 @@ void runFit(FitArgs& a) {
     std::printf("btf               %s\natlas             %d x %d texels, %d charts, %.1f%% used\n", a.output.c_str(),
                 atlas.report.width, atlas.report.height, atlas.report.charts, 100.0 * atlas.report.usedFraction);
     std::printf("texel size        %.4g mm (from %s)\n", atlas.report.texelSize * 1e3,
-                texelFrom == "rig" ? "the rig's pixel footprint" : texelFrom == "atlas" ? "--atlas" : "--texel-size");
+                texelFrom == "rig"       ? "the rig's pixel footprint x --texel-scale"
+                : texelFrom == "atlas"   ? "--atlas"
+                : texelFrom == "texel-size" ? "--texel-size"
+                                         : "the rig's pixel footprint, coarsened to keep within --max-btf");
     std::printf("covered texels    %zu (%zu complete)\nmissing entries   %.2f%%\n", report.coveredTexels,
                 report.completeTexels,
                 report.entries ? 100.0 * double(report.missingEntries) / double(report.entries) : 0.0);
@@ -156,10 +178,16 @@ void addFitCommand(CLI::App& app) {
   cmd->add_option("-o,--output", a->output, "BTF file to write (a .btf folder)")->required();
   cmd->add_option("--uv-mesh", a->uvMesh, "Also write the hull with its atlas uvs (PLY), for rendering");
   cmd->add_option("--texel-size", a->texelSizeMm,
-                  "Texel size in millimetres (overrides --atlas). Default, with neither: the captures' mean pixel "
-                  "footprint on the hull (per face seen, the mean over the cameras that see it of depth / focal "
-                  "length in pixels; area-weighted), the atlas then as large as the charts need")
+                  "Texel size in millimetres (overrides --atlas). Default, with neither: --texel-scale times the "
+                  "captures' mean pixel footprint on the hull (per face seen, the mean over the cameras that see "
+                  "it of depth / focal length in pixels; area-weighted), coarser where the raw BTF would pass "
+                  "--max-btf; the atlas then as large as the charts need")
       ->default_str("rig footprint");
+  cmd->add_option("--texel-scale", a->texelScale, "Default texel size as a multiple of the rig's pixel footprint")
+      ->check(dome::cli::positive());
+  cmd->add_option("--max-btf", a->maxBtfGb,
+                  "Default texel size: no finer than keeps the raw BTF within this many GB")
+      ->check(dome::cli::positive());
   cmd->add_option("--atlas", a->atlasResolution,
                   "Square atlas of this resolution, at the finest texel size whose charts fit it")
       ->check(dome::cli::positive())

@@ -86,6 +86,24 @@ CompletionReport completeBtf(Btf& btf, const CompletionOptions& options);
 CompletionReport completeBtfFile(const std::filesystem::path& input, const std::filesystem::path& output,
                                  const CompletionOptions& options);
 
+// A model ready to complete many vectors (each cluster's basis row-major).
+class CompletionModel {
+ public:
+  explicit CompletionModel(const LpcaModel& model);
+  // The least squares of every cluster over the present entries; the
+  // reconstruction (D floats) of the cluster of least residual, which is
+  // returned. ridgeWeights (K x C) replace the ridge when given.
+  int reconstruct(const float* vector, const std::vector<uint8_t>& present, double ridge,
+                  const Eigen::MatrixXd* ridgeWeights, float* reconstruction) const;
+  // The same, writing only the missing entries into `vector`.
+  int complete(float* vector, const std::vector<uint8_t>& present, double ridge,
+               const Eigen::MatrixXd* ridgeWeights = nullptr) const;
+
+ private:
+  LpcaModel model_;
+  std::vector<Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> rowMajor_;
+};
+
 // Complete one incomplete vector (D = 3 * entries) under a model:
 // present[e] for each (view, light) entry. Returns the chosen cluster.
 int completeVector(const LpcaModel& model, const std::vector<uint8_t>& present, double ridge, float* vector);

@@ -62,6 +62,18 @@ struct MaskedLpcaResult {
   double seconds = 0;
 };
 
+// Least squares of one vector under an affine subspace over its present
+// entries only: z minimising |x_P - mean_P - B_P z|^2 + lambda |z|^2 with
+// lambda = ridge x (present entries / entries), the scale of B_P^T B_P for
+// an orthonormal B. `basis` is D x C row-major (a dimension's C values
+// contiguous); an entry's three channels share its `present` byte. With
+// `ridgeDiagonal` (C values) those are added to the normal equations'
+// diagonal instead. Returns the squared error over the present values; z
+// holds C values.
+double maskedLeastSquares(const float* x, const uint8_t* present, size_t entries, const float* mean,
+                          const float* basis, int components, double ridge, float* z,
+                          const double* ridgeDiagonal = nullptr);
+
 // rows: S x D vectors of a BTF with `views` x `lights` entries (D = 3 V L,
 // entry order view-major as btf.h); present: S x V L bytes, non-zero where
 // the entry is present. Rows without any present entry are ignored. On

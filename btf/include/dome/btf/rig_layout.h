@@ -6,10 +6,12 @@
 // direction), read as local directions of a texel that faces +z. A texel that
 // faces elsewhere sees the rig turned, so the layout must cover the whole
 // hemisphere up to the rig's lowest direction or 75 degrees (the Bonn dome's
-// lowest ring), whichever is lower in the sky: where the rig leaves a hole
-// wider than its own gap (a dome whose cameras sit in a cap around the
-// zenith), fill directions on rings are added, at the rig's spacing or, when
-// that would exceed `maxDirections`, the coarser spacing that fits.
+// lowest ring), whichever is lower in the sky: where the rig leaves it
+// uncovered (farther than the gap from every rig direction and below the
+// rig's lowest one, as around a dome whose cameras sit in a cap at the
+// zenith; or farther than twice the gap anywhere), fill directions on rings
+// are added, at the rig's spacing or, when that would exceed
+// `maxDirections`, the coarser spacing that fits.
 //
 // Spacing: the median over the rig's directions of the angle to the nearest
 // other one. Gap: 1.25 x the largest such angle, the distance from a common
@@ -46,8 +48,8 @@ std::vector<Eigen::Vector3f> rigLightDirections(const Rig& rig, const Eigen::Vec
 // Per direction, the angle (degrees) to its nearest other direction.
 std::vector<float> nearestNeighbourAngles(const std::vector<Eigen::Vector3f>& directions);
 
-// The rig's directions, then fill directions where no direction is within
-// `gapDeg`: rings at spacing s (polar angles 0, s, 2s, ... down to the lowest
+// The rig's directions, then fill directions where the rig leaves the
+// hemisphere uncovered (above): rings at spacing s (polar angles 0, s, 2s, ... down to the lowest
 // polar angle to cover; round(2 pi sin(theta) / s) per ring), s the smallest
 // multiple of 1.1^k x spacingDeg that keeps the total within maxDirections.
 DirectionLayout coveringLayout(const std::vector<Eigen::Vector3f>& rigDirections, float spacingDeg, float gapDeg,
