@@ -2,6 +2,11 @@
 # cubes with refinement, smoothing and decimation.
 add_library(dome_recon
   src/silhouette.cpp
+  src/silhouette_capture.cpp
+  src/silhouette_threshold.cpp
+  src/light_stack.cpp
+  src/holder_plane.cpp
+  src/mask_ops.cpp
   src/silhouette_views.cpp
   src/voxel_grid.cpp
   src/carve.cpp

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -22,7 +23,11 @@ struct Settings {
   cli::CommonOptions common;
   std::string capture;
   SilhouetteSourceOptions source;
-  double threshold = -1;  // < 0: Otsu
+  double threshold = -1;  // < 0: the method
+  std::string thresholdMethod = "noise";
+  std::string holder = "auto";
+  std::string dark;
+  bool noDark = false;
   std::string maskFolder, masksOut;
   int resolution = 128;
   std::vector<double> box;  // x0 y0 z0 x1 y1 z1, or empty: from the silhouettes
@@ -41,14 +46,108 @@ double secondsSince(std::chrono::steady_clock::time_point t) {
 }
 
 void addSilhouetteOptions(CLI::App& app, Settings& s) {
+  SilhouetteSourceOptions& o = s.source;
   app.add_option("capture", s.capture, "Capture folder (rig.json and each camera's image under its own flash)")->required();
-  app.add_option("--threshold", s.threshold, "Fixed luminance threshold (linear radiance); negative: Otsu on log-luminance");
-  app.add_option("--open", s.source.silhouette.openRadius, "Morphological opening radius (px)")->check(dome::cli::nonNegative());
-  app.add_option("--close", s.source.silhouette.closeRadius, "Morphological closing radius (px)")->check(dome::cli::nonNegative());
-  app.add_option("--min-component", s.source.silhouette.minComponentArea, "Remove inside components smaller than this (px)");
-  app.add_option("--max-hole", s.source.silhouette.maxHoleArea, "Fill enclosed holes smaller than this (px)");
+  app.add_option("--threshold-method", s.thresholdMethod,
+                 "noise: keep what stands out of the backdrop's noise, measured per camera; otsu-log: Otsu's split "
+                 "of the log-luminance histogram (the old default)")
+      ->check(CLI::IsMember({"noise", "otsu-log"}))
+      ->capture_default_str();
+  app.add_option("--threshold", s.threshold, "Fixed luminance threshold (linear radiance) instead of the method; "
+                                             "negative: the method")
+      ->capture_default_str();
+  app.add_option("--noise-grow", o.silhouette.noise.grow, "noise: boundary threshold, in backdrop sigmas above its level")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--noise-seed", o.silhouette.noise.seed,
+                 "noise: a component must reach this many backdrop sigmas above the level somewhere")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--edge-fraction", o.silhouette.noise.edgeFraction,
+                 "noise: a boundary pixel stays inside when it reaches this fraction of its inner neighbours' median "
+                 "(0: no edge step)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--lights", o.lights.maxLights,
+                 "Lights whose images each camera's silhouette combines (per pixel the brightest), own flash "
+                 "first, then the nearest; 1: the own flash only; 0: all in the cone")
+      ->check(dome::cli::nonNegative())
+      ->capture_default_str();
+  app.add_option("--light-cone", o.lights.coneDegrees,
+                 "Only lights within this angle of the camera, seen from the rig's centre (degrees)")
+      ->check(CLI::Range(0.0, 180.0))
+      ->capture_default_str();
+  app.add_option("--dark", s.dark, "Dark frames c<id:03>.exr (or dark.exr for all), subtracted from every image; "
+                                   "default: CAPTURE/darks when it exists");
+  app.add_flag("--no-dark", s.noDark, "Subtract no dark frame, even when CAPTURE/darks exists");
+  app.add_option("--holder", s.holder,
+                 "Holder plate at z = --holder-height: auto (left out of the masks when the capture shows one), "
+                 "plane (always looked for), off")
+      ->check(CLI::IsMember({"auto", "plane", "off"}))
+      ->capture_default_str();
+  app.add_option("--holder-height", o.holder.height, "Height of the holder plate (world metres)")->capture_default_str();
+  app.add_option("--holder-tolerance", o.holder.tolerance,
+                 "Relative match of a pixel to the plate's shading under a light")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--holder-share", o.holder.minShare,
+                 "auto: share of the bright pixels on the plane that must match one plate albedo")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--open", o.silhouette.openRadius, "Morphological opening radius (px)")->check(dome::cli::nonNegative());
+  app.add_option("--close", o.silhouette.closeRadius, "Morphological closing radius (px)")->check(dome::cli::nonNegative());
+  app.add_option("--min-component", o.silhouette.minComponentArea, "Remove inside components smaller than this (px)");
+  app.add_option("--max-hole", o.silhouette.maxHoleArea, "Fill enclosed holes smaller than this (px)");
   app.add_option("--masks", s.maskFolder, "Read masks c<id:03>.png from this folder instead of thresholding");
-  app.add_flag("--skip-degenerate", s.source.skipDegenerate, "Leave out cameras whose mask is empty, full or cut on all sides");
+  app.add_flag("--skip-degenerate", o.skipDegenerate, "Leave out cameras whose mask is empty, full or cut on all sides");
+}
+
+// The thresholds chosen, per camera and in summary, and the holder plate.
+nlohmann::json thresholdReport(const Silhouettes& sil) {
+  nlohmann::json cameras = nlohmann::json::array();
+  for (const CameraThreshold& t : sil.thresholds) {
+    nlohmann::json c = {{"camera", t.cameraId}, {"method", t.method}, {"threshold", t.threshold},
+                        {"lights", t.lights}, {"darkFrame", t.darkFrame}};
+    if (t.method == "noise") c["level"] = t.level, c["sigma"] = t.sigma, c["pooledNoise"] = t.pooledNoise;
+    if (sil.holder.present) c["holderPixels"] = t.holderPixels;
+    cameras.push_back(c);
+  }
+  nlohmann::json report = {{"cameras", cameras}};
+  if (!sil.thresholds.empty()) {
+    std::vector<const CameraThreshold*> order;
+    for (const CameraThreshold& t : sil.thresholds) order.push_back(&t);
+    std::stable_sort(order.begin(), order.end(), [](auto* a, auto* b) { return a->threshold < b->threshold; });
+    report["min"] = {{"camera", order.front()->cameraId}, {"threshold", order.front()->threshold}};
+    report["median"] = order[order.size() / 2]->threshold;
+    report["max"] = {{"camera", order.back()->cameraId}, {"threshold", order.back()->threshold}};
+  }
+  report["holder"] = {{"mode", holderModeName(sil.holder.mode)}, {"present", sil.holder.present},
+                      {"ratio", sil.holder.ratio}, {"share", sil.holder.share}, {"samples", sil.holder.samples}};
+  return report;
+}
+
+void printThresholdLine(const Silhouettes& sil, double holderHeight) {
+  if (sil.thresholds.empty()) return;
+  nlohmann::json r = thresholdReport(sil);
+  int minLights = 1 << 30, maxLights = 0;
+  std::string pooled;
+  for (const CameraThreshold& t : sil.thresholds) {
+    minLights = std::min(minLights, t.lights), maxLights = std::max(maxLights, t.lights);
+    if (t.pooledNoise) pooled += (pooled.empty() ? "" : ", ") + std::to_string(t.cameraId);
+  }
+  std::string lights = minLights == maxLights ? std::to_string(minLights) : std::to_string(minLights) + " to " +
+                                                                               std::to_string(maxLights);
+  std::fprintf(stderr, "dome-recon: thresholds (%s, %s light%s per camera): min %.3g (camera %d), median %.3g, max %.3g (camera %d)\n",
+               sil.thresholds.front().method.c_str(), lights.c_str(), maxLights == 1 ? "" : "s",
+               r["min"]["threshold"].get<double>(), r["min"]["camera"].get<int>(), r["median"].get<double>(),
+               r["max"]["threshold"].get<double>(), r["max"]["camera"].get<int>());
+  if (!pooled.empty())
+    std::fprintf(stderr, "dome-recon: cameras %s see no backdrop of their own; they use the capture's median noise\n",
+                 pooled.c_str());
+  if (sil.holder.present)
+    std::fprintf(stderr, "dome-recon: holder plate at z = %g left out: albedo/pi %.3g, %.0f%% of the bright pixels on "
+                         "the plane match it\n",
+                 holderHeight, sil.holder.ratio, 100 * sil.holder.share);
 }
 
 void addCarveOptions(CLI::App& app, Settings& s) {
@@ -78,10 +177,16 @@ void addMeshOptions(CLI::App& app, Settings& s) {
 Silhouettes loadSilhouettes(Settings& s, Capture& capture) {
   capture = readCapture(s.capture);
   if (s.threshold >= 0) s.source.silhouette.threshold = s.threshold;
+  s.source.silhouette.method = parseThresholdMethod(s.thresholdMethod);
+  s.source.holder.mode = parseHolderMode(s.holder);
+  if (s.noDark && !s.dark.empty()) throw InputError("--dark and --no-dark: give one of them");
+  if (s.noDark) s.source.darkFolder = std::filesystem::path();
+  if (!s.dark.empty()) s.source.darkFolder = std::filesystem::path(s.dark);
   if (!s.maskFolder.empty()) s.source.maskFolder = std::filesystem::path(s.maskFolder);
   ProgressBar bar("silhouettes", capture.rig.cameras.size(), s.common.quiet);
   Silhouettes sil = silhouettesFromCapture(capture, s.source, &bar);
   bar.finish();
+  if (!s.common.quiet) printThresholdLine(sil, s.source.holder.height);
   for (const std::string& skipped : sil.skipped) std::fprintf(stderr, "dome-recon: skipped %s\n", skipped.c_str());
   if (!s.masksOut.empty()) std::filesystem::create_directories(s.masksOut);
   if (!s.masksOut.empty())
@@ -146,7 +251,15 @@ void printReport(const Settings& s, const nlohmann::json& report) {
     std::cout << report.dump(2) << "\n";
     return;
   }
-  for (auto it = report.begin(); it != report.end(); ++it) std::cout << it.key() << ": " << it.value().dump() << "\n";
+  for (auto it = report.begin(); it != report.end(); ++it) {
+    if (it.key() == "thresholds") {  // the per-camera list is for --json; here the summary
+      nlohmann::json summary = it.value();
+      summary.erase("cameras");
+      std::cout << it.key() << ": " << summary.dump() << "\n";
+      continue;
+    }
+    std::cout << it.key() << ": " << it.value().dump() << "\n";
+  }
 }
 
 }  // namespace
@@ -175,6 +288,7 @@ int runReconTool(int argc, char** argv) {
     Capture capture;
     Silhouettes result = loadSilhouettes(s, capture);
     nlohmann::json report = {{"cameras", result.cameras.size()}, {"skipped", result.skipped}, {"masks", s.masksOut}};
+    if (!result.thresholds.empty()) report["thresholds"] = thresholdReport(result);
     printReport(s, report);
   });
 
@@ -189,7 +303,8 @@ int runReconTool(int argc, char** argv) {
     Capture capture;
     Silhouettes result = loadSilhouettes(s, capture);
     SilhouetteViews views(result.cameras, result.masks);
-    nlohmann::json report = {{"cameras", result.cameras.size()}};
+    nlohmann::json report = {{"cameras", result.cameras.size()}, {"skipped", result.skipped}};
+    if (!result.thresholds.empty()) report["thresholds"] = thresholdReport(result);
     Occupancy occ = carveHull(s, views, report);
     writeOccupancy(s.out, occ);
     report["occupancy"] = s.out;
@@ -211,6 +326,7 @@ int runReconTool(int argc, char** argv) {
     Silhouettes result = loadSilhouettes(s, capture);
     SilhouetteViews views(result.cameras, result.masks);
     nlohmann::json report = {{"cameras", result.cameras.size()}, {"insideVoxels", occ.insideCount()}};
+    if (!result.thresholds.empty()) report["thresholds"] = thresholdReport(result);
     meshHull(s, occ, &views, report);
     printReport(s, report);
   });
@@ -229,6 +345,7 @@ int runReconTool(int argc, char** argv) {
     Silhouettes result = loadSilhouettes(s, capture);
     SilhouetteViews views(result.cameras, result.masks);
     nlohmann::json report = {{"cameras", result.cameras.size()}, {"skipped", result.skipped}};
+    if (!result.thresholds.empty()) report["thresholds"] = thresholdReport(result);
     // The carver's view sets spare the mesher classifying them again (the
     // same mesh; `mesh` on an occupancy file classifies them itself).
     CarveViewSets viewSets;

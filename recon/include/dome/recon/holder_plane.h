@@ -1,0 +1,85 @@
+// A holder plate under the object: a matte plane at z = height (the
+// capture format's sample holder at z = 0) that the flashes light, so that
+// it is no darker than the object and a threshold keeps it. The dome says
+// where it is and how it is lit: the pixel whose ray meets the plane at P
+// would show, if nothing stood in front, a Lambertian surface's radiance
+// L_l = a S_l under light l, with S_l the light's irradiance at P (I cos / d^2
+// for a point light) and a = albedo / pi. One value of a fits the plate's
+// pixels in every camera; over a camera's lights a plate pixel follows S_l
+// (darker only where the object shadows it), an object's pixel does not.
+#pragma once
+#include "dome/datasets/capture.h"
+#include "dome/recon/light_stack.h"
+#include "dome/recon/mask.h"
+
+#include <string>
+#include <vector>
+
+namespace dome::recon {
+
+enum class HolderMode { Auto, Off, Plane };
+// "auto", "off" or "plane"; InputError for another name.
+HolderMode parseHolderMode(const std::string& name);
+const char* holderModeName(HolderMode mode);
+
+struct HolderOptions {
+  HolderMode mode = HolderMode::Auto;  // auto: look for the plate, use it when it is there
+  double height = 0;                   // the plane z = height (world metres)
+  double tolerance = 0.1;              // a pixel matches when |L / (a S) - 1| <= tolerance
+  // Auto: the plate is there when at least this share of the bright pixels
+  // on the plane match one value of a under the cameras' own flashes (on
+  // the capture's objects without a holder it was 0.14, with one 0.5 to 0.9).
+  double minShare = 0.4;
+};
+
+// The histogram of L / S under each camera's own flash over the bright
+// pixels whose ray meets the plane, pooled over the cameras (log bins of
+// 1%).
+class PlateRatioHistogram {
+ public:
+  PlateRatioHistogram();
+  void add(double ratio);
+  void merge(const PlateRatioHistogram& other);
+  // The ratio whose tolerance window holds the most samples, and their share.
+  std::pair<double, double> mode(double tolerance) const;
+  size_t samples() const { return samples_; }
+
+ private:
+  std::vector<uint32_t> bins_;
+  size_t samples_ = 0;
+};
+
+struct HolderReport {
+  HolderMode mode = HolderMode::Off;
+  bool present = false;
+  double ratio = 0;    // a = albedo / pi of the plate, in luminance
+  double share = 0;    // share of the bright plane pixels within the tolerance of a
+  size_t samples = 0;  // bright plane pixels counted
+};
+HolderReport findHolder(const PlateRatioHistogram& histogram, const HolderOptions& options);
+
+// The plane's shading in one camera: the irradiance factor S of each light of
+// the stack at the plane point of each pixel (0 where the ray misses the
+// plane, the light is below it, or it lies behind the camera).
+struct PlateShading {
+  int width = 0, height = 0;
+  std::vector<std::vector<float>> irradiance;  // per light of the stack, per pixel
+};
+PlateShading plateShading(const Rig& rig, const Camera& camera, const std::vector<int>& lightIds, double height);
+
+// Adds the own-flash ratios of the bright pixels on the plane.
+void addPlateRatios(const LightStack& stack, const PlateShading& shading, const Mask& bright,
+                    PlateRatioHistogram& histogram);
+
+// The plate's pixels in one camera: bright pixels that match a under the own
+// flash and, with more lights, under no significant light (S at least a
+// fifth of the pixel's largest) are brighter than the tolerance allows and
+// those that match carry at least half of the significant irradiance
+// (shadowed lights may not); of these, the regions that survive an opening
+// of radius 2 (where the object's shading crosses a, it does so along thin
+// contours) and reach a dark pixel or the frame, grown back into the
+// matching pixels they touch.
+Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright, double ratio,
+                  double tolerance);
+
+}  // namespace dome::recon

@@ -1,0 +1,167 @@
+#include "dome/recon/holder_plane.h"
+
+#include "dome/datasets/error.h"
+#include "mask_ops.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dome::recon {
+
+HolderMode parseHolderMode(const std::string& name) {
+  if (name == "auto") return HolderMode::Auto;
+  if (name == "off") return HolderMode::Off;
+  if (name == "plane") return HolderMode::Plane;
+  throw InputError("--holder: expected auto, off or plane, got '" + name + "'");
+}
+
+const char* holderModeName(HolderMode mode) {
+  switch (mode) {
+    case HolderMode::Auto: return "auto";
+    case HolderMode::Off: return "off";
+    case HolderMode::Plane: return "plane";
+  }
+  return "?";
+}
+
+namespace {
+
+// ln(ratio) from -30 to +10 in steps of 0.01: any radiance over irradiance
+// a capture can give.
+constexpr double kLogLow = -30, kLogStep = 0.01;
+constexpr int kRatioBins = 4000;
+
+}  // namespace
+
+PlateRatioHistogram::PlateRatioHistogram() : bins_(kRatioBins, 0) {}
+
+void PlateRatioHistogram::add(double ratio) {
+  if (!(ratio > 0) || !std::isfinite(ratio)) return;
+  int bin = int(std::floor((std::log(ratio) - kLogLow) / kLogStep));
+  if (bin < 0 || bin >= kRatioBins) return;
+  ++bins_[bin];
+  ++samples_;
+}
+
+void PlateRatioHistogram::merge(const PlateRatioHistogram& other) {
+  for (int b = 0; b < kRatioBins; ++b) bins_[b] += other.bins_[b];
+  samples_ += other.samples_;
+}
+
+std::pair<double, double> PlateRatioHistogram::mode(double tolerance) const {
+  if (samples_ == 0) return {0, 0};
+  // Window of +-ln(1 + tolerance) around each bin, by a running sum.
+  const int half = std::max(0, int(std::lround(std::log1p(tolerance) / kLogStep)));
+  std::vector<uint64_t> prefix(kRatioBins + 1, 0);
+  for (int b = 0; b < kRatioBins; ++b) prefix[b + 1] = prefix[b] + bins_[b];
+  uint64_t best = 0;
+  int bestBin = 0;
+  for (int b = 0; b < kRatioBins; ++b) {
+    int lo = std::max(0, b - half), hi = std::min(kRatioBins, b + half + 1);
+    uint64_t count = prefix[hi] - prefix[lo];
+    if (count > best) best = count, bestBin = b;
+  }
+  return {std::exp(kLogLow + (bestBin + 0.5) * kLogStep), double(best) / double(samples_)};
+}
+
+HolderReport findHolder(const PlateRatioHistogram& histogram, const HolderOptions& options) {
+  HolderReport report;
+  report.mode = options.mode;
+  report.samples = histogram.samples();
+  if (options.mode == HolderMode::Off) return report;
+  auto [ratio, share] = histogram.mode(options.tolerance);
+  report.ratio = ratio;
+  report.share = share;
+  report.present = histogram.samples() > 0 && (options.mode == HolderMode::Plane || share >= options.minShare);
+  return report;
+}
+
+PlateShading plateShading(const Rig& rig, const Camera& camera, const std::vector<int>& lightIds, double height) {
+  PlateShading shading;
+  shading.width = camera.width;
+  shading.height = camera.height;
+  const size_t n = size_t(camera.width) * camera.height;
+  std::vector<const Light*> lights;
+  for (int id : lightIds) lights.push_back(&rig.light(id));
+  shading.irradiance.assign(lights.size(), std::vector<float>(n, 0.f));
+  auto lum = [](const Eigen::Vector3d& c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; };
+  for (int y = 0; y < camera.height; ++y)
+    for (int x = 0; x < camera.width; ++x) {
+      Ray ray = worldRayFromPixel(camera, Eigen::Vector2d(x, y));
+      if (!(std::abs(ray.direction.z()) > 1e-12)) continue;
+      double t = (height - ray.origin.z()) / ray.direction.z();
+      if (!(t > 0)) continue;
+      Eigen::Vector3d p = ray.origin + t * ray.direction;
+      size_t i = size_t(y) * camera.width + x;
+      for (size_t k = 0; k < lights.size(); ++k) {
+        const Light& light = *lights[k];
+        double s = 0;
+        if (light.type == Light::Type::Directional) {
+          s = lum(light.irradiance) * std::max(0.0, light.direction.normalized().z());
+        } else {
+          Eigen::Vector3d d = light.position - p;
+          double r = d.norm();
+          if (d.z() > 0 && r > 0) s = lum(light.intensity) * d.z() / (r * r * r);
+        }
+        shading.irradiance[k][i] = float(s);
+      }
+    }
+  return shading;
+}
+
+void addPlateRatios(const LightStack& stack, const PlateShading& shading, const Mask& bright,
+                    PlateRatioHistogram& histogram) {
+  if (stack.planes.empty() || shading.irradiance.empty()) return;
+  const std::vector<float>& own = stack.planes[0].values;
+  const std::vector<float>& s = shading.irradiance[0];
+  for (size_t i = 0; i < own.size(); ++i)
+    if (bright.pixels[i] && s[i] > 0) histogram.add(double(own[i]) / s[i]);
+}
+
+Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright, double ratio,
+                  double tolerance) {
+  const int w = bright.width, h = bright.height;
+  const size_t n = bright.pixels.size(), lights = stack.planes.size();
+  Mask matching(w, h);
+  for (size_t i = 0; i < n; ++i) {
+    if (!bright.pixels[i]) continue;
+    double s0 = shading.irradiance[0][i];
+    if (!(s0 > 0) || std::abs(stack.planes[0].values[i] / (ratio * s0) - 1) > tolerance) continue;
+    if (lights > 1) {
+      double sMax = 0;
+      for (size_t k = 0; k < lights; ++k) sMax = std::max(sMax, double(shading.irradiance[k][i]));
+      double significant = 0, matched = 0;
+      bool brighter = false;
+      for (size_t k = 0; k < lights && !brighter; ++k) {
+        double s = shading.irradiance[k][i];
+        if (s < 0.2 * sMax) continue;
+        double r = stack.planes[k].values[i] / (ratio * s);
+        significant += s;
+        if (r > 1 + tolerance) brighter = true;
+        else if (r >= 1 - tolerance) matched += s;
+      }
+      if (brighter || matched < 0.5 * significant) continue;
+    }
+    matching.pixels[i] = 1;
+  }
+  Mask opened = maskops::morph(maskops::morph(matching, 2, false), 2, true);
+  for (size_t i = 0; i < n; ++i) opened.pixels[i] &= matching.pixels[i];
+  // Keep the regions that reach a dark pixel or the frame: the plate runs
+  // out under the backdrop or past the frame; the object's pixels that match
+  // by chance lie inside its bright silhouette.
+  maskops::removeComponents(opened, 1, [&](size_t, bool touchesBorder, const std::vector<int>& members) {
+    if (touchesBorder) return false;
+    for (int p : members) {
+      int x = p % w, y = p / w;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          int xx = x + dx, yy = y + dy;
+          if (xx >= 0 && yy >= 0 && xx < w && yy < h && !bright.at(xx, yy)) return false;
+        }
+    }
+    return true;
+  });
+  return maskops::reconstruct(opened, matching);
+}
+
+}  // namespace dome::recon

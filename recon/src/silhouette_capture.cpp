@@ -1,0 +1,195 @@
+// silhouettesFromCapture: every camera's light stack thresholded, with what
+// only the whole capture shows: the backdrop noise of cameras that see no
+// backdrop, and the holder plate's albedo.
+#include "dome/datasets/error.h"
+#include "dome/recon/silhouette.h"
+
+#include <algorithm>
+
+namespace dome::recon {
+namespace {
+
+// Light stacks stay in memory between the passes when all of them together
+// take at most this; else the cameras that need a second pass read theirs
+// again.
+constexpr size_t kKeepStacksBytes = size_t(1) << 30;
+
+struct CameraWork {
+  std::vector<int> lights;
+  std::optional<Image> dark;
+  LightStack stack;  // kept from the first pass, or empty
+  Mask mask;
+  CameraThreshold record;
+  PlateRatioHistogram ratios;
+  bool usable = false;
+  std::string error;
+};
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+std::optional<std::filesystem::path> darkFolderOf(const Capture& capture, const SilhouetteSourceOptions& options) {
+  if (options.darkFolder) {
+    if (options.darkFolder->empty()) return std::nullopt;
+    if (!std::filesystem::is_directory(*options.darkFolder))
+      throw InputError(options.darkFolder->string() + ": no such folder of dark frames");
+    return *options.darkFolder;
+  }
+  std::filesystem::path own = capture.folder / "darks";
+  if (std::filesystem::is_directory(own)) return own;
+  return std::nullopt;
+}
+
+void masksFromFolder(const Capture& capture, const std::filesystem::path& folder, ProgressBar* progress,
+                     std::vector<Mask>& masks, std::vector<int>& usable) {
+  const auto& cameras = capture.rig.cameras;
+  std::vector<std::string> errors(cameras.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < int(cameras.size()); ++i) {
+    const Camera& camera = cameras[i];
+    try {
+      std::filesystem::path path = maskPath(folder, camera.id);
+      if (!std::filesystem::exists(path))
+        throw InputError(path.string() + ": mask missing for camera " + std::to_string(camera.id));
+      masks[i] = readMask(path);
+      if (masks[i].width != camera.width || masks[i].height != camera.height)
+        throw InputError(path.string() + ": mask size differs from camera " + std::to_string(camera.id));
+      usable[i] = 1;
+    } catch (const std::exception& e) {
+      errors[i] = e.what();
+    }
+    advance(progress);
+  }
+  for (const std::string& e : errors)
+    if (!e.empty()) throw InputError(e);
+}
+
+}  // namespace
+
+Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourceOptions& options,
+                                   ProgressBar* progress) {
+  const auto& cameras = capture.rig.cameras;
+  std::vector<Mask> masks(cameras.size());
+  std::vector<int> usable(cameras.size(), 0);
+  Silhouettes result;
+
+  if (options.maskFolder) {
+    masksFromFolder(capture, *options.maskFolder, progress, masks, usable);
+  } else {
+    const SilhouetteOptions& sil = options.silhouette;
+    const std::optional<std::filesystem::path> darkFolder = darkFolderOf(capture, options);
+    const Eigen::Vector3d centre = rigCentre(capture.rig);
+    std::vector<CameraWork> work(cameras.size());
+    size_t stackBytes = 0;
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      work[i].lights = silhouetteLights(capture, cameras[i], centre, options.lights);
+      stackBytes += (work[i].lights.size() + 1) * size_t(cameras[i].width) * cameras[i].height * sizeof(float);
+    }
+    const bool keepStacks = stackBytes <= kKeepStacksBytes;
+    const bool holder = options.holder.mode != HolderMode::Off;
+    const double height = options.holder.height;
+
+    // First pass: each camera on its own.
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < int(cameras.size()); ++i) {
+      CameraWork& w = work[i];
+      const Camera& camera = cameras[i];
+      try {
+        if (!w.lights.empty()) {
+          if (darkFolder) w.dark = loadDarkFrame(*darkFolder, camera);
+          LightStack stack = loadLightStack(capture, camera, w.lights, w.dark ? &*w.dark : nullptr);
+          w.record.cameraId = camera.id;
+          w.record.darkFrame = w.dark.has_value();
+          w.mask = thresholdStack(stack, sil, nullptr, w.record);
+          if (holder) addPlateRatios(stack, plateShading(capture.rig, camera, w.lights, height), w.mask, w.ratios);
+          if (keepStacks) w.stack = std::move(stack);
+          w.usable = true;
+        }
+      } catch (const std::exception& e) {
+        w.error = e.what();
+      }
+      advance(progress);
+    }
+    for (const CameraWork& w : work)
+      if (!w.error.empty()) throw InputError(w.error);
+
+    // What the capture shows as a whole. A camera whose darkest pixels lie
+    // further above the other cameras' backdrop than a seed must is taken
+    // to see none (the holder fills its frame) and uses their median noise.
+    std::optional<BackdropNoise> pooled;
+    std::vector<int> pool(cameras.size(), 0);
+    if (!sil.threshold && sil.method == ThresholdMethod::Noise) {
+      std::vector<double> levels, sigmas;
+      for (const CameraWork& w : work)
+        if (w.usable) levels.push_back(w.record.level), sigmas.push_back(w.record.sigma);
+      BackdropNoise median_;
+      median_.level = median(levels);
+      median_.sigma = median(sigmas);
+      pooled = median_;
+      for (size_t i = 0; i < work.size(); ++i)
+        pool[i] = work[i].usable && work[i].record.level > median_.level + sil.noise.seed * median_.sigma;
+    }
+    PlateRatioHistogram ratios;
+    for (const CameraWork& w : work) ratios.merge(w.ratios);
+    result.holder = findHolder(ratios, options.holder);
+    if (!holder) result.holder.mode = HolderMode::Off;
+
+    // Second pass: the cameras that need the capture's noise or the plate.
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < int(cameras.size()); ++i) {
+      CameraWork& w = work[i];
+      if (!w.usable || !(pool[i] || result.holder.present)) continue;
+      try {
+        const Camera& camera = cameras[i];
+        LightStack stack = keepStacks ? std::move(w.stack)
+                                      : loadLightStack(capture, camera, w.lights, w.dark ? &*w.dark : nullptr);
+        if (pool[i]) w.mask = thresholdStack(stack, sil, &*pooled, w.record);
+        if (result.holder.present) {
+          Mask plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask,
+                                    result.holder.ratio, options.holder.tolerance);
+          for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= !plate.pixels[p];
+          w.record.holderPixels = plate.insideCount();
+        }
+      } catch (const std::exception& e) {
+        w.error = e.what();
+      }
+      w.stack = LightStack();
+    }
+    for (const CameraWork& w : work)
+      if (!w.error.empty()) throw InputError(w.error);
+
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      if (!work[i].usable) continue;
+      cleanMask(work[i].mask, sil);
+      masks[i] = std::move(work[i].mask);
+      usable[i] = 1;
+      result.thresholds.push_back(work[i].record);
+    }
+  }
+
+  std::vector<std::string> degenerate;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    if (!usable[i]) continue;
+    MaskProblem problem = diagnoseMask(masks[i]);
+    if (problem != MaskProblem::None) {
+      degenerate.push_back("camera " + std::to_string(cameras[i].id) + ": " + describeMaskProblem(problem));
+      continue;
+    }
+    result.cameras.push_back(cameras[i]);
+    result.masks.push_back(std::move(masks[i]));
+  }
+  if (!degenerate.empty() && !options.skipDegenerate) {
+    std::string message = "degenerate silhouettes (use --skip-degenerate to leave these cameras out): ";
+    for (size_t i = 0; i < degenerate.size(); ++i) message += (i ? "; " : "") + degenerate[i];
+    throw InputError(message);
+  }
+  result.skipped = degenerate;
+  if (result.cameras.empty())
+    throw InputError(capture.folder.string() + ": no camera has an image under its own flash (or a usable mask)");
+  return result;
+}
+
+}  // namespace dome::recon
