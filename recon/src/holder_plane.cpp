@@ -119,37 +119,46 @@ void addPlateRatios(const LightStack& stack, const PlateShading& shading, const 
 }
 
 Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright, double ratio,
-                  double tolerance) {
+                  double tolerance, double noise) {
   const int w = bright.width, h = bright.height;
   const size_t n = bright.pixels.size(), lights = stack.planes.size();
+  // Under its own flash a plate pixel matches a S; under each other light
+  // it is lit (matches a S) or in the object's shadow (at most half of a S:
+  // what the object reflects into its shadow). Brighter, or in between, is
+  // the object's shading: a surface that faces away from a light is not dark
+  // all at once, as a shadow is (a shadow's partly lit edge is thin, and the
+  // opening below drops it).
   Mask matching(w, h);
   for (size_t i = 0; i < n; ++i) {
     if (!bright.pixels[i]) continue;
     double s0 = shading.irradiance[0][i];
-    if (!(s0 > 0) || std::abs(stack.planes[0].values[i] / (ratio * s0) - 1) > tolerance) continue;
-    if (lights > 1) {
-      double sMax = 0;
-      for (size_t k = 0; k < lights; ++k) sMax = std::max(sMax, double(shading.irradiance[k][i]));
-      double significant = 0, matched = 0;
-      bool brighter = false;
-      for (size_t k = 0; k < lights && !brighter; ++k) {
-        double s = shading.irradiance[k][i];
-        if (s < 0.2 * sMax) continue;
-        double r = stack.planes[k].values[i] / (ratio * s);
-        significant += s;
-        if (r > 1 + tolerance) brighter = true;
-        else if (r >= 1 - tolerance) matched += s;
-      }
-      if (brighter || matched < 0.5 * significant) continue;
+    if (!(s0 > 0) || std::abs(stack.planes[0].values[i] - ratio * s0) > tolerance * ratio * s0 + noise) continue;
+    double sMax = s0;
+    for (size_t k = 1; k < lights; ++k) sMax = std::max(sMax, double(shading.irradiance[k][i]));
+    bool plate = true;
+    for (size_t k = 1; k < lights && plate; ++k) {
+      double s = shading.irradiance[k][i];
+      if (s < 0.2 * sMax) continue;
+      double l = stack.planes[k].values[i], expected = ratio * s;
+      plate = std::abs(l - expected) <= tolerance * expected + noise || l <= 0.5 * expected + noise;
     }
-    matching.pixels[i] = 1;
+    matching.pixels[i] = plate;
   }
-  Mask opened = maskops::morph(maskops::morph(matching, 2, false), 2, true);
-  for (size_t i = 0; i < n; ++i) opened.pixels[i] &= matching.pixels[i];
+  // The object's evidence (bright and not matching) keeps 2 px around it:
+  // a rim under a flash dims toward the silhouette and passes through the
+  // plate's shading there.
+  // Evidence is what survives an opening of radius 1: not a pixel of noise,
+  // nor the plate's far edge mixed with the backdrop.
+  Mask evidence(w, h);
+  for (size_t i = 0; i < n; ++i) evidence.pixels[i] = bright.pixels[i] && !matching.pixels[i];
+  evidence = maskops::morph(maskops::morph(evidence, 1, false), 1, true);
+  Mask near = maskops::morph(evidence, 2, true);
+  Mask candidate(w, h);
+  for (size_t i = 0; i < n; ++i) candidate.pixels[i] = matching.pixels[i] && !near.pixels[i];
   // Keep the regions that reach a dark pixel or the frame: the plate runs
-  // out under the backdrop or past the frame; the object's pixels that match
-  // by chance lie inside its bright silhouette.
-  maskops::removeComponents(opened, 1, [&](size_t, bool touchesBorder, const std::vector<int>& members) {
+  // out under the backdrop or past the frame; the object's pixels that
+  // match by chance lie inside its bright silhouette.
+  maskops::removeComponents(candidate, 1, [&](size_t, bool touchesBorder, const std::vector<int>& members) {
     if (touchesBorder) return false;
     for (int p : members) {
       int x = p % w, y = p / w;
@@ -161,7 +170,7 @@ Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Ma
     }
     return true;
   });
-  return maskops::reconstruct(opened, matching);
+  return candidate;
 }
 
 }  // namespace dome::recon

@@ -77,4 +77,13 @@ Mask reconstruct(const Mask& seeds, const Mask& within) {
   return out;
 }
 
+void dropThinComponents(Mask& mask) {
+  Mask cores = morph(mask, 1, false);  // centres of 3 x 3 inside squares
+  removeComponents(mask, 1, [&](size_t, bool, const std::vector<int>& members) {
+    for (int p : members)
+      if (cores.pixels[p]) return false;
+    return true;
+  });
+}
+
 }  // namespace dome::recon::maskops

@@ -24,4 +24,8 @@ void removeComponents(Mask& mask, uint8_t value,
 // (geodesic reconstruction); seeds outside `within` are ignored.
 Mask reconstruct(const Mask& seeds, const Mask& within);
 
+// Clears the inside components (8-connected) that hold no 3 x 3 square of
+// inside pixels: lines one or two pixels thin.
+void dropThinComponents(Mask& mask);
+
 }  // namespace dome::recon::maskops

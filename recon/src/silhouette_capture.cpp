@@ -3,6 +3,7 @@
 // backdrop, and the holder plate's albedo.
 #include "dome/datasets/error.h"
 #include "dome/recon/silhouette.h"
+#include "mask_ops.h"
 
 #include <algorithm>
 
@@ -134,6 +135,15 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
     }
     PlateRatioHistogram ratios;
     for (const CameraWork& w : work) ratios.merge(w.ratios);
+    // The sensor's noise for the plate's tolerance: the least of the
+    // cameras' (the others may have measured the plate, not a backdrop).
+    double plateNoise = 0;
+    if (sil.method == ThresholdMethod::Noise && !sil.threshold) {
+      bool first = true;
+      for (const CameraWork& w : work)
+        if (w.usable && (first || w.record.sigma < plateNoise)) plateNoise = w.record.sigma, first = false;
+      plateNoise *= 3;
+    }
     result.holder = findHolder(ratios, options.holder);
     if (!holder) result.holder.mode = HolderMode::Off;
 
@@ -149,8 +159,15 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
         if (pool[i]) w.mask = thresholdStack(stack, sil, &*pooled, w.record);
         if (result.holder.present) {
           Mask plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask,
-                                    result.holder.ratio, options.holder.tolerance);
+                                    result.holder.ratio, options.holder.tolerance, plateNoise);
           for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= !plate.pixels[p];
+          // What the plate leaves of its far edge, mixed with the backdrop:
+          // lines one or two pixels thin, beside it or on their own.
+          Mask opened = maskops::morph(maskops::morph(w.mask, 1, false), 1, true);
+          Mask besidePlate = maskops::morph(plate, 1, true);
+          for (size_t p = 0; p < plate.pixels.size(); ++p)
+            w.mask.pixels[p] &= opened.pixels[p] || !besidePlate.pixels[p];
+          maskops::dropThinComponents(w.mask);
           w.record.holderPixels = plate.insideCount();
         }
       } catch (const std::exception& e) {

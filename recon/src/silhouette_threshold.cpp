@@ -16,21 +16,26 @@ Plane luminancePlane(const Image& image) {
 }
 
 double quantisationStep(const Image& image) {
-  // The 17 smallest distinct channel values, in one pass.
-  constexpr size_t kKeep = 17;
-  std::vector<float> low;
-  for (float v : image.pixels) {
-    if (low.size() == kKeep && !(v < low.back())) continue;
-    auto at = std::lower_bound(low.begin(), low.end(), v);
-    if (at != low.end() && *at == v) continue;
-    low.insert(at, v);
-    if (low.size() > kKeep) low.pop_back();
+  if (image.pixels.empty()) return 0;
+  // The distinct channel values of the darker half and the first above it
+  // (an 8-bit backdrop's darker half may be all code 0).
+  std::vector<float> values(image.pixels);
+  auto middle = values.begin() + values.size() / 2;
+  std::nth_element(values.begin(), middle, values.end());
+  const float median = *middle;
+  float above = std::numeric_limits<float>::infinity();
+  for (auto it = middle; it != values.end(); ++it)
+    if (*it > median) above = std::min(above, *it);
+  values.resize(size_t(middle - values.begin()) + 1);
+  if (std::isfinite(above)) values.push_back(above);
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+  double step = 0;
+  for (size_t i = 1; i < values.size(); ++i) {
+    double gap = double(values[i]) - values[i - 1];
+    if (step == 0 || gap < step) step = gap;
   }
-  std::vector<double> gaps;
-  for (size_t i = 1; i < low.size(); ++i) gaps.push_back(double(low[i]) - low[i - 1]);
-  if (gaps.empty()) return 0;
-  std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
-  return gaps[gaps.size() / 2];
+  return step;
 }
 
 BackdropNoise estimateBackdropNoise(const Plane& plane, double step) {

@@ -7,4 +7,6 @@ dome_add_test_suite(dome_recon_tests
     mesh_ops_test.cpp
     recon_tool_test.cpp
     silhouette_test.cpp
+    silhouette_threshold_test.cpp
+    holder_test.cpp
   LIBS dome_recon_tool embree)

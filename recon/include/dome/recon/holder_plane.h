@@ -25,11 +25,11 @@ const char* holderModeName(HolderMode mode);
 struct HolderOptions {
   HolderMode mode = HolderMode::Auto;  // auto: look for the plate, use it when it is there
   double height = 0;                   // the plane z = height (world metres)
-  double tolerance = 0.1;              // a pixel matches when |L / (a S) - 1| <= tolerance
+  double tolerance = 0.1;              // a pixel matches when |L - a S| <= tolerance a S + 3 sigma
   // Auto: the plate is there when at least this share of the bright pixels
-  // on the plane match one value of a under the cameras' own flashes (on
-  // the capture's objects without a holder it was 0.14, with one 0.5 to 0.9).
-  double minShare = 0.4;
+  // on the plane match one value of a under the cameras' own flashes (see
+  // recon/README.md for the shares measured with and without a plate).
+  double minShare = 0.25;
 };
 
 // The histogram of L / S under each camera's own flash over the bright
@@ -71,15 +71,17 @@ PlateShading plateShading(const Rig& rig, const Camera& camera, const std::vecto
 void addPlateRatios(const LightStack& stack, const PlateShading& shading, const Mask& bright,
                     PlateRatioHistogram& histogram);
 
-// The plate's pixels in one camera: bright pixels that match a under the own
-// flash and, with more lights, under no significant light (S at least a
-// fifth of the pixel's largest) are brighter than the tolerance allows and
-// those that match carry at least half of the significant irradiance
-// (shadowed lights may not); of these, the regions that survive an opening
-// of radius 2 (where the object's shading crosses a, it does so along thin
-// contours) and reach a dark pixel or the frame, grown back into the
-// matching pixels they touch.
+// The plate's pixels in one camera: bright pixels that match a S under the
+// own flash within tolerance a S + noise, and under every other significant
+// light (S at least a fifth of the pixel's largest) match it too or lie in a
+// shadow (at most half of a S); at least 2 px from the bright pixels that do not match
+// (after an opening of radius 1: noise and the plate's far edge mixed with
+// the backdrop are no evidence of the object), for a rim under a flash dims
+// toward the silhouette and passes through the plate's shading there; in
+// regions that reach a dark pixel or the frame (the plate runs out under the
+// backdrop or past the frame; object pixels that match by chance lie inside
+// its bright silhouette).
 Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright, double ratio,
-                  double tolerance);
+                  double tolerance, double noise);
 
 }  // namespace dome::recon

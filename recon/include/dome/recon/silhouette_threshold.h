@@ -28,9 +28,10 @@ struct Plane {
 inline double luminance(const float* rgb) { return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]; }
 Plane luminancePlane(const Image& image);
 
-// The step of the quantiser that stored an image: the median of the first 16
-// gaps between the distinct channel values at its dark end (an 8-bit sRGB
-// image: 1/255/12.92 = 3.0e-4 in linear units; a float image: about 0).
+// The step of the quantiser that stored an image: the smallest gap between
+// distinct channel values of its darker half and the first value above it
+// (an 8-bit sRGB image: 1/255/12.92 = 3.0e-4 in linear units; a float
+// image: about 0).
 double quantisationStep(const Image& image);
 
 // The backdrop's level and noise, from the darkest pixels of a plane: start
