@@ -64,15 +64,39 @@ std::pair<double, double> PlateRatioHistogram::mode(double tolerance) const {
   return {std::exp(kLogLow + (bestBin + 0.5) * kLogStep), double(best) / double(samples_)};
 }
 
-HolderReport findHolder(const PlateRatioHistogram& histogram, const HolderOptions& options) {
+double PlateRatioHistogram::shareNear(double ratio, double tolerance) const {
+  if (samples_ == 0 || !(ratio > 0)) return 0;
+  const double half = std::log1p(tolerance);
+  int lo = std::max(0, int(std::floor((std::log(ratio) - half - kLogLow) / kLogStep)));
+  int hi = std::min(kRatioBins - 1, int(std::floor((std::log(ratio) + half - kLogLow) / kLogStep)));
+  uint64_t count = 0;
+  for (int b = lo; b <= hi; ++b) count += bins_[b];
+  return double(count) / double(samples_);
+}
+
+HolderReport findHolder(const std::vector<PlateRatioHistogram>& cameras, const HolderOptions& options,
+                        std::vector<double>* shares) {
   HolderReport report;
   report.mode = options.mode;
-  report.samples = histogram.samples();
-  if (options.mode == HolderMode::Off) return report;
-  auto [ratio, share] = histogram.mode(options.tolerance);
-  report.ratio = ratio;
-  report.share = share;
-  report.present = histogram.samples() > 0 && (options.mode == HolderMode::Plane || share >= options.minShare);
+  PlateRatioHistogram pooled;
+  for (const PlateRatioHistogram& h : cameras) pooled.merge(h);
+  report.samples = pooled.samples();
+  if (shares) shares->assign(cameras.size(), 0.0);
+  if (options.mode == HolderMode::Off || pooled.samples() == 0) return report;
+  report.ratio = pooled.mode(options.tolerance).first;
+  // A plate shows with one albedo in most cameras; a flat face of the
+  // object matches one camera's flash at a ratio that changes from camera
+  // to camera (its distance from the plane scales it).
+  std::vector<double> seen;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (cameras[c].samples() == 0) continue;
+    double share = cameras[c].shareNear(report.ratio, options.tolerance);
+    if (shares) (*shares)[c] = share;
+    seen.push_back(share);
+  }
+  std::nth_element(seen.begin(), seen.begin() + seen.size() / 2, seen.end());
+  report.share = seen[seen.size() / 2];
+  report.present = options.mode == HolderMode::Plane || report.share >= options.minShare;
   return report;
 }
 

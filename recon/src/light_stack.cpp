@@ -82,7 +82,7 @@ LightStack loadLightStack(const Capture& capture, const Camera& camera, const st
   const float scale = float(capture.rig.images.scale);
   for (size_t k = 0; k < lightIds.size(); ++k) {
     Image image = capture.loadImage(camera.id, lightIds[k]);
-    if (k == 0) stack.quantisationStep = quantisationStep(image);
+    if (k == 0) stack.quantisationStep = quantisationStep(image, capture.rig.images.scale);
     if (dark)
       for (size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] -= scale * dark->pixels[i];
     stack.planes.push_back(luminancePlane(image));

@@ -26,12 +26,6 @@ struct CameraWork {
   std::string error;
 };
 
-double median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
-
 std::optional<std::filesystem::path> darkFolderOf(const Capture& capture, const SilhouetteSourceOptions& options) {
   if (options.darkFolder) {
     if (options.darkFolder->empty()) return std::nullopt;
@@ -117,59 +111,77 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
     for (const CameraWork& w : work)
       if (!w.error.empty()) throw InputError(w.error);
 
-    // What the capture shows as a whole. A camera whose darkest pixels lie
-    // further above the other cameras' backdrop than a seed must is taken
-    // to see none (the holder fills its frame) and uses their median noise.
-    std::optional<BackdropNoise> pooled;
+    // A camera whose darkest pixels lie further above a backdrop of the
+    // capture than a seed must sees none (the holder fills its frame): it
+    // takes that backdrop's noise. The capture's backdrop is the camera's at
+    // the first quartile of the thresholds (a dome's low cameras see over
+    // the holder; the median camera may not).
+    std::optional<BackdropNoise> reference;
     std::vector<int> pool(cameras.size(), 0);
     if (!sil.threshold && sil.method == ThresholdMethod::Noise) {
-      std::vector<double> levels, sigmas;
+      std::vector<const CameraWork*> order;
       for (const CameraWork& w : work)
-        if (w.usable) levels.push_back(w.record.level), sigmas.push_back(w.record.sigma);
-      BackdropNoise median_;
-      median_.level = median(levels);
-      median_.sigma = median(sigmas);
-      pooled = median_;
+        if (w.usable) order.push_back(&w);
+      std::sort(order.begin(), order.end(), [](const CameraWork* a, const CameraWork* b) {
+        return a->record.threshold < b->record.threshold;
+      });
+      const CameraThreshold& q = order[order.size() / 4]->record;
+      reference = BackdropNoise{q.level, q.sigma, 0};
       for (size_t i = 0; i < work.size(); ++i)
-        pool[i] = work[i].usable && work[i].record.level > median_.level + sil.noise.seed * median_.sigma;
+        pool[i] = work[i].usable && work[i].record.level > q.level + sil.noise.seed * q.sigma;
     }
-    PlateRatioHistogram ratios;
-    for (const CameraWork& w : work) ratios.merge(w.ratios);
-    // The sensor's noise for the plate's tolerance: the least of the
-    // cameras' (the others may have measured the plate, not a backdrop).
-    double plateNoise = 0;
-    if (sil.method == ThresholdMethod::Noise && !sil.threshold) {
-      bool first = true;
-      for (const CameraWork& w : work)
-        if (w.usable && (first || w.record.sigma < plateNoise)) plateNoise = w.record.sigma, first = false;
-      plateNoise *= 3;
-    }
-    result.holder = findHolder(ratios, options.holder);
-    if (!holder) result.holder.mode = HolderMode::Off;
-
-    // Second pass: the cameras that need the capture's noise or the plate.
+    auto stackOf = [&](CameraWork& w, const Camera& camera) {
+      return keepStacks ? std::move(w.stack) : loadLightStack(capture, camera, w.lights, w.dark ? &*w.dark : nullptr);
+    };
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < int(cameras.size()); ++i) {
       CameraWork& w = work[i];
-      if (!w.usable || !(pool[i] || result.holder.present)) continue;
+      if (!pool[i]) continue;
+      try {
+        LightStack stack = stackOf(w, cameras[i]);
+        w.mask = thresholdStack(stack, sil, &*reference, w.record);
+        if (holder) {
+          w.ratios = PlateRatioHistogram();
+          addPlateRatios(stack, plateShading(capture.rig, cameras[i], w.lights, height), w.mask, w.ratios);
+        }
+        if (keepStacks) w.stack = std::move(stack);
+      } catch (const std::exception& e) {
+        w.error = e.what();
+      }
+    }
+    for (const CameraWork& w : work)
+      if (!w.error.empty()) throw InputError(w.error);
+
+    std::vector<PlateRatioHistogram> ratios;
+    for (const CameraWork& w : work)
+      if (w.usable) ratios.push_back(w.ratios);
+    std::vector<double> shares;
+    result.holder = findHolder(ratios, options.holder, &shares);
+    for (size_t i = 0, k = 0; i < work.size(); ++i)
+      if (work[i].usable) work[i].record.plateShare = holder ? shares[k++] : 0;
+    if (!holder) result.holder.mode = HolderMode::Off;
+    // The sensor's noise for the plate's tolerance: the reference backdrop's.
+    const double plateNoise = reference ? 3 * reference->sigma : 0;
+
+    // The plate left out.
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < int(cameras.size()); ++i) {
+      CameraWork& w = work[i];
+      if (!w.usable || !result.holder.present) continue;
       try {
         const Camera& camera = cameras[i];
-        LightStack stack = keepStacks ? std::move(w.stack)
-                                      : loadLightStack(capture, camera, w.lights, w.dark ? &*w.dark : nullptr);
-        if (pool[i]) w.mask = thresholdStack(stack, sil, &*pooled, w.record);
-        if (result.holder.present) {
-          Mask plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask,
-                                    result.holder.ratio, options.holder.tolerance, plateNoise);
-          for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= !plate.pixels[p];
-          // What the plate leaves of its far edge, mixed with the backdrop:
-          // lines one or two pixels thin, beside it or on their own.
-          Mask opened = maskops::morph(maskops::morph(w.mask, 1, false), 1, true);
-          Mask besidePlate = maskops::morph(plate, 1, true);
-          for (size_t p = 0; p < plate.pixels.size(); ++p)
-            w.mask.pixels[p] &= opened.pixels[p] || !besidePlate.pixels[p];
-          maskops::dropThinComponents(w.mask);
-          w.record.holderPixels = plate.insideCount();
-        }
+        LightStack stack = stackOf(w, camera);
+        Mask plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask,
+                                  result.holder.ratio, options.holder.tolerance, plateNoise);
+        for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= !plate.pixels[p];
+        // What the plate leaves of its far edge, mixed with the backdrop:
+        // lines one or two pixels thin, beside it or on their own.
+        Mask opened = maskops::morph(maskops::morph(w.mask, 1, false), 1, true);
+        Mask besidePlate = maskops::morph(plate, 1, true);
+        for (size_t p = 0; p < plate.pixels.size(); ++p)
+          w.mask.pixels[p] &= opened.pixels[p] || !besidePlate.pixels[p];
+        maskops::dropThinComponents(w.mask);
+        w.record.holderPixels = plate.insideCount();
       } catch (const std::exception& e) {
         w.error = e.what();
       }

@@ -15,27 +15,30 @@ Plane luminancePlane(const Image& image) {
   return plane;
 }
 
-double quantisationStep(const Image& image) {
-  if (image.pixels.empty()) return 0;
-  // The distinct channel values of the darker half and the first above it
-  // (an 8-bit backdrop's darker half may be all code 0).
-  std::vector<float> values(image.pixels);
-  auto middle = values.begin() + values.size() / 2;
-  std::nth_element(values.begin(), middle, values.end());
-  const float median = *middle;
-  float above = std::numeric_limits<float>::infinity();
-  for (auto it = middle; it != values.end(); ++it)
-    if (*it > median) above = std::min(above, *it);
-  values.resize(size_t(middle - values.begin()) + 1);
-  if (std::isfinite(above)) values.push_back(above);
-  std::sort(values.begin(), values.end());
-  values.erase(std::unique(values.begin(), values.end()), values.end());
-  double step = 0;
-  for (size_t i = 1; i < values.size(); ++i) {
-    double gap = double(values[i]) - values[i - 1];
-    if (step == 0 || gap < step) step = gap;
+double quantisationStep(const Image& image, double scale) {
+  // Up to 100,000 nonzero channel values, evenly spread over the image.
+  std::vector<float> values;
+  size_t stride = std::max<size_t>(1, image.pixels.size() / 100000);
+  for (size_t i = 0; i < image.pixels.size(); i += stride)
+    if (image.pixels[i] != 0.f) values.push_back(float(image.pixels[i] / scale));
+  if (values.size() < 16) return 0;
+  // Stored as codes of 8 or 16 bits, linear or through the sRGB curve: then
+  // (nearly) every value is a code. The step in linear units is that at the
+  // dark end, where the backdrop lies.
+  struct Grid {
+    double levels;
+    bool srgb;
+  };
+  for (Grid g : {Grid{255, true}, Grid{255, false}, Grid{65535, true}, Grid{65535, false}}) {
+    size_t onGrid = 0;
+    for (float v : values) {
+      double code = (g.srgb ? double(srgbFromLinear(v)) : double(v)) * g.levels;
+      onGrid += std::abs(code - std::round(code)) < 0.02;
+    }
+    if (onGrid >= size_t(0.99 * double(values.size())))
+      return scale * (g.srgb ? 1 / (g.levels * 12.92) : 1 / g.levels);
   }
-  return step;
+  return 0;
 }
 
 BackdropNoise estimateBackdropNoise(const Plane& plane, double step) {

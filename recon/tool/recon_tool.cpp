@@ -109,6 +109,7 @@ nlohmann::json thresholdReport(const Silhouettes& sil) {
     nlohmann::json c = {{"camera", t.cameraId}, {"method", t.method}, {"threshold", t.threshold},
                         {"lights", t.lights}, {"darkFrame", t.darkFrame}};
     if (t.method == "noise") c["level"] = t.level, c["sigma"] = t.sigma, c["pooledNoise"] = t.pooledNoise;
+    if (sil.holder.mode != HolderMode::Off) c["plateShare"] = t.plateShare;
     if (sil.holder.present) c["holderPixels"] = t.holderPixels;
     cameras.push_back(c);
   }
@@ -146,7 +147,7 @@ void printThresholdLine(const Silhouettes& sil, double holderHeight) {
                  pooled.c_str());
   if (sil.holder.present)
     std::fprintf(stderr, "dome-recon: holder plate at z = %g left out: albedo/pi %.3g, %.0f%% of the bright pixels on "
-                         "the plane match it\n",
+                         "the plane match it in the median camera\n",
                  holderHeight, sil.holder.ratio, 100 * sil.holder.share);
 }
 

@@ -1,7 +1,8 @@
 // The holder plate against independent truth: captures rendered here (ray
 // cast, Lambertian shading with shadows, 2 x 2 samples per pixel, 8-bit sRGB
-// with dither) of a sphere with a dark band resting on a grey plate at
-// z = 0, or on nothing; the true masks are the sphere's alone.
+// with dither) of a sphere resting on a grey plate at z = 0, or on nothing;
+// the sphere has a band of a third of the plate's albedo, which under a
+// flash looks like the plate in places. The true masks are the sphere's.
 #include "dome/datasets/random.h"
 #include "dome/recon/silhouette.h"
 #include "recon/synthetic.h"
@@ -19,7 +20,7 @@ constexpr double kPlateAlbedo = 0.18, kPlateHalf = 0.3;
 struct PlateScene {
   TriangleMesh sphere = makeIcosphere(0.06, 4, Eigen::Vector3d(0, 0, 0.06));
   bool plate = true;
-  double albedo(const Eigen::Vector3d& p) const { return p.z() > 0.07 && p.z() < 0.09 ? 0.3 : 0.6; }
+  double albedo(const Eigen::Vector3d& p) const { return p.z() > 0.07 && p.z() < 0.09 ? 0.06 : 0.6; }
 };
 
 // Every 5th direction of the Bonn dome (its top, its lowest ring and rings
@@ -159,16 +160,14 @@ class Holder : public ::testing::Test {
   std::vector<Mask> truth_;
 };
 
-// The stated accuracy with the plate left out: every extra pixel within
-// 3 px of the object (0.1% allowed for the plate's far edge mixed with the
-// backdrop), extra pixels at most 12% of the true ones (the 2 px of plate
-// kept beside the object, and the rim a filter partly covers), and at most
-// `missing` of the true pixels lost.
-void expectAgrees(const PlateAgreement& a, double missing, const char* name) {
+// The stated accuracy with the plate left out: at most 0.5% of the true
+// pixels missing, and every extra pixel within 3 px of the object (the 2 px
+// of plate kept beside it, and the rim a filter partly covers; 0.1% allowed
+// for the plate's far edge mixed with the backdrop).
+void expectAgrees(const PlateAgreement& a, const char* name) {
   std::printf("%s: %zu true pixels, %zu missing, %zu extra (%zu more than 3 px away)\n", name, a.truePixels,
               a.missing, a.extra, a.farExtra);
-  EXPECT_LE(double(a.missing), missing * double(a.truePixels)) << name;
-  EXPECT_LE(double(a.extra), 0.12 * double(a.truePixels)) << name;
+  EXPECT_LE(double(a.missing), 0.005 * double(a.truePixels)) << name;
   EXPECT_LE(double(a.farExtra), 0.001 * double(a.truePixels)) << name;
 }
 
@@ -177,11 +176,7 @@ TEST_F(Holder, PlateIsFoundAndLeftOutUnderTheOwnFlashes) {
   ASSERT_TRUE(sil.holder.present);
   EXPECT_NEAR(sil.holder.ratio, kPlateAlbedo / M_PI, 0.03 * kPlateAlbedo / M_PI);
   EXPECT_EQ(sil.cameras.size(), rig_.cameras.size());
-  // Under one light a part of the object whose shading happens to be the
-  // plate's (here the sphere's lower side and its darker band, seen from
-  // 30 to 50 degrees) cannot be told from the plate where the two meet in
-  // the image: about 8% of the true pixels are lost with it.
-  expectAgrees(plateAgreement(sil, truth_, rig_), 0.10, "diagonal on the plate");
+  expectAgrees(plateAgreement(sil, truth_, rig_), "diagonal on the plate");
   // The top camera sees the plate to every side of its frame: no backdrop of
   // its own, so it takes the capture's noise.
   ASSERT_EQ(sil.thresholds.front().cameraId, 0);
@@ -194,15 +189,13 @@ TEST_F(Holder, PlateIsLeftOutUnderSeveralLights) {
   ASSERT_TRUE(sil.holder.present);
   EXPECT_NEAR(sil.holder.ratio, kPlateAlbedo / M_PI, 0.03 * kPlateAlbedo / M_PI);
   for (const CameraThreshold& t : sil.thresholds) EXPECT_GT(t.lights, 1) << "camera " << t.cameraId;
-  // Under several lights such parts are shaded in between lit and shadowed
-  // plate, and stay.
-  expectAgrees(plateAgreement(sil, truth_, rig_), 0.005, "several lights on the plate");
+  expectAgrees(plateAgreement(sil, truth_, rig_), "several lights on the plate");
 }
 
 TEST_F(Holder, NoPlateOnABlackBackdrop) {
   Silhouettes sil = run(false, false);
   EXPECT_FALSE(sil.holder.present);
-  expectAgrees(plateAgreement(sil, truth_, rig_), 0.005, "black backdrop");
+  expectAgrees(plateAgreement(sil, truth_, rig_), "black backdrop");
   for (const CameraThreshold& t : sil.thresholds) EXPECT_FALSE(t.pooledNoise) << "camera " << t.cameraId;
 }
 

@@ -26,15 +26,14 @@ struct HolderOptions {
   HolderMode mode = HolderMode::Auto;  // auto: look for the plate, use it when it is there
   double height = 0;                   // the plane z = height (world metres)
   double tolerance = 0.1;              // a pixel matches when |L - a S| <= tolerance a S + 3 sigma
-  // Auto: the plate is there when at least this share of the bright pixels
-  // on the plane match one value of a under the cameras' own flashes (see
-  // recon/README.md for the shares measured with and without a plate).
+  // Auto: the plate is there when in the median camera at least this share
+  // of the bright pixels on the plane match one value of a under its own
+  // flash (see recon/README.md for the shares measured with and without).
   double minShare = 0.25;
 };
 
-// The histogram of L / S under each camera's own flash over the bright
-// pixels whose ray meets the plane, pooled over the cameras (log bins of
-// 1%).
+// The histogram of L / S under a camera's own flash over the bright pixels
+// whose ray meets the plane (log bins of 1%).
 class PlateRatioHistogram {
  public:
   PlateRatioHistogram();
@@ -42,6 +41,8 @@ class PlateRatioHistogram {
   void merge(const PlateRatioHistogram& other);
   // The ratio whose tolerance window holds the most samples, and their share.
   std::pair<double, double> mode(double tolerance) const;
+  // The share of the samples within the tolerance window around `ratio`.
+  double shareNear(double ratio, double tolerance) const;
   size_t samples() const { return samples_; }
 
  private:
@@ -52,11 +53,13 @@ class PlateRatioHistogram {
 struct HolderReport {
   HolderMode mode = HolderMode::Off;
   bool present = false;
-  double ratio = 0;    // a = albedo / pi of the plate, in luminance
-  double share = 0;    // share of the bright plane pixels within the tolerance of a
+  double ratio = 0;    // a = albedo / pi of the plate, in luminance: the pooled histogram's mode
+  double share = 0;    // median over the cameras of the share of their bright plane pixels within the tolerance of a
   size_t samples = 0;  // bright plane pixels counted
 };
-HolderReport findHolder(const PlateRatioHistogram& histogram, const HolderOptions& options);
+// From each camera's histogram; `shares` (if given) gets each camera's share.
+HolderReport findHolder(const std::vector<PlateRatioHistogram>& cameras, const HolderOptions& options,
+                        std::vector<double>* shares = nullptr);
 
 // The plane's shading in one camera: the irradiance factor S of each light of
 // the stack at the plane point of each pixel (0 where the ray misses the

@@ -43,6 +43,7 @@ struct CameraThreshold {
   bool pooledNoise = false;     // noise: its darkest pixels were no backdrop; the capture's median noise was used
   int lights = 0;               // images combined
   bool darkFrame = false;       // a dark frame was subtracted
+  double plateShare = 0;        // share of its bright pixels on the plane that match the plate's albedo
   size_t holderPixels = 0;      // pixels taken for the holder plate and left out
 };
 

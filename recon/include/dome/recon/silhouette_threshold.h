@@ -28,11 +28,11 @@ struct Plane {
 inline double luminance(const float* rgb) { return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]; }
 Plane luminancePlane(const Image& image);
 
-// The step of the quantiser that stored an image: the smallest gap between
-// distinct channel values of its darker half and the first value above it
-// (an 8-bit sRGB image: 1/255/12.92 = 3.0e-4 in linear units; a float
-// image: about 0).
-double quantisationStep(const Image& image);
+// The step, in linear units at the dark end, of the codes an image was
+// stored with: 8 or 16 bits, linear or through the sRGB curve, told by
+// nearly all its nonzero values (divided by the capture's `scale`) lying on
+// that grid (8-bit sRGB: 1/255/12.92 = 3.0e-4); 0 for float images.
+double quantisationStep(const Image& image, double scale = 1);
 
 // The backdrop's level and noise, from the darkest pixels of a plane: start
 // with the darkest 5%, then repeatedly take every pixel at most 3 sigma above
