@@ -74,23 +74,64 @@ double PlateRatioHistogram::shareNear(double ratio, double tolerance) const {
   return double(count) / double(samples_);
 }
 
-HolderReport findHolder(const std::vector<PlateRatioHistogram>& cameras, const HolderOptions& options,
+size_t PlateRatios::samples() const {
+  size_t n = 0;
+  for (const PlateRatioHistogram& h : bands) n += h.samples();
+  return n;
+}
+
+void PlateRatios::merge(const PlateRatios& other) {
+  for (int b = 0; b < kIncidenceBands; ++b) bands[b].merge(other.bands[b]);
+}
+
+namespace {
+
+int incidenceBand(double cosine) { return std::clamp(int(cosine * kIncidenceBands), 0, kIncidenceBands - 1); }
+
+}  // namespace
+
+double HolderReport::ratioAt(double cosine) const {
+  if (bandRatio.empty()) return ratio;
+  double x = std::clamp(cosine * kIncidenceBands - 0.5, 0.0, double(kIncidenceBands - 1));
+  int b = std::min(int(x), kIncidenceBands - 2);
+  double t = x - b;
+  return (1 - t) * bandRatio[b] + t * bandRatio[b + 1];
+}
+
+HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOptions& options,
                         std::vector<double>* shares) {
   HolderReport report;
   report.mode = options.mode;
-  PlateRatioHistogram pooled;
-  for (const PlateRatioHistogram& h : cameras) pooled.merge(h);
-  report.samples = pooled.samples();
+  PlateRatios pooled;
+  for (const PlateRatios& r : cameras) pooled.merge(r);
+  PlateRatioHistogram all;
+  for (const PlateRatioHistogram& h : pooled.bands) all.merge(h);
+  report.samples = all.samples();
   if (shares) shares->assign(cameras.size(), 0.0);
-  if (options.mode == HolderMode::Off || pooled.samples() == 0) return report;
-  report.ratio = pooled.mode(options.tolerance).first;
+  if (options.mode == HolderMode::Off || all.samples() == 0) return report;
+  report.ratio = all.mode(options.tolerance).first;
+  // A band's own mode where it has samples enough; it is taken near the
+  // overall one (within a factor 2), so that a band the object fills does
+  // not define the plate there.
+  report.bandRatio.assign(kIncidenceBands, report.ratio);
+  for (int b = 0; b < kIncidenceBands; ++b) {
+    const PlateRatioHistogram& h = pooled.bands[b];
+    if (h.samples() < 1000) continue;
+    double mode = h.mode(options.tolerance).first;
+    if (mode > 0.5 * report.ratio && mode < 2 * report.ratio) report.bandRatio[b] = mode;
+  }
   // A plate shows with one albedo in most cameras; a flat face of the
   // object matches one camera's flash at a ratio that changes from camera
   // to camera (its distance from the plane scales it).
   std::vector<double> seen;
   for (size_t c = 0; c < cameras.size(); ++c) {
-    if (cameras[c].samples() == 0) continue;
-    double share = cameras[c].shareNear(report.ratio, options.tolerance);
+    size_t n = cameras[c].samples();
+    if (n == 0) continue;
+    double matched = 0;
+    for (int b = 0; b < kIncidenceBands; ++b)
+      matched += cameras[c].bands[b].shareNear(report.bandRatio[b], options.tolerance) *
+                 double(cameras[c].bands[b].samples());
+    double share = matched / double(n);
     if (shares) (*shares)[c] = share;
     seen.push_back(share);
   }
@@ -108,6 +149,7 @@ PlateShading plateShading(const Rig& rig, const Camera& camera, const std::vecto
   std::vector<const Light*> lights;
   for (int id : lightIds) lights.push_back(&rig.light(id));
   shading.irradiance.assign(lights.size(), std::vector<float>(n, 0.f));
+  shading.cosine.assign(lights.size(), std::vector<float>(n, 0.f));
   auto lum = [](const Eigen::Vector3d& c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; };
   for (int y = 0; y < camera.height; ++y)
     for (int x = 0; x < camera.width; ++x) {
@@ -119,31 +161,34 @@ PlateShading plateShading(const Rig& rig, const Camera& camera, const std::vecto
       size_t i = size_t(y) * camera.width + x;
       for (size_t k = 0; k < lights.size(); ++k) {
         const Light& light = *lights[k];
-        double s = 0;
+        double s = 0, c = 0;
         if (light.type == Light::Type::Directional) {
-          s = lum(light.irradiance) * std::max(0.0, light.direction.normalized().z());
+          c = std::max(0.0, light.direction.normalized().z());
+          s = lum(light.irradiance) * c;
         } else {
           Eigen::Vector3d d = light.position - p;
           double r = d.norm();
-          if (d.z() > 0 && r > 0) s = lum(light.intensity) * d.z() / (r * r * r);
+          if (d.z() > 0 && r > 0) c = d.z() / r, s = lum(light.intensity) * c / (r * r);
         }
+        shading.cosine[k][i] = float(c);
         shading.irradiance[k][i] = float(s);
       }
     }
   return shading;
 }
 
-void addPlateRatios(const LightStack& stack, const PlateShading& shading, const Mask& bright,
-                    PlateRatioHistogram& histogram) {
+void addPlateRatios(const LightStack& stack, const PlateShading& shading, const Mask& bright, PlateRatios& ratios) {
   if (stack.planes.empty() || shading.irradiance.empty()) return;
   const std::vector<float>& own = stack.planes[0].values;
   const std::vector<float>& s = shading.irradiance[0];
+  const std::vector<float>& c = shading.cosine[0];
   for (size_t i = 0; i < own.size(); ++i)
-    if (bright.pixels[i] && s[i] > 0) histogram.add(double(own[i]) / s[i]);
+    if (bright.pixels[i] && s[i] > 0) ratios.bands[incidenceBand(c[i])].add(double(own[i]) / s[i]);
 }
 
-Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright, double ratio,
-                  double tolerance, double noise) {
+Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright,
+                  const HolderReport& holder, const HolderOptions& options, double noise) {
+  const double tolerance = options.tolerance;
   const int w = bright.width, h = bright.height;
   const size_t n = bright.pixels.size(), lights = stack.planes.size();
   // Under its own flash a plate pixel matches a S; under each other light
@@ -156,14 +201,15 @@ Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Ma
   for (size_t i = 0; i < n; ++i) {
     if (!bright.pixels[i]) continue;
     double s0 = shading.irradiance[0][i];
-    if (!(s0 > 0) || std::abs(stack.planes[0].values[i] - ratio * s0) > tolerance * ratio * s0 + noise) continue;
+    const double e0 = holder.ratioAt(shading.cosine[0][i]) * s0;
+    if (!(s0 > 0) || std::abs(stack.planes[0].values[i] - e0) > tolerance * e0 + noise) continue;
     double sMax = s0;
     for (size_t k = 1; k < lights; ++k) sMax = std::max(sMax, double(shading.irradiance[k][i]));
     bool plate = true;
     for (size_t k = 1; k < lights && plate; ++k) {
       double s = shading.irradiance[k][i];
       if (s < 0.2 * sMax) continue;
-      double l = stack.planes[k].values[i], expected = ratio * s;
+      double l = stack.planes[k].values[i], expected = holder.ratioAt(shading.cosine[k][i]) * s;
       plate = std::abs(l - expected) <= tolerance * expected + noise || l <= 0.5 * expected + noise;
     }
     matching.pixels[i] = plate;
@@ -176,12 +222,17 @@ Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Ma
   Mask evidence(w, h);
   for (size_t i = 0; i < n; ++i) evidence.pixels[i] = bright.pixels[i] && !matching.pixels[i];
   evidence = maskops::morph(maskops::morph(evidence, 1, false), 1, true);
-  Mask near = maskops::morph(evidence, 2, true);
+  const int margin = options.margin >= 0 ? options.margin : lights >= 3 ? 0 : 2;
+  Mask near = margin > 0 ? maskops::morph(evidence, margin, true) : evidence;
   Mask candidate(w, h);
   for (size_t i = 0; i < n; ++i) candidate.pixels[i] = matching.pixels[i] && !near.pixels[i];
   // Keep the regions that reach a dark pixel or the frame: the plate runs
   // out under the backdrop or past the frame; the object's pixels that
   // match by chance lie inside its bright silhouette.
+  // Under three lights or more the match is strong enough to take the plate
+  // also where the object encloses it (a torus's hole); under fewer, such a
+  // region may be the object's and stays.
+  if (lights >= 3) return candidate;
   maskops::removeComponents(candidate, 1, [&](size_t, bool touchesBorder, const std::vector<int>& members) {
     if (touchesBorder) return false;
     for (int p : members) {

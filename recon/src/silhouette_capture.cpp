@@ -21,7 +21,8 @@ struct CameraWork {
   LightStack stack;  // kept from the first pass, or empty
   Mask mask;
   CameraThreshold record;
-  PlateRatioHistogram ratios;
+  PlateRatios ratios;
+  double step = 0;  // the own-flash image's quantisation step
   bool usable = false;
   std::string error;
 };
@@ -99,6 +100,7 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
           w.record.cameraId = camera.id;
           w.record.darkFrame = w.dark.has_value();
           w.mask = thresholdStack(stack, sil, nullptr, w.record);
+          w.step = stack.quantisationStep;
           if (holder) addPlateRatios(stack, plateShading(capture.rig, camera, w.lights, height), w.mask, w.ratios);
           if (keepStacks) w.stack = std::move(stack);
           w.usable = true;
@@ -127,8 +129,13 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
       });
       const CameraThreshold& q = order[order.size() / 4]->record;
       reference = BackdropNoise{q.level, q.sigma, 0};
+      // Stored codes tell what black is: a backdrop more than a seed of
+      // codes above it is none (the holder fills every frame), and black is
+      // taken as code 0 with one code of noise.
+      const double step = order[order.size() / 4]->step;
+      if (step > 0 && q.level > sil.noise.seed * step) reference = BackdropNoise{0, step, 0};
       for (size_t i = 0; i < work.size(); ++i)
-        pool[i] = work[i].usable && work[i].record.level > q.level + sil.noise.seed * q.sigma;
+        pool[i] = work[i].usable && work[i].record.level > reference->level + sil.noise.seed * reference->sigma;
     }
     auto stackOf = [&](CameraWork& w, const Camera& camera) {
       return keepStacks ? std::move(w.stack) : loadLightStack(capture, camera, w.lights, w.dark ? &*w.dark : nullptr);
@@ -141,7 +148,7 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
         LightStack stack = stackOf(w, cameras[i]);
         w.mask = thresholdStack(stack, sil, &*reference, w.record);
         if (holder) {
-          w.ratios = PlateRatioHistogram();
+          w.ratios = PlateRatios();
           addPlateRatios(stack, plateShading(capture.rig, cameras[i], w.lights, height), w.mask, w.ratios);
         }
         if (keepStacks) w.stack = std::move(stack);
@@ -152,7 +159,7 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
     for (const CameraWork& w : work)
       if (!w.error.empty()) throw InputError(w.error);
 
-    std::vector<PlateRatioHistogram> ratios;
+    std::vector<PlateRatios> ratios;
     for (const CameraWork& w : work)
       if (w.usable) ratios.push_back(w.ratios);
     std::vector<double> shares;
@@ -171,8 +178,8 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
       try {
         const Camera& camera = cameras[i];
         LightStack stack = stackOf(w, camera);
-        Mask plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask,
-                                  result.holder.ratio, options.holder.tolerance, plateNoise);
+        Mask plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask, result.holder,
+                                  options.holder, plateNoise);
         for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= !plate.pixels[p];
         // What the plate leaves of its far edge, mixed with the backdrop:
         // lines one or two pixels thin, beside it or on their own.

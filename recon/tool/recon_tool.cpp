@@ -94,6 +94,11 @@ void addSilhouetteOptions(CLI::App& app, Settings& s) {
                  "auto: share of the bright pixels on the plane that must match one plate albedo")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  app.add_option("--holder-margin", o.holder.margin,
+                 "Pixels of plate kept beside the object (a rim under a flash may look like the plate); -1: 2 with "
+                 "fewer than 3 lights per camera, 0 with more")
+      ->check(CLI::Range(-1, 100))
+      ->capture_default_str();
   app.add_option("--open", o.silhouette.openRadius, "Morphological opening radius (px)")->check(dome::cli::nonNegative());
   app.add_option("--close", o.silhouette.closeRadius, "Morphological closing radius (px)")->check(dome::cli::nonNegative());
   app.add_option("--min-component", o.silhouette.minComponentArea, "Remove inside components smaller than this (px)");
@@ -123,7 +128,8 @@ nlohmann::json thresholdReport(const Silhouettes& sil) {
     report["max"] = {{"camera", order.back()->cameraId}, {"threshold", order.back()->threshold}};
   }
   report["holder"] = {{"mode", holderModeName(sil.holder.mode)}, {"present", sil.holder.present},
-                      {"ratio", sil.holder.ratio}, {"share", sil.holder.share}, {"samples", sil.holder.samples}};
+                      {"ratio", sil.holder.ratio}, {"bandRatio", sil.holder.bandRatio},
+                      {"share", sil.holder.share}, {"samples", sil.holder.samples}};
   return report;
 }
 

@@ -30,6 +30,10 @@ struct HolderOptions {
   // of the bright pixels on the plane match one value of a under its own
   // flash (see recon/README.md for the shares measured with and without).
   double minShare = 0.25;
+  // Px of plate kept beside the object's evidence, for a rim under a flash
+  // may look like the plate; -1: 2 with fewer than 3 lights, 0 with more
+  // (other lights graze the rim and show it brighter than the plate).
+  int margin = -1;
 };
 
 // The histogram of L / S under a camera's own flash over the bright pixels
@@ -50,41 +54,57 @@ class PlateRatioHistogram {
   size_t samples_ = 0;
 };
 
+// A real plate is no perfect Lambertian: a rough one grows brighter toward
+// grazing light (Cycles' Principled BSDF by 1.4x at 15 degrees under a
+// flash at the lens). So a is measured from the capture as a function of
+// the incidence: per band of cos(theta) of width 1/8, its own histogram.
+constexpr int kIncidenceBands = 8;
+struct PlateRatios {
+  std::vector<PlateRatioHistogram> bands = std::vector<PlateRatioHistogram>(kIncidenceBands);
+  size_t samples() const;
+  void merge(const PlateRatios& other);
+};
+
 struct HolderReport {
   HolderMode mode = HolderMode::Off;
   bool present = false;
-  double ratio = 0;    // a = albedo / pi of the plate, in luminance: the pooled histogram's mode
-  double share = 0;    // median over the cameras of the share of their bright plane pixels within the tolerance of a
+  double ratio = 0;    // a = albedo / pi of the plate, in luminance: the pooled mode over all incidences
+  std::vector<double> bandRatio;  // a per incidence band (the overall mode where a band has few samples)
+  double share = 0;    // median over the cameras of the share of their bright plane pixels that match a
   size_t samples = 0;  // bright plane pixels counted
+  // a at an incidence cosine: linear between the bands' centres.
+  double ratioAt(double cosine) const;
 };
-// From each camera's histogram; `shares` (if given) gets each camera's share.
-HolderReport findHolder(const std::vector<PlateRatioHistogram>& cameras, const HolderOptions& options,
+// From each camera's ratios; `shares` (if given) gets each camera's share.
+HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOptions& options,
                         std::vector<double>* shares = nullptr);
 
 // The plane's shading in one camera: the irradiance factor S of each light of
 // the stack at the plane point of each pixel (0 where the ray misses the
-// plane, the light is below it, or it lies behind the camera).
+// plane, the light is below it, or it lies behind the camera), and the
+// cosine of its incidence.
 struct PlateShading {
   int width = 0, height = 0;
   std::vector<std::vector<float>> irradiance;  // per light of the stack, per pixel
+  std::vector<std::vector<float>> cosine;      // per light of the stack, per pixel
 };
 PlateShading plateShading(const Rig& rig, const Camera& camera, const std::vector<int>& lightIds, double height);
 
 // Adds the own-flash ratios of the bright pixels on the plane.
-void addPlateRatios(const LightStack& stack, const PlateShading& shading, const Mask& bright,
-                    PlateRatioHistogram& histogram);
+void addPlateRatios(const LightStack& stack, const PlateShading& shading, const Mask& bright, PlateRatios& ratios);
 
 // The plate's pixels in one camera: bright pixels that match a S under the
-// own flash within tolerance a S + noise, and under every other significant
-// light (S at least a fifth of the pixel's largest) match it too or lie in a
-// shadow (at most half of a S); at least 2 px from the bright pixels that do not match
-// (after an opening of radius 1: noise and the plate's far edge mixed with
-// the backdrop are no evidence of the object), for a rim under a flash dims
-// toward the silhouette and passes through the plate's shading there; in
-// regions that reach a dark pixel or the frame (the plate runs out under the
-// backdrop or past the frame; object pixels that match by chance lie inside
-// its bright silhouette).
-Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright, double ratio,
-                  double tolerance, double noise);
+// own flash within tolerance a S + noise (a at the light's incidence), and
+// under every other significant light (S at least a fifth of the pixel's
+// largest) match it too or lie in a shadow (at most half of a S); at least
+// `margin` px from the bright pixels that do not match (these opened by 1 px:
+// noise and the plate's far edge mixed with the backdrop are no evidence of
+// the object); with fewer than 3 lights, only in regions that reach a dark
+// pixel or the frame (the plate runs out under the backdrop or past the
+// frame; object pixels that match by chance lie inside its bright
+// silhouette, and so does the plate seen through a hole of the object,
+// which then stays).
+Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright,
+                  const HolderReport& holder, const HolderOptions& options, double noise);
 
 }  // namespace dome::recon
