@@ -98,8 +98,7 @@ double HolderReport::ratioAt(double cosine) const {
   return (1 - t) * bandRatio[b] + t * bandRatio[b + 1];
 }
 
-HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOptions& options,
-                        std::vector<double>* shares) {
+HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOptions& options) {
   HolderReport report;
   report.mode = options.mode;
   PlateRatios pooled;
@@ -107,7 +106,6 @@ HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOpt
   PlateRatioHistogram all;
   for (const PlateRatioHistogram& h : pooled.bands) all.merge(h);
   report.samples = all.samples();
-  if (shares) shares->assign(cameras.size(), 0.0);
   if (options.mode == HolderMode::Off || all.samples() == 0) return report;
   report.ratio = all.mode(options.tolerance).first;
   // A band's own mode where it has samples enough; it is taken near the
@@ -120,24 +118,6 @@ HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOpt
     double mode = h.mode(options.tolerance).first;
     if (mode > 0.5 * report.ratio && mode < 2 * report.ratio) report.bandRatio[b] = mode;
   }
-  // A plate shows with one albedo in most cameras; a flat face of the
-  // object matches one camera's flash at a ratio that changes from camera
-  // to camera (its distance from the plane scales it).
-  std::vector<double> seen;
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    size_t n = cameras[c].samples();
-    if (n == 0) continue;
-    double matched = 0;
-    for (int b = 0; b < kIncidenceBands; ++b)
-      matched += cameras[c].bands[b].shareNear(report.bandRatio[b], options.tolerance) *
-                 double(cameras[c].bands[b].samples());
-    double share = matched / double(n);
-    if (shares) (*shares)[c] = share;
-    seen.push_back(share);
-  }
-  std::nth_element(seen.begin(), seen.begin() + seen.size() / 2, seen.end());
-  report.share = seen[seen.size() / 2];
-  report.present = options.mode == HolderMode::Plane || report.share >= options.minShare;
   return report;
 }
 
@@ -186,8 +166,8 @@ void addPlateRatios(const LightStack& stack, const PlateShading& shading, const 
     if (bright.pixels[i] && s[i] > 0) ratios.bands[incidenceBand(c[i])].add(double(own[i]) / s[i]);
 }
 
-Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright,
-                  const HolderReport& holder, const HolderOptions& options, double noise) {
+PlatePixels holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright,
+                         const HolderReport& holder, const HolderOptions& options, double noise) {
   const double tolerance = options.tolerance;
   const int w = bright.width, h = bright.height;
   const size_t n = bright.pixels.size(), lights = stack.planes.size();
@@ -229,11 +209,10 @@ Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Ma
   // Keep the regions that reach a dark pixel or the frame: the plate runs
   // out under the backdrop or past the frame; the object's pixels that
   // match by chance lie inside its bright silhouette.
-  // Under three lights or more the match is strong enough to take the plate
-  // also where the object encloses it (a torus's hole); under fewer, such a
-  // region may be the object's and stays.
-  if (lights >= 3) return candidate;
-  maskops::removeComponents(candidate, 1, [&](size_t, bool touchesBorder, const std::vector<int>& members) {
+  PlatePixels plate;
+  plate.all = candidate;
+  plate.reaching = candidate;
+  maskops::removeComponents(plate.reaching, 1, [&](size_t, bool touchesBorder, const std::vector<int>& members) {
     if (touchesBorder) return false;
     for (int p : members) {
       int x = p % w, y = p / w;
@@ -245,7 +224,10 @@ Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Ma
     }
     return true;
   });
-  return candidate;
+  size_t onPlane = 0;
+  for (size_t i = 0; i < n; ++i) onPlane += bright.pixels[i] && shading.irradiance[0][i] > 0;
+  plate.share = onPlane ? double(plate.reaching.insideCount()) / double(onPlane) : 0;
+  return plate;
 }
 
 }  // namespace dome::recon

@@ -19,7 +19,7 @@ struct CameraWork {
   std::vector<int> lights;
   std::optional<Image> dark;
   LightStack stack;  // kept from the first pass, or empty
-  Mask mask;
+  Mask mask, plate;
   CameraThreshold record;
   PlateRatios ratios;
   double step = 0;  // the own-flash image's quantisation step
@@ -162,33 +162,25 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
     std::vector<PlateRatios> ratios;
     for (const CameraWork& w : work)
       if (w.usable) ratios.push_back(w.ratios);
-    std::vector<double> shares;
-    result.holder = findHolder(ratios, options.holder, &shares);
-    for (size_t i = 0, k = 0; i < work.size(); ++i)
-      if (work[i].usable) work[i].record.plateShare = holder ? shares[k++] : 0;
+    result.holder = findHolder(ratios, options.holder);
     if (!holder) result.holder.mode = HolderMode::Off;
     // The sensor's noise for the plate's tolerance: the reference backdrop's.
     const double plateNoise = reference ? 3 * reference->sigma : 0;
 
-    // The plate left out.
+    // The plate's pixels in every camera; then whether it is there, and
+    // left out. With 3 lights or more per camera the match is strong enough
+    // to take the plate also where the object encloses it (a torus's hole).
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < int(cameras.size()); ++i) {
       CameraWork& w = work[i];
-      if (!w.usable || !result.holder.present) continue;
+      if (!w.usable || !holder || result.holder.samples == 0) continue;
       try {
         const Camera& camera = cameras[i];
         LightStack stack = stackOf(w, camera);
-        Mask plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask, result.holder,
-                                  options.holder, plateNoise);
-        for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= !plate.pixels[p];
-        // What the plate leaves of its far edge, mixed with the backdrop:
-        // lines one or two pixels thin, beside it or on their own.
-        Mask opened = maskops::morph(maskops::morph(w.mask, 1, false), 1, true);
-        Mask besidePlate = maskops::morph(plate, 1, true);
-        for (size_t p = 0; p < plate.pixels.size(); ++p)
-          w.mask.pixels[p] &= opened.pixels[p] || !besidePlate.pixels[p];
-        maskops::dropThinComponents(w.mask);
-        w.record.holderPixels = plate.insideCount();
+        PlatePixels plate = holderPixels(stack, plateShading(capture.rig, camera, w.lights, height), w.mask,
+                                         result.holder, options.holder, plateNoise);
+        w.record.plateShare = plate.share;
+        w.plate = stack.planes.size() >= 3 ? std::move(plate.all) : std::move(plate.reaching);
       } catch (const std::exception& e) {
         w.error = e.what();
       }
@@ -196,6 +188,27 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
     }
     for (const CameraWork& w : work)
       if (!w.error.empty()) throw InputError(w.error);
+    if (holder && result.holder.samples > 0) {
+      std::vector<double> shares;
+      for (const CameraWork& w : work)
+        if (w.usable) shares.push_back(w.record.plateShare);
+      std::nth_element(shares.begin(), shares.begin() + shares.size() / 2, shares.end());
+      result.holder.share = shares[shares.size() / 2];
+      result.holder.present =
+          options.holder.mode == HolderMode::Plane || result.holder.share >= options.holder.minShare;
+    }
+    for (CameraWork& w : work) {
+      if (!w.usable || !result.holder.present) continue;
+      const Mask& plate = w.plate;
+      for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= !plate.pixels[p];
+      // What the plate leaves of its far edge, mixed with the backdrop:
+      // lines one or two pixels thin, beside it or on their own.
+      Mask opened = maskops::morph(maskops::morph(w.mask, 1, false), 1, true);
+      Mask besidePlate = maskops::morph(plate, 1, true);
+      for (size_t p = 0; p < plate.pixels.size(); ++p) w.mask.pixels[p] &= opened.pixels[p] || !besidePlate.pixels[p];
+      maskops::dropThinComponents(w.mask);
+      w.record.holderPixels = plate.insideCount();
+    }
 
     for (size_t i = 0; i < cameras.size(); ++i) {
       if (!work[i].usable) continue;

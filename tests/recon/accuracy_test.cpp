@@ -24,11 +24,6 @@ HullRun runHull(const std::filesystem::path& folder, int resolution, std::option
   Capture capture = readCapture(folder);
   SilhouetteSourceOptions options;
   options.silhouette.threshold = threshold;
-  // No holder here, and the images' shading (|cos| to the view, no falloff
-  // with distance) is not a lit surface's: a flat face of the L of boxes
-  // shows the same radiance over irradiance in every camera, as a plate
-  // would, so the holder would be found in it.
-  options.holder.mode = HolderMode::Off;
   run.silhouettes = silhouettesFromCapture(capture, options);
   run.views = SilhouetteViews(run.silhouettes.cameras, run.silhouettes.masks);
   VoxelGrid grid = gridForBox(hullBounds(run.views), resolution);

@@ -27,8 +27,8 @@ struct HolderOptions {
   double height = 0;                   // the plane z = height (world metres)
   double tolerance = 0.1;              // a pixel matches when |L - a S| <= tolerance a S + 3 sigma
   // Auto: the plate is there when in the median camera at least this share
-  // of the bright pixels on the plane match one value of a under its own
-  // flash (see recon/README.md for the shares measured with and without).
+  // of the bright pixels on the plane are the plate's and reach the dark or
+  // the frame (PlatePixels; recon/README.md has the shares measured).
   double minShare = 0.25;
   // Px of plate kept beside the object's evidence, for a rim under a flash
   // may look like the plate; -1: 2 with fewer than 3 lights, 0 with more
@@ -70,14 +70,14 @@ struct HolderReport {
   bool present = false;
   double ratio = 0;    // a = albedo / pi of the plate, in luminance: the pooled mode over all incidences
   std::vector<double> bandRatio;  // a per incidence band (the overall mode where a band has few samples)
-  double share = 0;    // median over the cameras of the share of their bright plane pixels that match a
+  double share = 0;    // median over the cameras of PlatePixels::share
   size_t samples = 0;  // bright plane pixels counted
   // a at an incidence cosine: linear between the bands' centres.
   double ratioAt(double cosine) const;
 };
-// From each camera's ratios; `shares` (if given) gets each camera's share.
-HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOptions& options,
-                        std::vector<double>* shares = nullptr);
+// The plate's albedo from each camera's ratios (`present` is left to the
+// caller: it needs the plate pixels, holderPixels).
+HolderReport findHolder(const std::vector<PlateRatios>& cameras, const HolderOptions& options);
 
 // The plane's shading in one camera: the irradiance factor S of each light of
 // the stack at the plane point of each pixel (0 where the ray misses the
@@ -99,12 +99,16 @@ void addPlateRatios(const LightStack& stack, const PlateShading& shading, const 
 // largest) match it too or lie in a shadow (at most half of a S); at least
 // `margin` px from the bright pixels that do not match (these opened by 1 px:
 // noise and the plate's far edge mixed with the backdrop are no evidence of
-// the object); with fewer than 3 lights, only in regions that reach a dark
-// pixel or the frame (the plate runs out under the backdrop or past the
-// frame; object pixels that match by chance lie inside its bright
-// silhouette, and so does the plate seen through a hole of the object,
-// which then stays).
-Mask holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright,
-                  const HolderReport& holder, const HolderOptions& options, double noise);
+// the object).
+struct PlatePixels {
+  Mask all;       // all of them
+  Mask reaching;  // those in regions that reach a dark pixel or the frame
+  // reaching over the bright pixels on the plane: a plate runs out under the
+  // backdrop or past the frame; object pixels that match by chance (a
+  // convex object's face under its flash) lie inside its bright silhouette.
+  double share = 0;
+};
+PlatePixels holderPixels(const LightStack& stack, const PlateShading& shading, const Mask& bright,
+                         const HolderReport& holder, const HolderOptions& options, double noise);
 
 }  // namespace dome::recon
