@@ -190,7 +190,12 @@ PlatePixels holderPixels(const LightStack& stack, const PlateShading& shading, c
       double s = shading.irradiance[k][i];
       if (s < 0.2 * sMax) continue;
       double l = stack.planes[k].values[i], expected = holder.ratioAt(shading.cosine[k][i]) * s;
-      plate = std::abs(l - expected) <= tolerance * expected + noise || l <= 0.5 * expected + noise;
+      // The bands are measured under flashes at the lenses; a rough plate
+      // reflects most back toward its light, so under a light beside the
+      // lens it may be darker (Cycles' Principled plate by up to 20%), never
+      // brighter: lit is down to 3 tolerances below a S.
+      plate = (l <= (1 + tolerance) * expected + noise && l >= (1 - 3 * tolerance) * expected - noise) ||
+              l <= 0.5 * expected + noise;
     }
     matching.pixels[i] = plate;
   }

@@ -96,7 +96,9 @@ void addPlateRatios(const LightStack& stack, const PlateShading& shading, const 
 // The plate's pixels in one camera: bright pixels that match a S under the
 // own flash within tolerance a S + noise (a at the light's incidence), and
 // under every other significant light (S at least a fifth of the pixel's
-// largest) match it too or lie in a shadow (at most half of a S); at least
+// largest) are lit as the plate (a S within 1 + tolerance and 1 - 3
+// tolerance: off the lens's axis a rough plate reflects less back) or lie in
+// a shadow (at most half of a S); at least
 // `margin` px from the bright pixels that do not match (these opened by 1 px:
 // noise and the plate's far edge mixed with the backdrop are no evidence of
 // the object).
