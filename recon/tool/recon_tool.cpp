@@ -149,11 +149,11 @@ void printThresholdLine(const Silhouettes& sil, double holderHeight) {
                r["min"]["threshold"].get<double>(), r["min"]["camera"].get<int>(), r["median"].get<double>(),
                r["max"]["threshold"].get<double>(), r["max"]["camera"].get<int>());
   if (!pooled.empty())
-    std::fprintf(stderr, "dome-recon: cameras %s see no backdrop of their own; they use the capture's median noise\n",
+    std::fprintf(stderr, "dome-recon: cameras %s see no backdrop of their own; they use the capture's backdrop noise\n",
                  pooled.c_str());
   if (sil.holder.present)
-    std::fprintf(stderr, "dome-recon: holder plate at z = %g left out: albedo/pi %.3g, %.0f%% of the bright pixels on "
-                         "the plane match it in the median camera\n",
+    std::fprintf(stderr, "dome-recon: holder plate at z = %g left out: albedo/pi %.3g; in the median camera it is "
+                         "%.0f%% of the bright pixels on the plane\n",
                  holderHeight, sil.holder.ratio, 100 * sil.holder.share);
 }
 
