@@ -87,11 +87,12 @@ void addSilhouetteOptions(CLI::App& app, Settings& s) {
       ->capture_default_str();
   app.add_option("--holder-height", o.holder.height, "Height of the holder plate (world metres)")->capture_default_str();
   app.add_option("--holder-tolerance", o.holder.tolerance,
-                 "Relative match of a pixel to the plate's shading under a light")
+                 "A pixel matches the plate under a light when |L - a S| <= this times a S plus 3 sigma")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--holder-share", o.holder.minShare,
-                 "auto: share of the bright pixels on the plane that must match one plate albedo")
+                 "auto: the plate is there when, in the median camera, this share of the bright pixels on the plane "
+                 "are the plate's and reach the dark or the frame")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--holder-margin", o.holder.margin,
