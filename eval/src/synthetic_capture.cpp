@@ -29,6 +29,13 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace dome::eval {
+
+std::vector<Eigen::Vector3d> synthDirections(const SynthSpec& spec) {
+  std::vector<Eigen::Vector3d> all = bonnDomeDirections(spec.rings), out;
+  for (size_t i = 0; i < all.size(); i += size_t(std::max(1, spec.every))) out.push_back(all[i]);
+  return out;
+}
+
 namespace {
 
 using render::RGB;
@@ -76,7 +83,7 @@ GroundTruth makeGroundTruth(const SynthSpec& spec) {
   }
 
   DomeRigSpec rigSpec;
-  rigSpec.directions = bonnDomeDirections(spec.rings);
+  rigSpec.directions = synthDirections(spec);
   rigSpec.radius = spec.radius;
   rigSpec.target = spec.target;
   rigSpec.width = spec.width;
@@ -365,6 +372,7 @@ json jsonFromSynthSpec(const SynthSpec& spec) {
           {"material", jsonFromMesoMaterial(spec.material)},
           {"displaced", spec.displaced},
           {"rings", spec.rings},
+          {"every", spec.every},
           {"radius", spec.radius},
           {"target", v3(spec.target)},
           {"width", spec.width},

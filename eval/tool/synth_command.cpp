@@ -78,7 +78,7 @@ void runSynth(SynthArgs& args) {
   }
 
   // How many images: for the progress bar.
-  size_t cameras = bonnDomeDirections(spec.rings).size();
+  size_t cameras = synthDirections(spec).size();
   size_t images = spec.pairs == SynthSpec::Pairs::Diagonal ? cameras
                   : spec.pairs == SynthSpec::Pairs::All    ? cameras * cameras
                                                            : spec.pairList.size();
@@ -116,6 +116,8 @@ void addSynthCommand(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--flat", args->flat, "Render the flat SVBRDF without its displacement");
   cmd->add_option("--rings", s.rings, "First N rings of the 151-direction Bonn layout")->check(CLI::Range(1, 10));
+  cmd->add_option("--every", s.every, "Of those directions, every K-th: a sparse dome over the same rings")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--radius", s.radius, "Dome radius (m)")->check(dome::cli::positive());
   cmd->add_option("--width", s.width, "Image width (px)")->check(dome::cli::positive());
   cmd->add_option("--height", s.height, "Image height (px)")->check(dome::cli::positive());

@@ -31,6 +31,7 @@ struct SynthSpec {
   bool displaced = true;  // false: the flat SVBRDF on the base surface
 
   int rings = 10;                 // first N rings of the Bonn layout
+  int every = 1;                  // of those, every K-th direction (a sparse dome over the same rings)
   double radius = 0.65;           // dome radius (m)
   Eigen::Vector3d target{0, 0, 0.02};
   int width = 256, height = 192;
@@ -49,6 +50,8 @@ struct SynthSpec {
   uint64_t seed = 1;
   std::string name = "synthetic";
 };
+// The camera directions of a spec: the first `rings` Bonn rings, every `every`-th.
+std::vector<Eigen::Vector3d> synthDirections(const SynthSpec& spec);
 
 // The ground truth of a synthetic capture: the shapes and the material, and
 // the rig that photographs them.
