@@ -154,7 +154,8 @@ void printDemoSummary(const json& metrics, FILE* out) {
                100 * value(fit, {"measurement", "missing_fraction"}));
   for (const auto& [reason, share] : missingShares(fit))
     std::fprintf(out, "%-44s %.2f %%\n", ("  " + reason).c_str(), 100 * share);
-  std::fprintf(out, "%-44s %.4g\n", "LPCA completion fit RMSE", value(complete, {"lpca_rmse"}));
+  std::fprintf(out, "%-44s %.4g\n", "completion model RMSE (its training entries)",
+               complete && complete->contains("model_rmse") ? value(complete, {"model_rmse"}) : value(complete, {"lpca_rmse"}));
   std::fprintf(out, "%-44s %.4g (ratio %.1f)\n", "LPCA compression RMSE", value(compress, {"rmse"}),
                value(compress, {"ratio"}));
   if (const json* e = stepOutput(metrics, "btf-error")) {
@@ -265,7 +266,10 @@ fs::path writeReport(const fs::path& folder, const ReportOptions& options) {
   h << "<tr><td>entries missing</td><td>" << number(100 * value(fit, {"measurement", "missing_fraction"})) << " %</td></tr>";
   for (const auto& [reason, share] : missingShares(fit))
     h << "<tr><td>&nbsp;&nbsp;" << reason << "</td><td>" << number(100 * share) << " %</td></tr>";
-  h << "<tr><td>LPCA completion: fit RMSE on complete texels</td><td>" << number(value(complete, {"lpca_rmse"})) << "</td></tr>";
+  h << "<tr><td>completion (" << (complete && complete->contains("method") ? (*complete)["method"].get<std::string>() : "?")
+    << "): model RMSE on its training entries</td><td>"
+    << number(complete && complete->contains("model_rmse") ? value(complete, {"model_rmse"}) : value(complete, {"lpca_rmse"}))
+    << "</td></tr>";
   h << "<tr><td>LPCA compression: RMSE / PSNR / ratio</td><td>" << number(value(compress, {"rmse"})) << " / "
     << number(value(compress, {"psnr"})) << " dB / " << number(value(compress, {"ratio"})) << "</td></tr></table>";
   if (btfError) {

@@ -27,22 +27,26 @@ using nlohmann::json;
 namespace dome::eval {
 namespace {
 
+// The defaults show the toolkit at its best within about 5 minutes on two
+// cores: a sparse dome over every ring (every third Bonn camera, 51 x 51
+// images) at the render's own pixel footprint, every stage on its own
+// defaults but for the BTF's size (--max-btf) and the completion's sample.
+// --small is the quick run of before (CI): 8 rings at 128 x 96, a 128 x 128
+// atlas on 5 rings of Bonn directions.
 struct DemoArgs {
   cli::CommonOptions common;
   std::string output = "dome-demo";
   std::string material = "leather";
-  int rings = 8, width = 128, height = 96;
-  int hullResolution = 128, hullFaces = 20000;
-  int atlas = 128, layoutRings = 5;
+  int rings = 10, every = 3, width = 256, height = 192, captureSpp = 4;
+  int hullResolution = 0, hullFaces = 0;  // 0: dome-recon hull's defaults
+  int atlas = 0, layoutRings = 0;         // 0: dome-btf fit's defaults (texel size and directions from the rig)
+  double maxBtfGb = 2;
   int clusters = 16, components = 8;
-  // Measured BTFs want a stronger completion ridge than the library's 1e-3
-  // (which keeps completion exact on data that lies in the subspaces): on the
-  // demo's complete texels with entries hidden at random, in cones and by the
-  // measurement's own masks, 0.1 is within 4% of the best of 1e-3, 0.1, 10
-  // and the per-data ridge on each, where 1e-3 is 23% off on the masks and
-  // 10 is 21% off on random holes (btf/README.md, "Completion with the masks").
-  double completionRidge = 0.1;
-  int renderWidth = 256, renderHeight = 192, spp = 32;
+  std::string completionMethod = "masked-lpca";
+  double completionRidge = -1;  // < 0: dome-btf complete's default
+  size_t completionSample = 4096;
+  int renderWidth = 256, renderHeight = 192, spp = 64;
+  bool small = false;
   std::string environment;  // empty: the built-in sky (a blender-data map when present is used as a second one)
   bool completionBench = false;
 };
@@ -120,11 +124,14 @@ void runDemoPipeline(const DemoArgs& a) {
   for (const fs::path& d : {recon, btfDir, renders}) fs::create_directories(d);
 
   step("capture", withQuiet({"eval", "synth", "-o", capture.string(), "--object", "echinite", "--material", a.material,
-                             "--rings", std::to_string(a.rings), "--width", std::to_string(a.width), "--height",
-                             std::to_string(a.height), "--seed", seed, "--json"}));
-  step("hull", withQuiet({"recon", "hull", capture.string(), "--resolution", std::to_string(a.hullResolution),
-                          "--faces", std::to_string(a.hullFaces), "--out", (recon / "hull.ply").string(),
-                          "--masks-out", (recon / "masks").string(), "--json"}));
+                             "--rings", std::to_string(a.rings), "--every", std::to_string(a.every), "--width",
+                             std::to_string(a.width), "--height", std::to_string(a.height), "--spp",
+                             std::to_string(a.captureSpp), "--seed", seed, "--json"}));
+  std::vector<std::string> hull = {"recon", "hull", capture.string(), "--out", (recon / "hull.ply").string(),
+                                   "--masks-out", (recon / "masks").string(), "--json"};
+  if (a.hullResolution > 0) hull.insert(hull.end(), {"--resolution", std::to_string(a.hullResolution)});
+  if (a.hullFaces > 0) hull.insert(hull.end(), {"--faces", std::to_string(a.hullFaces)});
+  step("hull", withQuiet(hull));
   step("geometry", withQuiet({"eval", "geom", (recon / "hull.ply").string(), (capture / "groundtruth" / "surface.ply").string(),
                     "--rig", capture.string(), "--colored-out", (recon / "hull_error.ply").string(), "--json"}));
   json camera = novelCamera(a);
@@ -135,21 +142,26 @@ void runDemoPipeline(const DemoArgs& a) {
              environmentJson(a.environment), a.spp, a.common.seed, true);
   step("render-hull-error", withQuiet({"render", (renders / "hull_error.json").string(), "-o",
                                        (renders / "hull_error.exr").string(), "--png", (renders / "hull_error.png").string()}));
-  step("btf-fit", withQuiet({"btf", "fit", capture.string(), (recon / "hull.ply").string(), "-o",
-                             (btfDir / "measured.btf").string(), "--uv-mesh", (btfDir / "hull_uv.ply").string(),
-                             "--atlas", std::to_string(a.atlas), "--rings", std::to_string(a.layoutRings), "--json"}));
-  step("btf-complete", withQuiet({"btf", "complete", (btfDir / "measured.btf").string(), (btfDir / "completed.btf").string(),
-                        "--method", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
-                        "--ridge", std::to_string(a.completionRidge), "--json"}));
+  std::vector<std::string> fit = {"btf", "fit", capture.string(), (recon / "hull.ply").string(), "-o",
+                                  (btfDir / "measured.btf").string(), "--uv-mesh", (btfDir / "hull_uv.ply").string(),
+                                  "--max-btf", std::to_string(a.maxBtfGb), "--json"};
+  if (a.atlas > 0) fit.insert(fit.end(), {"--atlas", std::to_string(a.atlas)});
+  if (a.layoutRings > 0) fit.insert(fit.end(), {"--rings", std::to_string(a.layoutRings)});
+  step("btf-fit", withQuiet(fit));
+  std::vector<std::string> complete = {"btf", "complete", (btfDir / "measured.btf").string(),
+                                       (btfDir / "completed.btf").string(), "--method", a.completionMethod, "-k",
+                                       std::to_string(a.clusters), "-c", std::to_string(a.components),
+                                       "--sample-texels", std::to_string(a.completionSample), "--json"};
+  if (a.completionRidge >= 0) complete.insert(complete.end(), {"--ridge", std::to_string(a.completionRidge)});
+  step("btf-complete", withQuiet(complete));
   step("btf-compress", withQuiet({"btf", "compress", (btfDir / "completed.btf").string(), (btfDir / "lpca.btf").string(),
                         "--codec", "lpca", "-k", std::to_string(a.clusters), "-c", std::to_string(a.components),
                         "--json"}));
-  step("btf-decode", {"btf", "decompress", (btfDir / "lpca.btf").string(), (btfDir / "lpca_decoded.btf").string()});
   // Per-stage BTF error against the ground-truth BTF (written too, for the codec benchmarks).
   std::vector<std::string> btfError = {"eval", "btf", "--capture", capture.string(), "--uv-mesh",
                                        (btfDir / "hull_uv.ply").string(), "--measured", (btfDir / "measured.btf").string(),
                                        "--completed", (btfDir / "completed.btf").string(), "--compressed",
-                                       (btfDir / "lpca_decoded.btf").string(), "--truth-out", (btfDir / "truth.btf").string(),
+                                       (btfDir / "lpca.btf").string(), "--truth-out", (btfDir / "truth.btf").string(),
                                        "--json"};
   if (a.completionBench) btfError.insert(btfError.end(), {"--complete-texels-out", (btfDir / "complete_texels.btf").string()});
   const json& errors = step("btf-error", withQuiet(btfError));
@@ -198,7 +210,7 @@ void runDemoPipeline(const DemoArgs& a) {
   };
   for (const auto& [name, env] : environments) {
     fs::path reconScene = renders / ("recon_" + name + ".json"), truthScene = renders / ("truth_" + name + ".json");
-    writeScene(reconScene, btfDir / "hull_uv.ply", {{"type", "btf"}, {"file", (btfDir / "lpca_decoded.btf").string()}},
+    writeScene(reconScene, btfDir / "hull_uv.ply", {{"type", "btf"}, {"file", (btfDir / "lpca.btf").string()}},
                camera, env, a.spp, a.common.seed, true);
     writeTruthScene(truthScene, env, a.common.seed);
     step("render-recon-" + name, withQuiet({"render", reconScene.string(), "-o", (renders / ("recon_" + name + ".exr")).string(),
@@ -247,20 +259,29 @@ int runDemo(int argc, char** argv) {
   cli::configureApp(app);
   app.add_option("-o,--output", a->output, "Folder for everything the demo writes");
   app.add_option("--material", a->material, "Mesostructure of the echinite: leather, fabric, wood or plain");
+  app.add_flag("--small", a->small,
+               "The quick run (CI): 8 rings at 128 x 96 and 1 spp, a 128^3 hull of 20000 faces, a 128 x 128 atlas on "
+               "5 rings of Bonn directions, the paper's completion; options given beside it still apply");
   app.add_option("--rings", a->rings, "Rings of the Bonn dome to capture with")->check(CLI::Range(2, 10));
+  app.add_option("--every", a->every, "Of their directions, every K-th camera (and its flash)")->check(dome::cli::positive());
   app.add_option("--width", a->width, "Capture image width")->check(dome::cli::positive());
   app.add_option("--height", a->height, "Capture image height")->check(dome::cli::positive());
-  app.add_option("--hull-resolution", a->hullResolution, "Voxels along the hull grid's longest side");
-  app.add_option("--hull-faces", a->hullFaces, "Decimate the hull to this many triangles");
-  app.add_option("--atlas", a->atlas, "BTF atlas resolution (texels a side)");
-  app.add_option("--layout-rings", a->layoutRings, "Common BTF directions: the first N rings of the Bonn layout")
-      ->check(CLI::Range(1, 10));
+  app.add_option("--capture-spp", a->captureSpp, "Samples per capture pixel")->check(dome::cli::positive());
+  app.add_option("--hull-resolution", a->hullResolution, "Voxels along the hull grid's longest side (0: dome-recon's default)");
+  app.add_option("--hull-faces", a->hullFaces, "Decimate the hull to this many triangles (0: keep all)");
+  app.add_option("--atlas", a->atlas, "BTF atlas resolution (texels a side; 0: the texel size from the rig)");
+  app.add_option("--max-btf", a->maxBtfGb, "dome-btf fit --max-btf: the raw BTF's size bound (GB)")->check(dome::cli::positive());
+  app.add_option("--layout-rings", a->layoutRings,
+                 "Common BTF directions: the first N rings of the Bonn layout (0: the rig's own directions)")
+      ->check(CLI::Range(0, 10));
   app.add_option("-k,--clusters", a->clusters, "LPCA clusters");
   app.add_option("-c,--components", a->components, "LPCA components per cluster");
+  app.add_option("--completion-method", a->completionMethod, "dome-btf complete --method")
+      ->check(CLI::IsMember({"masked-lpca", "masked-pca", "paper", "lpca", "nearest", "mean", "zero"}));
   app.add_option("--completion-ridge", a->completionRidge,
-                 "Ridge weight of the LPCA completion (dome-btf complete --ridge; measured BTFs want more than its 1e-3)")
-      ->capture_default_str()
-      ->check(dome::cli::nonNegative());
+                 "Ridge weight of the completion (dome-btf complete --ridge; negative: its default)");
+  app.add_option("--completion-sample", a->completionSample, "dome-btf complete --sample-texels")
+      ->check(dome::cli::positive());
   app.add_option("--render-width", a->renderWidth, "Render width");
   app.add_option("--render-height", a->renderHeight, "Render height");
   app.add_option("--spp", a->spp, "Render samples per pixel");
@@ -270,6 +291,26 @@ int runDemo(int argc, char** argv) {
                "bench/completion.csv, plotted in the report)");
   cli::addSeedOption(app, a->common);
   cli::addQuietOption(app, a->common);
-  app.callback([a] { eval::runDemoPipeline(*a); });
+  app.callback([a, &app] {
+    if (a->small) {
+      // The quick run's sizes, where no option says otherwise.
+      auto preset = [&](const char* option, auto& field, auto value) {
+        if (app.get_option(option)->count() == 0) field = value;
+      };
+      preset("--rings", a->rings, 8);
+      preset("--every", a->every, 1);
+      preset("--width", a->width, 128);
+      preset("--height", a->height, 96);
+      preset("--capture-spp", a->captureSpp, 1);
+      preset("--hull-resolution", a->hullResolution, 128);
+      preset("--hull-faces", a->hullFaces, 20000);
+      preset("--atlas", a->atlas, 128);
+      preset("--layout-rings", a->layoutRings, 5);
+      preset("--completion-method", a->completionMethod, std::string("paper"));
+      preset("--completion-ridge", a->completionRidge, 0.1);
+      preset("--spp", a->spp, 32);
+    }
+    eval::runDemoPipeline(*a);
+  });
   return cli::runApp(app, argc, argv);
 }

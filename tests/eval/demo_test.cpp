@@ -18,7 +18,7 @@ const nlohmann::json* step(const nlohmann::json& metrics, const std::string& nam
 
 TEST(Demo, TinyPipelineRunsEveryStageWithinBounds) {
   dome::test::TempDir dir;
-  std::string command = std::string(DOME_DEMO_EXE) + " demo -q -o " + (dir / "run").string() +
+  std::string command = std::string(DOME_DEMO_EXE) + " demo -q --small -o " + (dir / "run").string() +
                         " --rings 6 --width 64 --height 48 --hull-resolution 64 --hull-faces 6000 --atlas 64"
                         " --layout-rings 3 -k 2 -c 4 --spp 8 --render-width 96 --render-height 72 > " +
                         (dir / "summary.txt").string();
