@@ -62,7 +62,12 @@ TEST(EndToEnd, LambertSphereNovelViewAndLightMatchesGroundTruth) {
   // tilt (rho / pi times the true normal dotted with the light), so one
   // cluster with three components spans every texel's ABRDF.
   run("btf complete " + d + "measured.btf " + d + "completed.btf --method lpca -k 1 -c 3", log);
-  run("btf compress " + d + "completed.btf " + d + "lpca.btf --codec lpca -k 1 -c 3", log);
+  // Compression on its defaults, as a user runs it. Three components are not
+  // enough here: the measured entries carry what is not linear in the tilt
+  // (the clamp at the texel's horizon, the hull's lumps, grazing pixels that
+  // mix in the backdrop), and one cluster of three renders this view 1.6%
+  // off where the uncompressed BTF is 1.1% off (lit interior).
+  run("btf compress " + d + "completed.btf " + d + "lpca.btf --codec lpca", log);
 
   // A camera between the rig's rings and azimuths, a light that is no flash.
   const Eigen::Vector3d centre(0, 0, 0.04);
@@ -130,15 +135,15 @@ TEST(EndToEnd, LambertSphereNovelViewAndLightMatchesGroundTruth) {
   std::printf("object: mean ratio %.4f, relative L1 %.4f; interior: mean ratio %.4f, relative L1 %.4f (lit %.4f)\n",
               objectRatio, objectL1, interiorRatio, interiorL1, litL1);
   // The bound, per pixel: over the object's interior the mean
-  // absolute error is within 2% of the truth (measured 1.76%; the lit part
-  // 1.47%), and so is the mean (measured 0.8% low: the hull's lumps, which
+  // absolute error is within 2% of the truth (measured 1.42%; the lit part
+  // 1.17%), and so is the mean (measured 1.1% low: the hull's lumps, which
   // the BTF measured in their frames mostly absorbs, and the interpolation
   // between the dome's directions, up to 15 degrees apart).
   EXPECT_LT(interiorL1, 0.02);
   EXPECT_NEAR(interiorRatio, 1.0, 0.02);
   // With the silhouette band, where the outline is off by up to a pixel and
   // the hull's rim falls just inside the sphere's (thresholded partly
-  // covered capture pixels): measured relative L1 3.6%, mean 2.7% low.
+  // covered capture pixels): measured relative L1 3.2%, mean 2.7% low.
   EXPECT_LT(objectL1, 0.06);
   EXPECT_NEAR(objectRatio, 1.0, 0.05);
 }
