@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Completion benchmark: hide known entries of complete texels of a synthetic
-BTF (randomly and in light/view cones, 10% to 80%, in half of the texels;
-with --masks also by the masks a measurement left in its incomplete texels),
-complete them with every method and report the error on the hidden entries
-against the truth. Writes CSV and a plot (matplotlib).
+"""Completion benchmark: hide known entries of a BTF (a synthetic one, or with
+--input a measured one: then its present entries are hidden), randomly and
+in light/view cones, 10% to 80%, in half of the texels (with --masks also by
+the masks a measurement left), complete them with every method and report
+the error on the hidden entries against the values hidden. Writes CSV and a
+plot (matplotlib), one curve per method the CSV names.
 
   tests/bench/btf/completion_bench.py --tool build/btf/dome-btf --out out/btf-completion
 """
@@ -43,8 +44,9 @@ def main():
     fig, axes = plt.subplots(1, len(patterns), figsize=(5 * len(patterns), 4), sharey=True, squeeze=False)
     axes = axes[0]
     for ax, pattern in zip(axes, patterns):
-        for method in ["lpca", "zero", "mean", "nearest"]:
-            r = [x for x in rows if x["pattern"] == pattern and x["method"] == method]
+        for method in dict.fromkeys(x["method"] for x in rows):
+            # Skipped rows (a method that cannot run on this BTF) have no error.
+            r = [x for x in rows if x["pattern"] == pattern and x["method"] == method and x["relative_rmse_hidden"]]
             ax.plot([float(x["fraction"]) for x in r], [float(x["relative_rmse_hidden"]) for x in r], "o-", label=method)
         ax.set_title(f"hidden {pattern}")
         ax.set_xlabel("fraction of entries hidden (in half of the texels)")
