@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/ply_reader.h"
 
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
@@ -15,6 +16,8 @@
 #include <cmath>
 #include <omp.h>
 #include <fstream>
+#include <limits>
+#include <string>
 
 namespace fs = std::filesystem;
 
@@ -67,20 +70,19 @@ void weldIdenticalVertices(TriangleMesh& mesh) {
   mesh = std::move(out);
 }
 
-}  // namespace
-
-TriangleMesh readMesh(const fs::path& path) {
-  if (!fs::exists(path)) throw InputError(path.string() + ": no such mesh file");
-  std::string extension = path.extension().string();
-  for (char& c : extension) c = char(std::tolower(c));
-  if (extension != ".ply" && extension != ".obj" && extension != ".off")
-    throw InputError(path.string() + ": unsupported mesh format '" + extension + "' (PLY, OBJ or OFF)");
+// What assimp gives for OBJ and OFF, as arrays. Assimp does not check face
+// indices against the vertex count nor coordinates for finiteness (checked
+// after, by checkMeshData).
+TriangleMesh readWithAssimp(const fs::path& path) {
   Assimp::Importer importer;
   // Keep faces as they are (no flipping, no vertex cache reordering); only
   // triangulate polygons. Identical vertices are joined below, exactly.
   const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate);
-  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
-    throw InputError(path.string() + ": cannot read mesh: " + importer.GetErrorString());
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
+    std::string why = importer.GetErrorString();
+    std::replace(why.begin(), why.end(), '\n', ' ');  // one line per error
+    throw InputError(path.string() + ": cannot read mesh: " + why);
+  }
   TriangleMesh mesh;
   bool allNormals = true, allUvs = true, allColors = true;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
@@ -92,7 +94,9 @@ TriangleMesh readMesh(const fs::path& path) {
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* a = scene->mMeshes[m];
     if (!(a->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points and lines carry no surface
-    int base = int(mesh.positions.size());
+    if (mesh.positions.size() + a->mNumVertices > size_t(std::numeric_limits<int>::max()))
+      throw InputError(path.string() + ": more vertices than can be indexed");
+    const int base = int(mesh.positions.size());
     for (unsigned v = 0; v < a->mNumVertices; ++v) {
       mesh.positions.emplace_back(a->mVertices[v].x, a->mVertices[v].y, a->mVertices[v].z);
       if (allNormals) mesh.normals.emplace_back(a->mNormals[v].x, a->mNormals[v].y, a->mNormals[v].z);
@@ -102,9 +106,47 @@ TriangleMesh readMesh(const fs::path& path) {
     for (unsigned f = 0; f < a->mNumFaces; ++f) {
       const aiFace& face = a->mFaces[f];
       if (face.mNumIndices != 3) continue;
+      for (unsigned k = 0; k < 3; ++k)
+        if (face.mIndices[k] >= a->mNumVertices)
+          throw InputError(path.string() + ": a face has vertex index " + std::to_string(face.mIndices[k]) +
+                           ", past the " + std::to_string(a->mNumVertices) + " vertices");
       mesh.triangles.emplace_back(base + int(face.mIndices[0]), base + int(face.mIndices[1]), base + int(face.mIndices[2]));
     }
   }
+  return mesh;
+}
+
+// Every index within the vertices and every attribute finite, whichever
+// reader made the mesh: what the stages after assume without checking.
+void checkMeshData(const TriangleMesh& mesh, const std::string& name) {
+  const size_t n = mesh.positions.size();
+  for (size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.triangles[f][k] < 0 || size_t(mesh.triangles[f][k]) >= n)
+        throw InputError(name + ": triangle " + std::to_string(f) + " has vertex index " +
+                         std::to_string(mesh.triangles[f][k]) + ", outside 0.." + std::to_string(int64_t(n) - 1));
+  auto finite = [&](const auto& values, const char* what) {
+    for (size_t i = 0; i < values.size(); ++i)
+      if (!values[i].allFinite()) throw InputError(name + ": vertex " + std::to_string(i) + " has a non-finite " + what);
+  };
+  finite(mesh.positions, "coordinate");
+  finite(mesh.normals, "normal");
+  finite(mesh.uvs, "uv");
+  finite(mesh.colors, "colour");
+}
+
+}  // namespace
+
+TriangleMesh readMesh(const fs::path& path) {
+  if (!fs::exists(path)) throw InputError(path.string() + ": no such mesh file");
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = char(std::tolower(c));
+  if (extension != ".ply" && extension != ".obj" && extension != ".off")
+    throw InputError(path.string() + ": unsupported mesh format '" + extension + "' (PLY, OBJ or OFF)");
+  // PLY, the format the stages write and read most, through our own strict
+  // reader: assimp's crashed, hung or read out of bounds on damaged files.
+  TriangleMesh mesh = extension == ".ply" ? readPly(path) : readWithAssimp(path);
+  checkMeshData(mesh, path.string());
   if (mesh.triangles.empty()) throw InputError(path.string() + ": mesh has no triangles");
   weldIdenticalVertices(mesh);
   return mesh;

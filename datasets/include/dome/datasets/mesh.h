@@ -1,5 +1,6 @@
-// Triangle meshes as plain arrays, and their I/O: PLY (ascii and binary),
-// OBJ and OFF are read through assimp; meshes are written as binary PLY.
+// Triangle meshes as plain arrays, and their I/O: PLY (ascii and binary) by
+// our own strict reader (ply_reader.h), OBJ and OFF through assimp; meshes are
+// written as binary PLY.
 #pragma once
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -20,7 +21,8 @@ struct TriangleMesh {
 };
 
 // Reads PLY, OBJ or OFF. Vertices that coincide in every attribute are merged,
-// so a closed mesh stays closed. InputError names the file on failure.
+// so a closed mesh stays closed. Face indices are checked against the vertices
+// and attributes for finiteness. InputError names the file on failure.
 TriangleMesh readMesh(const std::filesystem::path& path);
 // Binary little-endian PLY with whatever per-vertex attributes are present (written atomically).
 void writePly(const std::filesystem::path& path, const TriangleMesh& mesh);
