@@ -32,6 +32,28 @@ static DirectionLayout readDirections(const ArchiveReader& archive, const std::s
   return layout;
 }
 
+// The header's light_count / view_count, where given, must be the rows of the
+// direction array: a header that disagrees is a damaged or hand-edited file,
+// and which of the two to trust cannot be told.
+static void checkDirectionCount(const ArchiveReader& archive, const char* key, const DirectionLayout& layout,
+                                const char* array) {
+  const json& h = archive.header();
+  if (!h.contains(key)) return;  // optional: README lists it among no required keys
+  const json& count = h.at(key);
+  if (!count.is_number_unsigned())
+    throw InputError(archive.path().string() + ": header key '" + key + "' must be a non-negative integer");
+  if (count.get<uint64_t>() != layout.size())
+    throw InputError(archive.path().string() + ": header key '" + key + "' is " + count.dump() + " but array '" + array +
+                     "' has " + std::to_string(layout.size()) + " rows");
+}
+
+static void readLayouts(const ArchiveReader& archive, DirectionLayout& lights, DirectionLayout& views) {
+  lights = readDirections(archive, "lights", archive.header().value("light_layout", "custom"));
+  views = readDirections(archive, "views", archive.header().value("view_layout", "custom"));
+  checkDirectionCount(archive, "light_count", lights, "lights");
+  checkDirectionCount(archive, "view_count", views, "views");
+}
+
 size_t CompressedBtf::sizeBytes() const {
   size_t bytes = (lights.size() + views.size()) * 3 * sizeof(float);
   for (const auto& [name, array] : arrays) bytes += array.bytes.size();
@@ -123,8 +145,7 @@ BtfReader::BtfReader(const fs::path& path) : archive_(path) {
   const json& completed = archive_.header().value("completed", json(false));
   if (!completed.is_boolean()) throw InputError(path.string() + ": header key 'completed' is not a boolean");
   completed_ = completed.get<bool>();
-  lights_ = readDirections(archive_, "lights", archive_.header().value("light_layout", "custom"));
-  views_ = readDirections(archive_, "views", archive_.header().value("view_layout", "custom"));
+  readLayouts(archive_, lights_, views_);
   int64_t n = int64_t(width_) * height_, v = int64_t(views_.size()), l = int64_t(lights_.size());
   const ArrayInfo& values = archive_.info("values");
   const ArrayInfo& missing = archive_.info("missing");
@@ -206,8 +227,7 @@ CompressedBtf readCompressedBtf(const fs::path& path) {
   checkHeaderBase(archive, c.width, c.height);
   c.codec = archive.header().value("codec", "");
   c.params = archive.header().value("codec_params", json::object());
-  c.lights = readDirections(archive, "lights", archive.header().value("light_layout", "custom"));
-  c.views = readDirections(archive, "views", archive.header().value("view_layout", "custom"));
+  readLayouts(archive, c.lights, c.views);
   for (const std::string& name : archive.names())
     if (name != "lights" && name != "views") c.arrays[name] = archive.read(name);
   return c;
@@ -216,6 +236,10 @@ CompressedBtf readCompressedBtf(const fs::path& path) {
 json btfFileInfo(const fs::path& path, bool verify) {
   ArchiveReader archive(path);
   if (verify) archive.verifyAll();
+  {
+    DirectionLayout lights, views;  // the counts info prints must be the arrays'
+    readLayouts(archive, lights, views);
+  }
   json info;
   const json& h = archive.header();
   info["path"] = path.string();

@@ -142,6 +142,48 @@ TEST(BtfFile, WrongVersionIsRefused) {
   EXPECT_NE(errorOf(dir / "nothing.btf").find("not a dome BTF"), std::string::npos);
 }
 
+// A header whose light or view count disagrees with the arrays was accepted
+// (issue 26): which of the two is right cannot be told, so it is refused.
+TEST(BtfFile, HeaderCountsDisagreeingWithTheArraysAreRefused) {
+  dome::test::TempDir dir;
+  auto edit = [](const fs::path& file, const char* key, const nlohmann::json& value) {
+    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
+    header[key] = value;
+    std::ofstream(file / "header.json") << header.dump();
+  };
+  writeBtf(dir / "v.btf", patternBtf(2, 2, 2));
+  edit(dir / "v.btf", "view_count", 99);
+  std::string error = errorOf(dir / "v.btf");
+  EXPECT_NE(error.find((dir / "v.btf").string()), std::string::npos) << error;
+  EXPECT_NE(error.find("view_count"), std::string::npos) << error;
+  EXPECT_NE(error.find("99"), std::string::npos) << error;
+  EXPECT_THROW(btfFileInfo(dir / "v.btf", false), dome::InputError);
+  writeBtf(dir / "l.btf", patternBtf(2, 2, 2));
+  edit(dir / "l.btf", "light_count", "7");
+  EXPECT_NE(errorOf(dir / "l.btf").find("light_count"), std::string::npos);
+  // Compressed files too.
+  CompressedBtf c;
+  c.codec = "pca";
+  c.width = c.height = 1;
+  c.lights = c.views = bonnLayout(2);
+  std::vector<float> f = {1.f};
+  c.arrays["a"] = NpyArray::fromFloats({1}, f.data());
+  writeCompressedBtf(dir / "c.btf", c);
+  edit(dir / "c.btf", "light_count", 3);
+  error = dome::test::inputErrorOf([&] { readCompressedBtf(dir / "c.btf"); });
+  EXPECT_NE(error.find("light_count"), std::string::npos) << error;
+  EXPECT_NE(error.find("c.btf"), std::string::npos) << error;
+  // The counts may be left out (README lists no such required key).
+  writeBtf(dir / "n.btf", patternBtf(2, 2, 2));
+  {
+    auto header = nlohmann::json::parse(std::ifstream(dir / "n.btf" / "header.json"));
+    header.erase("light_count");
+    header.erase("view_count");
+    std::ofstream(dir / "n.btf" / "header.json") << header.dump();
+  }
+  EXPECT_EQ(errorOf(dir / "n.btf"), "");
+}
+
 TEST(BtfFile, InfoReportsContents) {
   dome::test::TempDir dir;
   writeBtf(dir / "i.btf", patternBtf(3, 2, 2));
