@@ -46,6 +46,16 @@ RGB rgb(const json& j, const char* key, const std::string& where, const RGB& fal
   return vec3(j.at(key), where + "." + key).cast<float>().array();
 }
 
+// An image side: a whole number in [1, kMaxImageSide], checked as a double
+// so that 2^31 is not wrapped to a negative int on the way.
+int imageSide(const json& j, const char* key, const std::string& where, int fallback) {
+  const double v = number(j, key, where, fallback);
+  if (!(v >= 1 && v <= kMaxImageSide) || v != std::floor(v))
+    fail(where + "." + key, "must be a whole number of pixels from 1 to " + std::to_string(kMaxImageSide) + ", got " +
+                                json(v).dump());
+  return int(v);
+}
+
 fs::path resolve(const fs::path& base, const std::string& p) {
   fs::path path(p);
   return path.is_absolute() ? path : base / path;
@@ -196,7 +206,7 @@ Camera cameraFromJson(const json& j, const fs::path& baseDir, const std::string&
   if (j.contains("K")) {
     requireKnownKeys(j, {"K", "R", "t", "distortion", "width", "height"}, where);
     Camera c;
-    c.width = int(number(j, "width", where, 0)), c.height = int(number(j, "height", where, 0));
+    c.width = imageSide(j, "width", where, 0), c.height = imageSide(j, "height", where, 0);
     try {
       auto K = j.at("K").get<std::vector<std::vector<double>>>();
       auto R = j.at("R").get<std::vector<std::vector<double>>>();
@@ -211,16 +221,28 @@ Camera cameraFromJson(const json& j, const fs::path& baseDir, const std::string&
     } catch (const std::exception&) {
       fail(where, "K and R must be 3x3 arrays and t an array of 3");
     }
-    if (c.width <= 0 || c.height <= 0) fail(where, "width and height must be positive");
     return c;
   }
   requireKnownKeys(j, {"eye", "target", "up", "fovY", "width", "height"}, where);
-  int width = int(number(j, "width", where, 512)), height = int(number(j, "height", where, 384));
-  if (width <= 0 || height <= 0) fail(where, "width and height must be positive");
+  const int width = imageSide(j, "width", where, 512), height = imageSide(j, "height", where, 384);
   Eigen::Vector3d eye = vec3(need(j, "eye", where), where + ".eye");
   Eigen::Vector3d target = j.contains("target") ? vec3(j.at("target"), where + ".target") : Eigen::Vector3d::Zero();
   Eigen::Vector3d up = j.contains("up") ? vec3(j.at("up"), where + ".up") : Eigen::Vector3d::UnitZ();
-  return makeLookAtCamera(eye, target, up, number(j, "fovY", where, 40), width, height);
+  const double fovY = number(j, "fovY", where, 40);
+  const std::string problem = lookAtProblem(eye, target, up, fovY);
+  if (!problem.empty()) fail(where, problem);
+  return makeLookAtCamera(eye, target, up, fovY, width, height);
+}
+
+std::string lookAtProblem(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up,
+                          double fovYDegrees) {
+  // fovY 0 made Embree abort and eye == target gave a black image without a word (issue 26).
+  if (!(fovYDegrees > 0 && fovYDegrees < 180))
+    return "fovY must be between 0 and 180 degrees (both excluded), got " + json(fovYDegrees).dump();
+  if (!eye.allFinite() || !target.allFinite() || !up.allFinite()) return "eye, target and up must be finite";
+  if (eye == target) return "eye and target are the same point: the camera looks nowhere";
+  if (up.isZero(0)) return "up must not be the zero vector";
+  return "";
 }
 
 PixelFilter pixelFilterFromName(const std::string& name) {

@@ -23,7 +23,9 @@ struct Options {
   std::vector<double> albedo{0.8, 0.8, 0.8}, f0{1, 1, 1}, eye, target, up{0, 0, 1}, rotate{0, 0, 0};
   std::string normals = "mesh";
   double roughness = 0.3, envRotation = 0, envScale = 1, fov = 40, exposure = 0, timeLimit = -1, constant = -1;
-  int cameraId = -1, width = 0, height = 0, spp = 0, maxDepth = -1;
+  int cameraId = -1, spp = 0, maxDepth = -1;
+  // 0: the scene's. 64-bit so that 2^31 gets the range message, not a conversion error.
+  int64_t width = 0, height = 0;
   bool sky = false, half = false, noAovs = false, filmic = false;
   bool seedGiven = false;  // --seed on the command line: it overrides the scene file's
 };
@@ -57,8 +59,8 @@ void run(const Options& o, const cli::CommonOptions& common) {
     sf = sceneFromJson(j, ".", "options");
   }
   // Camera options override the file's.
-  int width = o.width > 0 ? o.width : (o.scene.empty() ? 512 : sf.camera.width);
-  int height = o.height > 0 ? o.height : (o.scene.empty() ? 384 : sf.camera.height);
+  int width = o.width > 0 ? int(o.width) : (o.scene.empty() ? 512 : sf.camera.width);
+  int height = o.height > 0 ? int(o.height) : (o.scene.empty() ? 384 : sf.camera.height);
   if (!o.rig.empty()) {
     if (o.cameraId < 0) throw InputError("--rig needs --camera-id");
     Capture capture = readCapture(o.rig, {false});
@@ -76,7 +78,10 @@ void run(const Options& o, const cli::CommonOptions& common) {
       double dist = r / std::sin(0.5 * o.fov * M_PI / 180) * 1.1;
       eye = target + dist * Eigen::Vector3d(0, -0.94, 0.34).normalized();
     }
-    sf.camera = makeLookAtCamera(eye, target, Eigen::Vector3d(need3(o.up, "up").data()), o.fov, width, height);
+    const Eigen::Vector3d up(need3(o.up, "up").data());
+    const std::string problem = lookAtProblem(eye, target, up, o.fov);
+    if (!problem.empty()) throw InputError("camera options (--eye, --target, --up, --fov): " + problem);
+    sf.camera = makeLookAtCamera(eye, target, up, o.fov, width, height);
   } else if (o.width > 0 || o.height > 0) {
     // Rescale the file's camera to the requested resolution.
     double sx = double(width) / sf.camera.width, sy = double(height) / sf.camera.height;
@@ -151,8 +156,8 @@ int runRenderTool(int argc, char** argv) {
   app.add_option("--target", o.target, "Look-at target (default: the scene's centre)")->expected(3);
   app.add_option("--up", o.up, "Look-at up vector")->expected(3)->capture_default_str();
   app.add_option("--fov", o.fov, "Look-at vertical field of view, degrees")->capture_default_str();
-  app.add_option("--width", o.width, "Image width (default: the scene's, or 512)");
-  app.add_option("--height", o.height, "Image height (default: the scene's, or 384)");
+  app.add_option("--width", o.width, "Image width (default: the scene's, or 512)")->check(CLI::Range(int64_t(1), int64_t(kMaxImageSide)));
+  app.add_option("--height", o.height, "Image height (default: the scene's, or 384)")->check(CLI::Range(int64_t(1), int64_t(kMaxImageSide)));
   app.add_option("--spp", o.spp, "Samples per pixel (default: the scene's, or 64)");
   app.add_option("--max-depth", o.maxDepth, "Path vertices; 1 = direct lighting (default: the scene's, or 8)");
   app.add_option("--time-limit", o.timeLimit, "Stop after this many seconds (not deterministic)");

@@ -95,4 +95,34 @@ TEST(RenderTool, BadInputExitsWithTwo) {
   EXPECT_EQ(run({"--quiet"}), 2);  // nothing to render
 }
 
+// Camera options that cannot render exit 2 before any work (issue 26: fovY 0
+// aborted in Embree, width 1e8 ended in bad_alloc with exit 1).
+TEST(RenderTool, CamerasThatCannotRenderExitWithTwo) {
+  dome::test::TempDir dir;
+  dome::writePly(dir / "ball.ply", dome::makeIcosphere(1, 1));
+  auto render = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = {"--mesh", (dir / "ball.ply").string(), "--spp", "1", "-o", (dir / "o.exr").string(),
+                                     "--quiet", "--width", "8", "--height", "6"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run(args);
+  };
+  EXPECT_EQ(render({}), 0);
+  EXPECT_EQ(render({"--fov", "0"}), 2);
+  EXPECT_EQ(render({"--fov", "180"}), 2);
+  EXPECT_EQ(render({"--width", "100000000"}), 2);
+  EXPECT_EQ(render({"--height", "2147483648"}), 2);
+  EXPECT_EQ(render({"--width", "0"}), 2);
+  EXPECT_EQ(render({"--eye", "1", "2", "3", "--target", "1", "2", "3"}), 2);
+  nlohmann::json scene = {{"meshes", {{{"file", "ball.ply"}, {"material", {{"type", "lambert"}}}}}},
+                          {"camera", {{"eye", {0, -3, 0}}, {"fovY", 0}, {"width", 8}, {"height", 6}}}};
+  std::ofstream(dir / "fov0.json") << scene.dump();
+  EXPECT_EQ(run({(dir / "fov0.json").string(), "-o", (dir / "f.exr").string(), "--quiet"}), 2);
+  scene["camera"]["fovY"] = 40;
+  scene["camera"]["width"] = 1e8;
+  std::ofstream(dir / "wide.json") << scene.dump();
+  EXPECT_EQ(run({(dir / "wide.json").string(), "-o", (dir / "w.exr").string(), "--quiet"}), 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "f.exr"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "w.exr"));
+}
+
 }  // namespace

@@ -206,6 +206,33 @@ TEST(SceneFile, MisspeltKeysAreRefusedWithTheirPlace) {
   expectError(bad, "lights[0] (point): unknown key \"direction\"");
 }
 
+// fovY 0 aborted in Embree, width 1e8 ended in bad_alloc, width 2^31 read
+// "must be positive" and eye == target gave a black image (issue 26).
+TEST(SceneFile, CamerasThatCannotRenderAreRefusedWithTheirKey) {
+  dome::test::TempDir dir;
+  nlohmann::json j = {{"meshes", {{{"shape", "sphere"}, {"material", {{"type", "lambert"}}}}}},
+                      {"camera", {{"eye", {0, -6, 1}}, {"fovY", 30}, {"width", 8}, {"height", 6}}}};
+  std::ofstream(dir.path() / "scene.json") << j.dump();
+  EXPECT_EQ(loadSceneFile(dir.path() / "scene.json").camera.height, 6);
+  auto expectCameraError = [&](const char* key, const nlohmann::json& value, const std::string& fragment) {
+    auto bad = j;
+    bad["camera"][key] = value;
+    expectSceneError(dir.path(), bad, fragment);
+  };
+  for (double fov : {0.0, -10.0, 180.0, 400.0}) expectCameraError("fovY", fov, "camera: fovY must be between 0 and 180");
+  expectCameraError("width", 1e8, "camera.width: must be a whole number of pixels from 1 to 32768, got 100000000");
+  expectCameraError("height", 2147483648.0, "camera.height: must be a whole number of pixels from 1 to 32768, got 2147483648");
+  expectCameraError("width", 0, "camera.width");
+  expectCameraError("width", 12.5, "camera.width");
+  expectCameraError("target", {0, -6, 1}, "camera: eye and target are the same point");
+  expectCameraError("up", {0, 0, 0}, "camera: up must not be the zero vector");
+  // A calibrated (K, R, t) camera gets the same bounds on its size.
+  auto calibrated = j;
+  calibrated["camera"] = {{"K", {{10, 0, 4}, {0, 10, 3}, {0, 0, 1}}}, {"R", {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}},
+                          {"t", {0, 0, 5}}, {"width", 40000}, {"height", 6}};
+  expectSceneError(dir.path(), calibrated, "camera.width: must be a whole number of pixels from 1 to 32768");
+}
+
 TEST(SceneFile, OtherStagesCanRegisterMaterials) {
   registerMaterialType("test-grey", {"level"}, [](const nlohmann::json& j, const std::filesystem::path&, const std::string&) {
     return std::make_shared<LambertMaterial>(RGB::Constant(j.value("level", 0.f)));

@@ -34,7 +34,15 @@ std::shared_ptr<const Material> materialFromJson(const nlohmann::json& json, con
 std::shared_ptr<const Environment> environmentFromJson(const nlohmann::json& json,
                                                        const std::filesystem::path& baseDir,
                                                        const std::string& where);
+// The largest image side a scene or dome-render accepts: a bound that keeps
+// a mistyped size (1e8) from ending in bad_alloc after a long wait.
+constexpr int kMaxImageSide = 32768;
 Camera cameraFromJson(const nlohmann::json& json, const std::filesystem::path& baseDir, const std::string& where);
+// What is wrong with a look-at camera (fovY outside (0, 180), eye == target,
+// a zero up, a non-finite vector), or "" when nothing is; names the keys as
+// scene files spell them.
+std::string lookAtProblem(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up,
+                          double fovYDegrees);
 // Apply the "render" object's keys over `settings`.
 void renderSettingsFromJson(const nlohmann::json& json, const std::string& where, RenderSettings& settings);
 PixelFilter pixelFilterFromName(const std::string& name);  // box | gaussian | blackman-harris; InputError otherwise
