@@ -296,7 +296,8 @@ void addCompleteCommand(CLI::App& app);  // complete_command.cpp
 int runBtfTool(int argc, char** argv) {
   using namespace dome;
   using namespace dome::btf;
-  CLI::App app{"dome-btf: BTF files, LPCA compression, completion, baseline codecs, UBO2014 import/export, benchmarks"};
+  CLI::App app{"dome-btf: BTF files, LPCA compression, completion, baseline codecs, UBO2014 import/export, benchmarks",
+               "dome-btf"};
   cli::configureApp(app);
   app.require_subcommand(1);
   cli::CommonOptions common;
@@ -312,6 +313,7 @@ int runBtfTool(int argc, char** argv) {
   info->add_option("file", infoPath, "BTF file (folder)")->required();
   info->add_flag("--no-verify", noVerify, "Skip the checksum pass (sizes are still checked)");
   cli::addJsonOption(*info, common);
+  cli::addQuietOption(*info, common);
   info->callback([&] {
     json j = btfFileInfo(infoPath, !noVerify);
     std::ostringstream text;
@@ -433,6 +435,8 @@ int runBtfTool(int argc, char** argv) {
   CLI::App* decompress = app.add_subcommand("decompress", "Decode a compressed BTF into a raw one");
   decompress->add_option("input", inPath, "Compressed BTF file")->required();
   decompress->add_option("output", outPath, "Raw BTF file to write")->required();
+  // -q everywhere, as every tool documents, though these print no progress.
+  cli::addQuietOption(*decompress, common);
   decompress->callback([&] { writeBtf(outPath, decodeCompressed(readCompressedBtf(inPath))); });
 
   // import / export
@@ -441,6 +445,7 @@ int runBtfTool(int argc, char** argv) {
   import->add_option("input", inPath, "UBO2014 .btf file")->required();
   import->add_option("output", outPath, "BTF file to write")->required();
   import->add_flag("--compressed", keepCompressed, "Keep the factors (an fmf compressed BTF) instead of decoding");
+  cli::addQuietOption(*import, common);
   import->callback([&] {
     UboBtf ubo = readUbo2014(inPath);
     if (keepCompressed) {
@@ -458,6 +463,7 @@ int runBtfTool(int argc, char** argv) {
   exportCmd->add_option("-c,--components", exportComponents, "Luminance components")->check(dome::cli::positive());
   exportCmd->add_option("--chroma-components", exportChroma, "Components of each chroma channel")->check(dome::cli::positive());
   exportCmd->add_option("--precision", precision, "half | float | double")->check(CLI::IsMember({"half", "float", "double"}));
+  cli::addQuietOption(*exportCmd, common);
   exportCmd->callback([&] {
     Btf btf = loadRaw(inPath);
     int size = precision == "half" ? 2 : precision == "float" ? 4 : 8;
@@ -475,6 +481,7 @@ int runBtfTool(int argc, char** argv) {
   synth->add_option("--roughness-scale", spec.roughnessScale, "Multiply every GGX alpha (< 1: glossier)")->check(dome::cli::positive())->capture_default_str();
   synth->add_option("--specular-scale", spec.specularScale, "Multiply every GGX lobe scale")->check(dome::cli::nonNegative())->capture_default_str();
   cli::addSeedOption(*synth, common);
+  cli::addQuietOption(*synth, common);
   synth->callback([&] {
     spec.width = spec.height = synthSize;
     spec.lights = spec.views = bonnLayout(synthRings);

@@ -8,10 +8,14 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 
 namespace dome::cli {
 
 void configureApp(CLI::App& app) {
+  // The --version text is made here, before parse() could name the app from
+  // argv[0]: a tool without its name printed " 0.1.0".
+  if (app.get_name().empty()) throw std::logic_error("configureApp: name the CLI::App after its tool (dome-NAME)");
   app.option_defaults()->always_capture_default();
   app.set_version_flag("--version", std::string(app.get_name()) + " " + DOME_VERSION_STRING);
   app.require_subcommand(0, 1);

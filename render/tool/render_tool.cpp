@@ -134,7 +134,8 @@ int runRenderTool(int argc, char** argv) {
 #ifdef DOME_RENDER_WITH_GROUND_TRUTH
   dome::eval::registerGroundTruthMaterialType();
 #endif
-  CLI::App app{"Render a scene file (JSON, see render/README.md), or a mesh from options alone, with the Embree path tracer."};
+  CLI::App app{"Render a scene file (JSON, see render/README.md), or a mesh from options alone, with the Embree path tracer.",
+               "dome-render"};
   dome::cli::configureApp(app);
   Options o;
   dome::cli::CommonOptions common;

@@ -5,6 +5,7 @@ endif()
 dome_add_test_suite(dome_btf_tests
   SOURCES
     btf_file_test.cpp
+    btf_tool_test.cpp
     codec_test.cpp
     completion_test.cpp
     hemisphere_test.cpp
@@ -13,7 +14,7 @@ dome_add_test_suite(dome_btf_tests
     masked_lpca_test.cpp
     rig_layout_test.cpp
     ubo2014_test.cpp
-  LIBS dome_btf OpenMP::OpenMP_CXX)
+  LIBS dome_btf dome_btf_tool OpenMP::OpenMP_CXX)
 target_compile_definitions(dome_btf_tests PRIVATE
   DOME_BTF_PYTHON="${DOME_BTF_PYTHON}"
   DOME_BTF_READ_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/read_btf.py")

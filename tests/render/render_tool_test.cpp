@@ -1,5 +1,6 @@
 // dome-render end to end: a scene file with a textured SVBRDF renders to an
 // EXR with AOV layers and a PNG; bad input exits with 2 naming the culprit.
+#include "dome/cli/version.h"
 #include "dome/datasets/image.h"
 #include "dome/datasets/mesh.h"
 #include "dome/datasets/shapes.h"
@@ -85,6 +86,15 @@ TEST(RenderTool, SeedComesFromTheSceneUnlessGiven) {
   EXPECT_FALSE(same(one, two));  // the file's seed is used
   EXPECT_TRUE(same(two, render("seed1.json", "one_as_two.exr", {"--seed", "2"})));  // --seed overrides it
   EXPECT_TRUE(same(one, render("seed1.json", "one_again.exr", {})));
+}
+
+// The version names the tool as every other's does (issue 26: " 0.1.0").
+TEST(RenderTool, VersionNamesTheTool) {
+  testing::internal::CaptureStdout();
+  const int code = run({"--version"});
+  const std::string out = testing::internal::GetCapturedStdout();
+  EXPECT_EQ(code, 0);
+  EXPECT_EQ(out, std::string("dome-render ") + DOME_VERSION_STRING + "\n");
 }
 
 TEST(RenderTool, BadInputExitsWithTwo) {
