@@ -10,6 +10,7 @@ add_library(dome_datasets
   src/json_keys.cpp
   src/mesh.cpp
   src/mesh_check.cpp
+  src/off_reader.cpp
   src/ply_reader.cpp
   src/progress.cpp
   src/ray_caster.cpp

@@ -2,6 +2,7 @@
 
 #include "dome/datasets/atomic_file.h"
 #include "dome/datasets/error.h"
+#include "dome/datasets/off_reader.h"
 #include "dome/datasets/ply_reader.h"
 
 #include <assimp/Importer.hpp>
@@ -70,7 +71,7 @@ void weldIdenticalVertices(TriangleMesh& mesh) {
   mesh = std::move(out);
 }
 
-// What assimp gives for OBJ and OFF, as arrays. Assimp does not check face
+// What assimp gives for OBJ, as arrays. Assimp does not check face
 // indices against the vertex count nor coordinates for finiteness (checked
 // after, by checkMeshData).
 TriangleMesh readWithAssimp(const fs::path& path) {
@@ -143,9 +144,9 @@ TriangleMesh readMesh(const fs::path& path) {
   for (char& c : extension) c = char(std::tolower(c));
   if (extension != ".ply" && extension != ".obj" && extension != ".off")
     throw InputError(path.string() + ": unsupported mesh format '" + extension + "' (PLY, OBJ or OFF)");
-  // PLY, the format the stages write and read most, through our own strict
-  // reader: assimp's crashed, hung or read out of bounds on damaged files.
-  TriangleMesh mesh = extension == ".ply" ? readPly(path) : readWithAssimp(path);
+  // PLY and OFF through our own strict readers: assimp's crashed, hung, read
+  // out of bounds or clamped bad indices on damaged files.
+  TriangleMesh mesh = extension == ".ply" ? readPly(path) : extension == ".off" ? readOff(path) : readWithAssimp(path);
   checkMeshData(mesh, path.string());
   if (mesh.triangles.empty()) throw InputError(path.string() + ": mesh has no triangles");
   weldIdenticalVertices(mesh);

@@ -9,6 +9,7 @@ dome_add_test_suite(dome_datasets_tests
     json_keys_test.cpp
     mesh_test.cpp
     mesh_check_test.cpp
+    off_reader_test.cpp
     ply_reader_test.cpp
     random_test.cpp
     ground_truth_objects_test.cpp

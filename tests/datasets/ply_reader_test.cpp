@@ -242,5 +242,4 @@ TEST(MeshIo, ObjIndicesAndCoordinatesAreChecked) {
   test::TempDir dir;
   refusal(dir, "past.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
   refusal(dir, "nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
-  refusal(dir, "inf.off", "OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n");
 }

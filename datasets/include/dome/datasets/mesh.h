@@ -1,6 +1,6 @@
-// Triangle meshes as plain arrays, and their I/O: PLY (ascii and binary) by
-// our own strict reader (ply_reader.h), OBJ and OFF through assimp; meshes are
-// written as binary PLY.
+// Triangle meshes as plain arrays, and their I/O: PLY (ascii and binary) and
+// OFF by our own strict readers (ply_reader.h, off_reader.h), OBJ through
+// assimp; meshes are written as binary PLY.
 #pragma once
 #include <Eigen/Core>
 #include <Eigen/Geometry>
