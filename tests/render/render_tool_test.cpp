@@ -1,5 +1,6 @@
 // dome-render end to end: a scene file with a textured SVBRDF renders to an
 // EXR with AOV layers and a PNG; bad input exits with 2 naming the culprit.
+#include "dome/cli/version.h"
 #include "dome/datasets/image.h"
 #include "dome/datasets/mesh.h"
 #include "dome/datasets/shapes.h"
@@ -87,12 +88,51 @@ TEST(RenderTool, SeedComesFromTheSceneUnlessGiven) {
   EXPECT_TRUE(same(one, render("seed1.json", "one_again.exr", {})));
 }
 
+// The version names the tool as every other's does (issue 26: " 0.1.0").
+TEST(RenderTool, VersionNamesTheTool) {
+  testing::internal::CaptureStdout();
+  const int code = run({"--version"});
+  const std::string out = testing::internal::GetCapturedStdout();
+  EXPECT_EQ(code, 0);
+  EXPECT_EQ(out, std::string("dome-render ") + DOME_VERSION_STRING + "\n");
+}
+
 TEST(RenderTool, BadInputExitsWithTwo) {
   dome::test::TempDir dir;
   EXPECT_EQ(run({(dir / "missing.json").string(), "--quiet"}), 2);
   std::ofstream(dir / "bad.json") << R"({"meshes": [{"shape": "sphere", "material": {"type": "chrome"}}], "camera": {"eye": [0, 0, 3]}})";
   EXPECT_EQ(run({(dir / "bad.json").string(), "--quiet"}), 2);
   EXPECT_EQ(run({"--quiet"}), 2);  // nothing to render
+}
+
+// Camera options that cannot render exit 2 before any work (issue 26: fovY 0
+// aborted in Embree, width 1e8 ended in bad_alloc with exit 1).
+TEST(RenderTool, CamerasThatCannotRenderExitWithTwo) {
+  dome::test::TempDir dir;
+  dome::writePly(dir / "ball.ply", dome::makeIcosphere(1, 1));
+  auto render = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = {"--mesh", (dir / "ball.ply").string(), "--spp", "1", "-o", (dir / "o.exr").string(),
+                                     "--quiet", "--width", "8", "--height", "6"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run(args);
+  };
+  EXPECT_EQ(render({}), 0);
+  EXPECT_EQ(render({"--fov", "0"}), 2);
+  EXPECT_EQ(render({"--fov", "180"}), 2);
+  EXPECT_EQ(render({"--width", "100000000"}), 2);
+  EXPECT_EQ(render({"--height", "2147483648"}), 2);
+  EXPECT_EQ(render({"--width", "0"}), 2);
+  EXPECT_EQ(render({"--eye", "1", "2", "3", "--target", "1", "2", "3"}), 2);
+  nlohmann::json scene = {{"meshes", {{{"file", "ball.ply"}, {"material", {{"type", "lambert"}}}}}},
+                          {"camera", {{"eye", {0, -3, 0}}, {"fovY", 0}, {"width", 8}, {"height", 6}}}};
+  std::ofstream(dir / "fov0.json") << scene.dump();
+  EXPECT_EQ(run({(dir / "fov0.json").string(), "-o", (dir / "f.exr").string(), "--quiet"}), 2);
+  scene["camera"]["fovY"] = 40;
+  scene["camera"]["width"] = 1e8;
+  std::ofstream(dir / "wide.json") << scene.dump();
+  EXPECT_EQ(run({(dir / "wide.json").string(), "-o", (dir / "w.exr").string(), "--quiet"}), 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "f.exr"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "w.exr"));
 }
 
 }  // namespace
