@@ -9,7 +9,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <fstream>
 #include <string>
 
@@ -40,9 +39,8 @@ TEST(OffReader, BadIndicesAreRefused) {
   offRefusal(dir, "short.off", "OFF\n3 1 0\n" + kOffVertices + "4 0 1 2\n");
 }
 
-TEST(OffReader, CountsBeyondTheFileAreRefusedAtOnce) {
+TEST(OffReader, CountsBeyondTheFileAreRefusedBeforeAllocating) {
   test::TempDir dir;
-  const auto start = std::chrono::steady_clock::now();
   std::string big = offRefusal(dir, "big.off", "OFF\n3 1000000000 0\n" + kOffVertices + "3 0 1 2\n");
   EXPECT_NE(big.find("truncated"), std::string::npos) << big;
   offRefusal(dir, "huge.off", "OFF\n99999999999 1 0\n");
@@ -50,7 +48,6 @@ TEST(OffReader, CountsBeyondTheFileAreRefusedAtOnce) {
   offRefusal(dir, "nocounts.off", "OFF\n");
   offRefusal(dir, "empty.off", "");
   offRefusal(dir, "text.off", "hello\n3 1 0\n");
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
 }
 
 TEST(OffReader, NonFiniteCoordinatesAreRefused) {

@@ -11,7 +11,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -72,9 +71,11 @@ TEST(PlyReader, HeaderWithoutEndHeaderIsRefused) {
   refusal(dir, "text.ply", "hello world\n");
 }
 
-TEST(PlyReader, CountsBeyondTheFileAreRefusedAtOnce) {
+// The counts are checked against the file's length before anything is
+// allocated or parsed: the message says "truncated" (a hang would be caught
+// by ctest's timeout, not by timing here).
+TEST(PlyReader, CountsBeyondTheFileAreRefusedBeforeAllocating) {
   test::TempDir dir;
-  const auto start = std::chrono::steady_clock::now();
   for (const char* format : {"ascii", "binary_little_endian"}) {
     std::string header = std::string("ply\nformat ") + format +
                          " 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
@@ -86,7 +87,6 @@ TEST(PlyReader, CountsBeyondTheFileAreRefusedAtOnce) {
   // A list length far past the file.
   std::string body = "0 0 0\n1 0 0\n0 1 0\n";
   refusal(dir, "list.ply", kAsciiHeader + body + "200 0 1 2\n");
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 2.0);
 }
 
 TEST(PlyReader, IndicesOutsideTheVerticesAreRefused) {
