@@ -13,10 +13,15 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 namespace dome::eval {
 namespace {
+
+namespace fs = std::filesystem;
 
 struct Result {
   int code = -1;
@@ -129,6 +134,23 @@ TEST(EvalTool, BadInputExitsWithTwo) {
   EXPECT_EQ(run("image " + (dir / "a.exr").string() + " " + (dir / "b.exr").string()).code, 2);
   EXPECT_EQ(run("image " + (dir / "a.exr").string() + " " + (dir / "a.exr").string() + " --map-metric nope").code, 2);
   EXPECT_EQ(run("").code, 2);  // a subcommand is required
+}
+
+TEST(EvalTool, GeomRefusesAMeshWithoutAreaNamingIt) {
+  test::TempDir dir;
+  writePly(dir / "gt.ply", makeIcosphere(1.0, 1));
+  TriangleMesh flat;  // three collinear points: a face of zero area
+  flat.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  flat.triangles = {{0, 1, 2}};
+  writePly(dir / "flat.ply", flat);
+  fs::path err = dir / "stderr.txt";
+  int status = std::system((std::string(DOME_EVAL_TOOL) + " geom " + (dir / "flat.ply").string() + " " +
+                            (dir / "gt.ply").string() + " -q 2>" + err.string()).c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2);
+  std::ifstream in(err);
+  std::string message((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(message.find("flat.ply"), std::string::npos) << message;
+  EXPECT_NE(message.find("no surface area"), std::string::npos) << message;
 }
 
 }  // namespace
