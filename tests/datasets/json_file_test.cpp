@@ -28,6 +28,11 @@ TEST(JsonFile, ReadsTheValueAndNamesTheFileOnFailure) {
   writeFileAtomically(dir / "empty.json", "");
   const std::string empty = (dir / "empty.json").string();
   EXPECT_EQ(test::inputErrorOf([&] { readJsonFile(empty); }).rfind(empty + ": not valid JSON: ", 0), 0u);
+
+  // A number past double's range is the parser's out_of_range, not a parse_error.
+  writeFileAtomically(dir / "huge.json", "{\"t\": [1e999, 0, 0]}\n");
+  const std::string huge = (dir / "huge.json").string();
+  EXPECT_EQ(test::inputErrorOf([&] { readJsonFile(huge); }).rfind(huge + ": not valid JSON: ", 0), 0u);
 }
 
 }  // namespace
