@@ -3,6 +3,7 @@
 #include "dome/datasets/error.h"
 
 #include <array>
+#include <cstdint>
 #include <cstring>
 
 namespace fs = std::filesystem;
@@ -32,6 +33,27 @@ static DirectionLayout readDirections(const ArchiveReader& archive, const std::s
   return layout;
 }
 
+// Header values of the type the format says, or an InputError naming the
+// file and the key (nlohmann's own message names neither).
+static std::string headerString(const ArchiveReader& archive, const char* key, const char* fallback = nullptr) {
+  const json& h = archive.header();
+  if (!h.contains(key)) {
+    if (fallback) return fallback;
+    throw InputError(archive.path().string() + ": header key '" + key + "' is missing");
+  }
+  if (!h[key].is_string()) throw InputError(archive.path().string() + ": header key '" + key + "' must be a string");
+  return h[key].get<std::string>();
+}
+
+static int headerInt(const ArchiveReader& archive, const char* key) {
+  const json& h = archive.header();
+  if (!h.contains(key)) throw InputError(archive.path().string() + ": header key '" + key + "' is missing");
+  const json& v = h[key];
+  if (!v.is_number_integer() || v.get<int64_t>() < INT32_MIN || v.get<int64_t>() > INT32_MAX)
+    throw InputError(archive.path().string() + ": header key '" + key + "' must be an integer");
+  return v.get<int>();
+}
+
 // The header's light_count / view_count, where given, must be the rows of the
 // direction array: a header that disagrees is a damaged or hand-edited file,
 // and which of the two to trust cannot be told.
@@ -48,8 +70,8 @@ static void checkDirectionCount(const ArchiveReader& archive, const char* key, c
 }
 
 static void readLayouts(const ArchiveReader& archive, DirectionLayout& lights, DirectionLayout& views) {
-  lights = readDirections(archive, "lights", archive.header().value("light_layout", "custom"));
-  views = readDirections(archive, "views", archive.header().value("view_layout", "custom"));
+  lights = readDirections(archive, "lights", headerString(archive, "light_layout", "custom"));
+  views = readDirections(archive, "views", headerString(archive, "view_layout", "custom"));
   checkDirectionCount(archive, "light_count", lights, "lights");
   checkDirectionCount(archive, "view_count", views, "views");
 }
@@ -76,21 +98,16 @@ json btfHeaderBase(int width, int height, const DirectionLayout& lights, const D
 }
 
 static void checkHeaderBase(const ArchiveReader& archive, int& width, int& height) {
-  const json& h = archive.header();
-  try {
-    width = h.at("width").get<int>();
-    height = h.at("height").get<int>();
-    if (h.at("quantity").get<std::string>() != "abrdf_cos")
-      throw InputError(archive.path().string() + ": quantity '" + h.at("quantity").get<std::string>() + "' is not abrdf_cos");
-  } catch (const json::exception& e) {
-    throw InputError(archive.path().string() + ": header key missing (" + e.what() + ")");
-  }
+  width = headerInt(archive, "width");
+  height = headerInt(archive, "height");
+  const std::string quantity = headerString(archive, "quantity");
+  if (quantity != "abrdf_cos") throw InputError(archive.path().string() + ": quantity '" + quantity + "' is not abrdf_cos");
   if (width <= 0 || height <= 0) throw InputError(archive.path().string() + ": atlas size must be positive");
 }
 
 std::string btfFileKind(const fs::path& path) {
   ArchiveReader archive(path);
-  std::string kind = archive.header().value("kind", "");
+  std::string kind = headerString(archive, "kind", "");
   if (kind != "raw" && kind != "compressed") throw InputError(path.string() + ": key 'kind' is neither raw nor compressed");
   return kind;
 }
@@ -139,8 +156,8 @@ void writeBtf(const fs::path& path, const Btf& btf) {
 }
 
 BtfReader::BtfReader(const fs::path& path) : archive_(path) {
-  if (archive_.header().value("kind", "") != "raw")
-    throw InputError(path.string() + ": not a raw BTF (kind '" + archive_.header().value("kind", "") + "')");
+  if (headerString(archive_, "kind", "") != "raw")
+    throw InputError(path.string() + ": not a raw BTF (kind '" + headerString(archive_, "kind", "") + "')");
   checkHeaderBase(archive_, width_, height_);
   const json& completed = archive_.header().value("completed", json(false));
   if (!completed.is_boolean()) throw InputError(path.string() + ": header key 'completed' is not a boolean");
@@ -221,12 +238,13 @@ void CompressedStreamWriter::commit(const json& codecParams) {
 
 CompressedBtf readCompressedBtf(const fs::path& path) {
   ArchiveReader archive(path);
-  if (archive.header().value("kind", "") != "compressed")
-    throw InputError(path.string() + ": not a compressed BTF (kind '" + archive.header().value("kind", "") + "')");
+  if (headerString(archive, "kind", "") != "compressed")
+    throw InputError(path.string() + ": not a compressed BTF (kind '" + headerString(archive, "kind", "") + "')");
   CompressedBtf c;
   checkHeaderBase(archive, c.width, c.height);
-  c.codec = archive.header().value("codec", "");
+  c.codec = headerString(archive, "codec", "");
   c.params = archive.header().value("codec_params", json::object());
+  if (!c.params.is_object()) throw InputError(path.string() + ": header key 'codec_params' must be an object");
   readLayouts(archive, c.lights, c.views);
   for (const std::string& name : archive.names())
     if (name != "lights" && name != "views") c.arrays[name] = archive.read(name);
@@ -258,7 +276,7 @@ json btfFileInfo(const fs::path& path, bool verify) {
   info["arrays"] = arrays;
   info["data_bytes"] = total;
   info["checksums_verified"] = verify;
-  if (h.value("kind", "") == "raw") {
+  if (headerString(archive, "kind", "") == "raw") {
     BtfReader reader(path);
     size_t n = size_t(reader.width()) * size_t(reader.height()), e = reader.lights().size() * reader.views().size();
     // Count missing entries and incomplete texels chunk by chunk.

@@ -184,6 +184,23 @@ TEST(BtfFile, HeaderCountsDisagreeingWithTheArraysAreRefused) {
   EXPECT_EQ(errorOf(dir / "n.btf"), "");
 }
 
+TEST(BtfFile, WrongTypedHeaderKeysAreRefusedByName) {
+  dome::test::TempDir dir;
+  const std::vector<std::pair<const char*, nlohmann::json>> cases = {
+      {"width", "x"}, {"height", 2.5}, {"quantity", 5}, {"light_layout", {1}}, {"view_layout", nullptr}, {"kind", 3}};
+  for (const auto& [key, value] : cases) {
+    fs::path file = dir / (std::string(key) + ".btf");
+    writeBtf(file, patternBtf(2, 2, 2));
+    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
+    header[key] = value;
+    std::ofstream(file / "header.json") << header.dump();
+    std::string error = errorOf(file);  // an InputError, not nlohmann's exception
+    EXPECT_NE(error.find(file.string()), std::string::npos) << key << ": " << error;
+    EXPECT_NE(error.find(std::string("'") + key + "'"), std::string::npos) << key << ": " << error;
+    EXPECT_THROW(btfFileInfo(file, false), dome::InputError) << key;
+  }
+}
+
 TEST(BtfFile, InfoReportsContents) {
   dome::test::TempDir dir;
   writeBtf(dir / "i.btf", patternBtf(3, 2, 2));
