@@ -5,10 +5,14 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <iterator>
 #include <stdexcept>
+#include <system_error>
 
 namespace dome::cli {
 
@@ -77,6 +81,17 @@ int runApp(CLI::App& app, int argc, char** argv) {
   } catch (const InputError& e) {
     std::fprintf(stderr, "%s: error: %s\n", app.get_name().c_str(), e.what());
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the user gave that cannot be followed (a symlink loop, a file
+    // where a folder must be, no permission) is bad input; a disk that
+    // fails or fills is a failure.
+    const std::errc input[] = {std::errc::too_many_symbolic_link_levels, std::errc::no_such_file_or_directory,
+                               std::errc::not_a_directory, std::errc::is_a_directory, std::errc::permission_denied,
+                               std::errc::filename_too_long};
+    const bool isInput = std::any_of(std::begin(input), std::end(input), [&](std::errc c) { return e.code() == c; });
+    std::fprintf(stderr, "%s: %s: %s: %s\n", app.get_name().c_str(), isInput ? "error" : "failed",
+                 e.path1().string().c_str(), e.code().message().c_str());
+    return isInput ? 2 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: failed: %s\n", app.get_name().c_str(), e.what());
     return 1;

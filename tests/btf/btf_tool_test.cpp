@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,20 @@ TEST(BtfTool, EverySubcommandTakesQuiet) {
   testing::internal::CaptureStdout();  // info prints what the file holds
   EXPECT_EQ(run({"info", at("d.btf"), "-q"}), 0);
   testing::internal::GetCapturedStdout();
+}
+
+// A path that cannot be followed is bad input (exit 2) naming the path, not
+// a failure (exit 1) with the library's text.
+TEST(BtfTool, ASymlinkLoopIsBadInputNamingThePath) {
+  dome::test::TempDir dir;
+  std::filesystem::create_symlink(dir / "b", dir / "a");
+  std::filesystem::create_symlink(dir / "a", dir / "b");
+  testing::internal::CaptureStderr();
+  const int code = run({"info", (dir / "a").string()});
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find((dir / "a").string()), std::string::npos) << err;
+  EXPECT_NE(err.find("error"), std::string::npos) << err;
 }
 
 }  // namespace
