@@ -219,6 +219,15 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
     }
   }
 
+  // A camera without an image under its own flash has no silhouette: it is
+  // left out, and said so (a dome whose camera failed must hear which).
+  std::vector<std::string> withoutFlashImage;
+  for (size_t i = 0; i < cameras.size(); ++i)
+    if (!usable[i])
+      withoutFlashImage.push_back("camera " + std::to_string(cameras[i].id) + ": " +
+                                  (cameras[i].flash ? "no image under its own flash (light " +
+                                                          std::to_string(*cameras[i].flash) + ")"
+                                                    : std::string("no flash of its own in rig.json")));
   std::vector<std::string> degenerate;
   for (size_t i = 0; i < cameras.size(); ++i) {
     if (!usable[i]) continue;
@@ -235,7 +244,8 @@ Silhouettes silhouettesFromCapture(const Capture& capture, const SilhouetteSourc
     for (size_t i = 0; i < degenerate.size(); ++i) message += (i ? "; " : "") + degenerate[i];
     throw InputError(message);
   }
-  result.skipped = degenerate;
+  result.skipped = withoutFlashImage;
+  result.skipped.insert(result.skipped.end(), degenerate.begin(), degenerate.end());
   if (result.cameras.empty())
     throw InputError(capture.folder.string() + ": no camera has an image under its own flash (or a usable mask)");
   return result;

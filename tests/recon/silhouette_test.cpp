@@ -120,6 +120,19 @@ TEST(Silhouette, CaptureWithADegenerateCameraStopsOrSkips) {
   for (const Camera& c : s.cameras) EXPECT_NE(c.id, 3);
 }
 
+TEST(Silhouette, ACameraWithoutItsFlashImageIsNamedAmongTheSkipped) {
+  test::TempDir dir;
+  Rig rig = test::smallDomeRig(2, 64, 48, 70);
+  test::writeFlashCapture(dir.path(), rig, makeIcosphere(0.1, 3, Eigen::Vector3d(0, 0, 0.1)));
+  std::filesystem::remove(readCapture(dir.path()).imagePath(2, *rig.cameras[2].flash));
+  Capture capture = readCapture(dir.path());
+  Silhouettes s = silhouettesFromCapture(capture, {});
+  EXPECT_EQ(s.cameras.size(), rig.cameras.size() - 1);
+  for (const Camera& c : s.cameras) EXPECT_NE(c.id, 2);
+  ASSERT_EQ(s.skipped.size(), 1u);
+  EXPECT_NE(s.skipped[0].find("camera 2: no image under its own flash"), std::string::npos) << s.skipped[0];
+}
+
 TEST(Silhouette, MasksFromFilesReplaceThresholding) {
   test::TempDir dir;
   Rig rig = test::smallDomeRig(2, 64, 48, 70);

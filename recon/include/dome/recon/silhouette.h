@@ -74,7 +74,7 @@ Mask readMask(const std::filesystem::path& path);
 struct Silhouettes {
   std::vector<Camera> cameras;
   std::vector<Mask> masks;
-  std::vector<std::string> skipped;         // "camera 12: empty mask" for each camera left out
+  std::vector<std::string> skipped;         // each camera left out, and why: "camera 12: empty mask", "camera 3: no image under its own flash (light 3)"
   std::vector<CameraThreshold> thresholds;  // every thresholded camera, kept or skipped, in camera order
   HolderReport holder;
 };
