@@ -149,6 +149,19 @@ TriangleMesh readMesh(const fs::path& path) {
   TriangleMesh mesh = extension == ".ply" ? readPly(path) : extension == ".off" ? readOff(path) : readWithAssimp(path);
   checkMeshData(mesh, path.string());
   if (mesh.triangles.empty()) throw InputError(path.string() + ": mesh has no triangles");
+  // Every stage samples, parameterises or renders the surface by its area.
+  // A face counts when its height over the longest edge is more than float
+  // rounding of collinear corners could make (a few ulps of the coordinates).
+  double scale = 0;
+  for (const Eigen::Vector3f& p : mesh.positions) scale = std::max(scale, double(p.cwiseAbs().maxCoeff()));
+  const bool hasArea = std::any_of(mesh.triangles.begin(), mesh.triangles.end(), [&](const Eigen::Vector3i& t) {
+    const Eigen::Vector3d a = mesh.positions[size_t(t[0])].cast<double>(), b = mesh.positions[size_t(t[1])].cast<double>(),
+                          c = mesh.positions[size_t(t[2])].cast<double>();
+    const double longest = std::sqrt(std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()}));
+    const double height = longest > 0 ? (b - a).cross(c - a).norm() / longest : 0;
+    return height > 1e-6 * scale && height > 1e-4 * longest;
+  });
+  if (!hasArea) throw InputError(path.string() + ": mesh has no surface area (every face degenerate)");
   weldIdenticalVertices(mesh);
   return mesh;
 }

@@ -1,6 +1,5 @@
 // dome-eval geom: geometric error of a mesh against a ground-truth mesh.
 #include "dome/cli/tool.h"
-#include "dome/datasets/error.h"
 #include "dome/datasets/mesh.h"
 #include "dome/datasets/mesh_check.h"
 #include "dome/eval/error_coloring.h"
@@ -41,9 +40,6 @@ void runGeom(const GeomArgs& args) {
   cli::applyThreads(args.common);
   TriangleMesh reconstruction = readMesh(args.reconstruction);
   TriangleMesh groundTruth = readMesh(args.groundTruth);
-  // Surfaces are sampled by area: a mesh of degenerate faces has nothing to sample.
-  for (const auto& [mesh, path] : {std::pair{&reconstruction, &args.reconstruction}, std::pair{&groundTruth, &args.groundTruth}})
-    if (!(surfaceArea(*mesh) > 0)) throw InputError(*path + ": mesh has no surface area (every face degenerate)");
   GeometricErrorOptions options;
   options.reconstructionSamples =
       args.density > 0 ? sampleCountForDensity(reconstruction, args.density) : args.samples;

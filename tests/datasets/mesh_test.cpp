@@ -7,6 +7,7 @@
 #include "dome/datasets/error.h"
 #include "dome/datasets/mesh_check.h"
 #include "dome/datasets/shapes.h"
+#include "support/input_error.h"
 #include "support/temp_dir.h"
 
 using namespace dome;
@@ -136,6 +137,17 @@ TEST(MeshIo, ErrorsNameTheFile) {
   }
   std::ofstream(dir / "x.stl") << "solid";
   EXPECT_THROW(readMesh(dir / "x.stl"), InputError);
+}
+
+TEST(MeshIo, AMeshOfDegenerateFacesIsRefused) {
+  test::TempDir dir;
+  TriangleMesh line;  // corners on one line, as float rounding leaves them
+  for (int i = 0; i < 30; ++i) line.positions.emplace_back(0.001f * i, 0.001f * i, 0.02f + 0.001f * i);
+  for (int i = 0; i < 10; ++i) line.triangles.emplace_back(3 * i, 3 * i + 1, 3 * i + 2);
+  writePly(dir / "line.ply", line);
+  const std::string message = test::inputErrorOf([&] { readMesh(dir / "line.ply"); });
+  EXPECT_NE(message.find("line.ply"), std::string::npos) << message;
+  EXPECT_NE(message.find("no surface area"), std::string::npos) << message;
 }
 
 TEST(MeshIo, VertexNormalsAndArea) {
