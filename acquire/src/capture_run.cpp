@@ -19,6 +19,10 @@
 #include <set>
 #include <thread>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -387,8 +391,10 @@ void Run::commit(Worker& worker, const Pending& p, const std::string& bytes) {
   entry.time = utcNow();
   entry.serial = worker.serial;
   entry.settings = worker.snapshot;
-  commitPartial(partial, path);
-  manifest.record(entry);  // after the rename: a journalled pair always has its file
+  // Durable before it is journalled: after a power loss a journalled pair
+  // always has its file on disk.
+  commitPartialDurably(partial, path);
+  manifest.record(entry);
   size_t count = ++committed;
   advance(bar);
   if (options.onImage) options.onImage({id, p.light, path, entry});
@@ -446,12 +452,35 @@ void checkResumable(const fs::path& folder, const Rig& rig) {
                      ": the folder holds a capture of another rig (cameras, lights or image pattern differ)");
 }
 
+// One capture per folder at a time: two runs would both take every pair.
+// flock on the folder itself (no lock file to leave behind); the kernel
+// releases it when the run ends, however it ends.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& folder) {
+    fd_ = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd_ < 0) throw InputError(folder.string() + ": cannot open the capture folder");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw InputError(folder.string() + ": another capture is running on this folder; wait for it to end or capture into another folder");
+    }
+  }
+  ~FolderLock() { ::close(fd_); }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 }  // namespace
 
 CaptureReport runCapture(const DomeDescription& dome, const DeviceOpener& opener, const fs::path& folder,
                          const CaptureRunOptions& options) {
   auto start = Clock::now();
   Rig rig = captureRig(dome);
+  fs::create_directories(folder);
+  FolderLock lock(folder);
   if (fs::exists(folder / "rig.json"))
     checkResumable(folder, rig);
   else

@@ -108,7 +108,7 @@ void Manifest::compact(const std::vector<MissingPair>& missing, const std::vecto
   for (const MissingPair& m : missing)
     j["missing"].push_back({{"camera", m.camera}, {"light", m.light}, {"reason", m.reason}});
   j["down_cameras"] = downCameras;
-  writeFileAtomically(folder_ / "manifest.json", j.dump(1) + "\n");
+  writeFileDurably(folder_ / "manifest.json", j.dump(1) + "\n");  // before the journal it replaces goes
   // Everything in the journal is now in manifest.json (replaying it again would be harmless).
   if (journalFd_ >= 0) {
     ::close(journalFd_);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <system_error>
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -43,6 +44,48 @@ void writeFileAtomically(const fs::path& destination, const std::string& content
     }
   }
   commitPartial(partial, destination);
+}
+
+namespace {
+
+void syncPath(const fs::path& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) throw std::runtime_error(path.string() + ": cannot open to sync");
+  const bool ok = ::fsync(fd) == 0;
+  ::close(fd);
+  if (!ok) throw std::runtime_error(path.string() + ": fsync failed");
+}
+
+}  // namespace
+
+void commitPartialDurably(const fs::path& partial, const fs::path& destination) {
+  try {
+    syncPath(partial, O_RDONLY);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(partial, ignored);
+    throw;
+  }
+  commitPartial(partial, destination);
+  const fs::path folder = destination.has_parent_path() ? destination.parent_path() : fs::path(".");
+  syncPath(folder, O_RDONLY | O_DIRECTORY);
+}
+
+void writeFileDurably(const fs::path& destination, const std::string& contents) {
+  if (destination.has_parent_path()) fs::create_directories(destination.parent_path());
+  fs::path partial = partialPathFor(destination);
+  {
+    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + partial.string());
+    out.write(contents.data(), std::streamsize(contents.size()));
+    out.flush();
+    if (!out) {
+      std::error_code ignored;
+      fs::remove(partial, ignored);
+      throw std::runtime_error("write failed: " + destination.string());
+    }
+  }
+  commitPartialDurably(partial, destination);
 }
 
 std::string readFile(const fs::path& path) {

@@ -4,12 +4,17 @@
 #include "dome/datasets/error.h"
 
 #include "acquire/acquire_test_support.h"
+#include "support/input_error.h"
 #include "support/temp_dir.h"
 
 #include <gtest/gtest.h>
 
 #include <mutex>
 #include <set>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 using namespace dome;
@@ -260,4 +265,21 @@ TEST(CaptureRun, RefusesToResumeIntoAnotherRigsFolder) {
   writeRig(b.out, other);
   VirtualDome virtualDome(b.rig, imageSourceFromCapture(b.source));
   EXPECT_THROW(b.run(virtualDome), InputError);
+}
+
+// Two runs on one folder would both take every pair: the second is refused
+// while the first holds the folder, and runs once it is free.
+TEST(CaptureRun, ASecondRunOnTheSameFolderIsRefusedWhileOneRuns) {
+  Bench b;
+  fs::create_directories(b.out);
+  const int held = ::open(b.out.c_str(), O_RDONLY | O_DIRECTORY);
+  ASSERT_GE(held, 0);
+  ASSERT_EQ(::flock(held, LOCK_EX | LOCK_NB), 0);  // what a running capture holds
+  VirtualDome virtualDome(b.rig, imageSourceFromCapture(b.source));
+  const std::string message = test::inputErrorOf([&] { b.run(virtualDome); });
+  EXPECT_NE(message.find("another capture is running"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(b.out / "rig.json"));  // refused before it wrote anything
+  ::close(held);
+  b.run(virtualDome);
+  b.expectComplete();
 }

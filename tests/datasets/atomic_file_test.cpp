@@ -27,3 +27,21 @@ TEST(AtomicFile, WriteThenReadBack) {
   EXPECT_EQ(entries, 1u);
   EXPECT_THROW(readFile(dir / "none"), InputError);
 }
+
+// The durable writes give what the atomic ones give (what reaches the disk
+// when cannot be observed here; the calls' failures would throw).
+TEST(AtomicFile, DurableWriteAndCommitLeaveOnlyTheDestination) {
+  test::TempDir dir;
+  writeFileDurably(dir / "d/manifest.json", "{}\n");
+  EXPECT_EQ(readFile(dir / "d/manifest.json"), "{}\n");
+  std::filesystem::path partial = partialPathFor(dir / "d/image.png");
+  writeFileAtomically(partial, "pixels");
+  commitPartialDurably(partial, dir / "d/image.png");
+  EXPECT_EQ(readFile(dir / "d/image.png"), "pixels");
+  size_t entries = 0;
+  for (auto& e : std::filesystem::directory_iterator(dir / "d")) entries += bool(e.is_regular_file());
+  EXPECT_EQ(entries, 2u);
+  // A partial that is not there is not renamed and says so.
+  EXPECT_THROW(commitPartialDurably(dir / "d/.none.partial", dir / "d/none.png"), std::runtime_error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "d/none.png"));
+}
