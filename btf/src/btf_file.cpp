@@ -1,7 +1,9 @@
 #include "dome/btf/btf_file.h"
 
+#include "dome/btf/codec.h"
 #include "dome/datasets/error.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -242,7 +244,10 @@ CompressedBtf readCompressedBtf(const fs::path& path) {
     throw InputError(path.string() + ": not a compressed BTF (kind '" + headerString(archive, "kind", "") + "')");
   CompressedBtf c;
   checkHeaderBase(archive, c.width, c.height);
-  c.codec = headerString(archive, "codec", "");
+  c.codec = headerString(archive, "codec");
+  const auto& known = codecNames();
+  if (std::find(known.begin(), known.end(), c.codec) == known.end())
+    throw InputError(path.string() + ": header key 'codec' is '" + c.codec + "', not a codec this build decodes");
   c.params = archive.header().value("codec_params", json::object());
   if (!c.params.is_object()) throw InputError(path.string() + ": header key 'codec_params' must be an object");
   readLayouts(archive, c.lights, c.views);

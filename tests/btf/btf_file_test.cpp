@@ -201,6 +201,26 @@ TEST(BtfFile, WrongTypedHeaderKeysAreRefusedByName) {
   }
 }
 
+TEST(BtfFile, ACompressedFileOfNoKnownCodecIsRefusedByName) {
+  dome::test::TempDir dir;
+  CompressedBtf c;
+  c.codec = "pca";
+  c.width = c.height = 1;
+  c.lights = c.views = bonnLayout(2);
+  std::vector<float> f = {1.f};
+  c.arrays["a"] = NpyArray::fromFloats({1}, f.data());
+  for (const char* codec : {"", "zip"}) {
+    fs::path file = dir / (std::string("c") + codec + ".btf");
+    writeCompressedBtf(file, c);
+    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
+    header["codec"] = codec;
+    std::ofstream(file / "header.json") << header.dump();
+    const std::string error = dome::test::inputErrorOf([&] { readCompressedBtf(file); });
+    EXPECT_NE(error.find(file.string()), std::string::npos) << error;
+    EXPECT_NE(error.find("'codec'"), std::string::npos) << error;
+  }
+}
+
 TEST(BtfFile, InfoReportsContents) {
   dome::test::TempDir dir;
   writeBtf(dir / "i.btf", patternBtf(3, 2, 2));
