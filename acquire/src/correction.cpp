@@ -1,6 +1,7 @@
 #include "dome/acquire/correction.h"
 
 #include "dome/datasets/atomic_file.h"
+#include "dome/datasets/cpu_features.h"
 #include "dome/datasets/error.h"
 #include "dome/datasets/json_file.h"
 #include "dome/datasets/json_keys.h"
@@ -244,7 +245,7 @@ __attribute__((target("f16c"))) void halfFromFloatF16c(const float* in, uint16_t
   for (; i < n; ++i) out[i] = Imath::half(in[i]).bits();
 }
 void halfFromFloat(const float* in, uint16_t* out, size_t n) {
-  static const bool f16c = __builtin_cpu_supports("f16c");
+  static const bool f16c = dome::cpuHasF16c();
   if (f16c) return halfFromFloatF16c(in, out, n);
   for (size_t i = 0; i < n; ++i) out[i] = Imath::half(in[i]).bits();
 }

@@ -1,6 +1,7 @@
 #include "lpca_decode.h"
 
 #include "dome/btf/half_float.h"
+#include "dome/datasets/cpu_features.h"
 
 #include <algorithm>
 
@@ -229,7 +230,7 @@ __attribute__((target("avx512f,avx2,fma,f16c"))) void decodeSingleHalf32Avx512(c
 #pragma GCC diagnostic pop
 
 bool haveAvx2() {
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && dome::cpuHasF16c();
 }
 bool haveAvx512() { return haveAvx2() && __builtin_cpu_supports("avx512f"); }
 #endif

@@ -1,6 +1,7 @@
 #include "lpca_decode_fused.h"
 
 #include "lpca_decode.h"
+#include "dome/datasets/cpu_features.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,7 +16,7 @@ namespace dome::btf::detail {
 #ifdef DOME_BTF_FUSED_KERNEL
 
 bool fusedDecodeSupported() {
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && dome::cpuHasF16c();
 }
 
 namespace {
