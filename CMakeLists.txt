@@ -16,6 +16,9 @@ option(DOME_NATIVE "Tune for this machine's CPU (-march=native); binaries are th
 option(DOME_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DOME_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(DOME_BUILD_BENCHMARKS "Build the Google Benchmark programs in tests/bench" ON)
+# libFuzzer targets of the readers of outside data (tests/fuzz; clang only;
+# tests/fuzz/run.sh configures and runs them).
+option(DOME_FUZZ "Build the libFuzzer targets in tests/fuzz (with ASan + UBSan)" OFF)
 # Unity builds compile a target's sources in batches (CMake's UNITY_BUILD):
 # the heavy template headers (Eigen, GoogleTest, nlohmann/json, CLI11) are
 # instantiated once per batch instead of once per file, which more than
@@ -33,6 +36,16 @@ if(DOME_NATIVE)
 endif()
 if(DOME_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(DOME_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DOME_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14)")
+  endif()
+  # Coverage instrumentation everywhere; the fuzzer's main is linked into the
+  # fuzz targets alone (tests/fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
@@ -58,4 +71,7 @@ add_subdirectory(cli/dome)
 if(DOME_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DOME_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
