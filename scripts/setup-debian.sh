@@ -9,6 +9,8 @@ packages=(
   libceres-dev libbenchmark-dev libgtest-dev libgmock-dev libcli11-dev nlohmann-json3-dev
   libgphoto2-dev libassimp-dev libturbojpeg0-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
+  # the fuzz build (tests/fuzz/run.sh): clang with libFuzzer, its sanitizer runtimes and OpenMP
+  clang-14 libclang-rt-14-dev libfuzzer-14-dev libomp-14-dev
   glmark2-data blender-data
   python3 python3-numpy python3-matplotlib
 )
