@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 
@@ -28,17 +29,37 @@ const json& need(const json& j, const char* key, const std::string& where) {
   return j.at(key);
 }
 
+// Every quantity of a scene ends up in a float: a number past float's range
+// (1e300) would become inf and poison the render without a word.
+double floatRange(double v, const std::string& where) {
+  if (!(std::abs(v) <= double(std::numeric_limits<float>::max())))
+    fail(where, "must be a finite number within a float's range, got " + json(v).dump());
+  return v;
+}
+
 double number(const json& j, const char* key, const std::string& where, double fallback) {
   if (!j.contains(key)) return fallback;
   if (!j.at(key).is_number()) fail(where + "." + key, "must be a number");
-  return j.at(key).get<double>();
+  return floatRange(j.at(key).get<double>(), where + "." + key);
+}
+
+// A whole number in [lo, hi], checked as a double before the cast (a double
+// past the integer's range made the cast undefined).
+int64_t wholeNumber(const json& j, const char* key, const std::string& where, int64_t fallback, int64_t lo,
+                    int64_t hi) {
+  const double v = number(j, key, where, double(fallback));
+  if (!(v >= double(lo) && v <= double(hi)) || v != std::floor(v))
+    fail(where + "." + key, "must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                                ", got " + json(v).dump());
+  return int64_t(v);
 }
 
 Eigen::Vector3d vec3(const json& j, const std::string& where) {
-  if (j.is_number()) return Eigen::Vector3d::Constant(j.get<double>());
+  if (j.is_number()) return Eigen::Vector3d::Constant(floatRange(j.get<double>(), where));
   if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
     fail(where, "must be a number or an array of 3 numbers");
-  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+  return {floatRange(j[0].get<double>(), where), floatRange(j[1].get<double>(), where),
+          floatRange(j[2].get<double>(), where)};
 }
 
 RGB rgb(const json& j, const char* key, const std::string& where, const RGB& fallback) {
@@ -188,7 +209,8 @@ std::shared_ptr<const Environment> environmentFromJson(const json& j, const fs::
     p.zenith = rgb(s, "zenith", w, p.zenith) * scale;
     p.horizon = rgb(s, "horizon", w, p.horizon) * scale;
     p.ground = rgb(s, "ground", w, p.ground) * scale;
-    p.width = int(number(s, "width", w, p.width));
+    // Bounded: the map is width x width/2 pixels made at load time.
+    p.width = int(wholeNumber(s, "width", w, p.width, 1, kMaxSkyWidth));
     return makeSkyEnvironment(p, rotation);
   }
   fail(where, "needs one of \"file\", \"constant\" or \"sky\"");
@@ -200,7 +222,8 @@ Camera cameraFromJson(const json& j, const fs::path& baseDir, const std::string&
     fs::path rigPath = resolve(baseDir, need(j, "rig", where).get<std::string>());
     fs::path folder = fs::is_directory(rigPath) ? rigPath : rigPath.parent_path();
     Capture capture = readCapture(folder, {false});
-    Camera c = capture.rig.camera(int(number(j, "id", where, 0)));
+    Camera c = capture.rig.camera(int(wholeNumber(j, "id", where, 0, std::numeric_limits<int>::min(),
+                                                  std::numeric_limits<int>::max())));
     return c;
   }
   if (j.contains("K")) {
@@ -254,11 +277,13 @@ PixelFilter pixelFilterFromName(const std::string& name) {
 
 void renderSettingsFromJson(const json& j, const std::string& where, RenderSettings& s) {
   requireKnownKeys(j, {"spp", "maxDepth", "rrDepth", "timeLimit", "seed", "filterRadius", "filter", "sampler"}, where);
-  s.samplesPerPixel = int(number(j, "spp", where, s.samplesPerPixel));
-  s.maxDepth = int(number(j, "maxDepth", where, s.maxDepth));
-  s.russianRouletteDepth = int(number(j, "rrDepth", where, s.russianRouletteDepth));
+  constexpr int64_t kIntMax = std::numeric_limits<int>::max();
+  s.samplesPerPixel = int(wholeNumber(j, "spp", where, s.samplesPerPixel, 1, kIntMax));
+  s.maxDepth = int(wholeNumber(j, "maxDepth", where, s.maxDepth, 0, kIntMax));
+  s.russianRouletteDepth = int(wholeNumber(j, "rrDepth", where, s.russianRouletteDepth, 0, kIntMax));
   s.timeLimitSeconds = number(j, "timeLimit", where, s.timeLimitSeconds);
-  s.seed = uint64_t(number(j, "seed", where, double(s.seed)));
+  // Seeds up to 2^53: every one of them is exact in the double JSON gives.
+  s.seed = uint64_t(wholeNumber(j, "seed", where, int64_t(s.seed), 0, int64_t(1) << 53));
   s.filterRadius = float(number(j, "filterRadius", where, s.filterRadius));
   if (j.contains("filter")) {
     if (!j.at("filter").is_string()) fail(where + ".filter", "must be a string");
@@ -274,8 +299,6 @@ void renderSettingsFromJson(const json& j, const std::string& where, RenderSetti
     else if (name == "independent") s.sampler = SamplerType::Independent;
     else fail(where + ".sampler", "must be sobol or independent");
   }
-  if (s.samplesPerPixel < 1) fail(where + ".spp", "must be at least 1");
-  if (s.maxDepth < 0) fail(where + ".maxDepth", "must be non-negative");
 }
 
 SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::string& fileName) {
@@ -302,9 +325,14 @@ SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::strin
     } else if (m.contains("shape")) {
       std::string shape = m.at("shape").get<std::string>();
       Eigen::Vector3d c = m.contains("center") ? vec3(m.at("center"), where + ".center") : Eigen::Vector3d::Zero();
-      if (shape == "sphere") mesh = makeIcosphere(number(m, "radius", where, 1), int(number(m, "subdivisions", where, 4)), c);
-      else if (shape == "box") {
+      if (shape == "sphere") {
+        const double radius = number(m, "radius", where, 1);
+        if (!(radius > 0)) fail(where + ".radius", "must be positive, got " + json(radius).dump());
+        // 4^subdivisions x 20 triangles: bounded so that a typo does not run for hours.
+        mesh = makeIcosphere(radius, int(wholeNumber(m, "subdivisions", where, 4, 0, kMaxSphereSubdivisions)), c);
+      } else if (shape == "box") {
         Eigen::Vector3d half = m.contains("size") ? Eigen::Vector3d(0.5 * vec3(m.at("size"), where + ".size")) : Eigen::Vector3d::Constant(0.5);
+        if (!(half.array() > 0).all()) fail(where + ".size", "must be positive");
         mesh = makeBox(c - half, c + half);
       } else fail(where + ".shape", "unknown shape \"" + shape + "\" (sphere, box)");
     } else {
@@ -322,6 +350,10 @@ SceneFile sceneFromJson(const json& j, const fs::path& baseDir, const std::strin
       for (auto& p : mesh.positions) p = R * (p * float(s)) + t;
       for (auto& n : mesh.normals) n = R * n;
     }
+    // Sums of values each within range can still overflow a float (a large
+    // centre plus a large size or translation); Embree must not see them.
+    for (const auto& p : mesh.positions)
+      if (!p.allFinite()) fail(where, "vertices are not finite once placed (center, size, radius, scale, translate)");
     std::shared_ptr<const Material> material;
     const json& mj = need(m, "material", where);
     if (mj.is_string()) {

@@ -233,6 +233,58 @@ TEST(SceneFile, CamerasThatCannotRenderAreRefusedWithTheirKey) {
   expectSceneError(dir.path(), calibrated, "camera.width: must be a whole number of pixels from 1 to 32768");
 }
 
+// Hand-made inputs run through the scene fuzz target (tests/fuzz; kept in
+// corpus/fuzz_scene/regression-*) showed: counts past int's range were cast
+// undefinedly, "subdivisions": 14 and a sky
+// "width": 1e5 ran for minutes or exhausted memory, and 1e300 became inf
+// vertices and colours without a word.
+TEST(SceneFile, CountsAndValuesOutOfRangeAreRefusedWithTheirKey) {
+  dome::test::TempDir dir;
+  nlohmann::json j = {{"meshes", {{{"shape", "sphere"}, {"subdivisions", 2}, {"material", {{"type", "lambert"}}}}}},
+                      {"camera", {{"eye", {0, -6, 1}}, {"width", 8}, {"height", 6}}},
+                      {"render", {{"spp", 2}, {"seed", 7}}}};
+  std::ofstream(dir.path() / "scene.json") << j.dump();
+  EXPECT_EQ(loadSceneFile(dir.path() / "scene.json").settings.samplesPerPixel, 2);
+  auto expectRenderError = [&](const char* key, const nlohmann::json& value, const std::string& fragment) {
+    auto bad = j;
+    bad["render"][key] = value;
+    expectSceneError(dir.path(), bad, fragment);
+  };
+  expectRenderError("spp", 1e300, "render.spp: must be a finite number within a float's range, got 1e+300");
+  expectRenderError("spp", 4294967296.0, "render.spp: must be a whole number from 1 to 2147483647");
+  expectRenderError("spp", 0, "render.spp: must be a whole number from 1");
+  expectRenderError("maxDepth", -1, "render.maxDepth: must be a whole number from 0");
+  expectRenderError("rrDepth", 1e20, "render.rrDepth");
+  expectRenderError("seed", -1, "render.seed");
+  expectRenderError("seed", 0.5, "render.seed");
+  auto expectSphereError = [&](const char* key, const nlohmann::json& value, const std::string& fragment) {
+    auto bad = j;
+    bad["meshes"][0][key] = value;
+    expectSceneError(dir.path(), bad, fragment);
+  };
+  expectSphereError("subdivisions", 14, "meshes[0].subdivisions: must be a whole number from 0 to 7, got 14");
+  expectSphereError("subdivisions", -3, "meshes[0].subdivisions");
+  expectSphereError("subdivisions", 1e300, "meshes[0].subdivisions");
+  expectSphereError("radius", 0, "meshes[0].radius: must be positive");
+  expectSphereError("radius", 1e300, "meshes[0].radius: must be a finite number within a float's range");
+  expectSphereError("scale", 1e39, "meshes[0].scale");
+  expectSphereError("translate", {1e300, 0, 0}, "meshes[0].translate");
+  // Each value within range, their sum past it.
+  auto bad = j;
+  bad["meshes"][0]["radius"] = 3e38;
+  bad["meshes"][0]["center"] = {3e38, 0, 0};
+  expectSceneError(dir.path(), bad, "meshes[0]: vertices are not finite once placed");
+  bad = j;
+  bad["meshes"][0] = {{"shape", "box"}, {"size", {1, 0, 1}}, {"material", {{"type", "lambert"}}}};
+  expectSceneError(dir.path(), bad, "meshes[0].size: must be positive");
+  bad = j;
+  bad["meshes"][0]["material"]["albedo"] = 1e300;
+  expectSceneError(dir.path(), bad, "meshes[0].material.albedo: must be a finite number within a float's range");
+  bad = j;
+  bad["environment"] = {{"sky", {{"width", 100000}}}};
+  expectSceneError(dir.path(), bad, "environment.sky.width: must be a whole number from 1 to 2048, got 100000");
+}
+
 TEST(SceneFile, OtherStagesCanRegisterMaterials) {
   registerMaterialType("test-grey", {"level"}, [](const nlohmann::json& j, const std::filesystem::path&, const std::string&) {
     return std::make_shared<LambertMaterial>(RGB::Constant(j.value("level", 0.f)));

@@ -37,6 +37,12 @@ std::shared_ptr<const Environment> environmentFromJson(const nlohmann::json& jso
 // The largest image side a scene or dome-render accepts: a bound that keeps
 // a mistyped size (1e8) from ending in bad_alloc after a long wait.
 constexpr int kMaxImageSide = 32768;
+// Bounds on what a scene file makes at load time, so that a mistyped value
+// cannot run for hours or exhaust memory: icosphere subdivisions (7: 328
+// thousand triangles) and the width of the analytic sky's map (2048: the
+// sun disc already spans a dozen pixels).
+constexpr int kMaxSphereSubdivisions = 7;
+constexpr int kMaxSkyWidth = 2048;
 Camera cameraFromJson(const nlohmann::json& json, const std::filesystem::path& baseDir, const std::string& where);
 // What is wrong with a look-at camera (fovY outside (0, 180), eye == target,
 // a zero up, a non-finite vector), or "" when nothing is; names the keys as
