@@ -9,6 +9,7 @@
 
 #include <fcntl.h>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <unistd.h>
 
@@ -24,14 +25,38 @@ json jsonFromManifestEntry(const ManifestEntry& e) {
   return j;
 }
 
+namespace {
+
+// nlohmann's get<int>() casts a float (1e300: undefined behaviour) and wraps
+// a large integer (2^32 + 1 read as camera 1); ids and sizes are whole
+// numbers in their type's range or the entry is refused.
+template <class Int>
+Int wholeNumberKey(const json& j, const char* key, const std::string& where) {
+  const json& v = j.at(key);
+  bool fits = false;
+  if (v.is_number_unsigned()) {
+    fits = v.get<uint64_t>() <= uint64_t(std::numeric_limits<Int>::max());
+  } else if (v.is_number_integer()) {
+    const int64_t x = v.get<int64_t>();
+    fits = x < 0 ? x >= int64_t(std::numeric_limits<Int>::min()) : uint64_t(x) <= uint64_t(std::numeric_limits<Int>::max());
+  }
+  if (!fits)
+    throw InputError(where + ": bad image entry: key '" + key + "' must be a whole number from " +
+                     std::to_string(std::numeric_limits<Int>::min()) + " to " +
+                     std::to_string(std::numeric_limits<Int>::max()) + ", got " + v.dump());
+  return v.is_number_unsigned() ? Int(v.get<uint64_t>()) : Int(v.get<int64_t>());
+}
+
+}  // namespace
+
 ManifestEntry manifestEntryFromJson(const json& j, const std::string& where) {
   try {
     ManifestEntry e;
-    e.camera = j.at("camera").get<int>();
-    e.light = j.at("light").get<int>();
+    e.camera = wholeNumberKey<int>(j, "camera", where);
+    e.light = wholeNumberKey<int>(j, "light", where);
     e.file = j.at("file").get<std::string>();
     e.sha256 = j.at("sha256").get<std::string>();
-    e.bytes = j.value("bytes", uint64_t(0));
+    e.bytes = j.contains("bytes") ? wholeNumberKey<uint64_t>(j, "bytes", where) : 0;
     e.time = j.value("time", std::string());
     e.serial = j.value("serial", std::string());
     if (j.contains("settings")) e.settings = j.at("settings").get<std::map<std::string, std::string>>();

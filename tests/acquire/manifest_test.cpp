@@ -1,6 +1,7 @@
 #include "dome/acquire/manifest.h"
 #include "dome/acquire/sha256.h"
 #include "dome/datasets/atomic_file.h"
+#include "dome/datasets/error.h"
 
 #include "support/temp_dir.h"
 
@@ -85,4 +86,33 @@ TEST(Manifest, CheckFindsMissingAlteredDuplicatedAndUnlistedImages) {
   bool duplicate = false;
   for (const std::string& p : checkManifest(dir.path()).problems) duplicate |= p.find("listed twice") != std::string::npos;
   EXPECT_TRUE(duplicate);
+}
+
+// Hand-made inputs through the manifest fuzz target (tests/fuzz) showed
+// camera 1e300 cast to int (undefined behaviour) and bytes -1e300 to
+// uint64; camera 2^32 + 1 was read as camera 1 without a word.
+TEST(Manifest, IdsAndSizesOutOfTheirRangeAreRefusedNamingTheKey) {
+  nlohmann::json good = jsonFromManifestEntry(entry(3, 4, "abc"));
+  EXPECT_EQ(manifestEntryFromJson(good, "manifest.json").light, 4);
+  auto expectRefused = [&](const char* key, const nlohmann::json& value, const std::string& fragment) {
+    nlohmann::json bad = good;
+    bad[key] = value;
+    try {
+      manifestEntryFromJson(bad, "manifest.json");
+      ADD_FAILURE() << "no error for " << key << " = " << value.dump();
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("manifest.json: bad image entry: key '" + std::string(key) + "'"),
+                std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expectRefused("camera", 1e300, "got 1e+300");
+  expectRefused("camera", 4294967297LL, "got 4294967297");
+  expectRefused("light", -2147483649LL, "from -2147483648 to 2147483647");
+  expectRefused("light", 2.5, "whole number");
+  expectRefused("camera", "3", "whole number");
+  expectRefused("bytes", -1, "from 0 to 18446744073709551615");
+  expectRefused("bytes", -1e300, "got -1e+300");
+  good["bytes"] = 18446744073709551615ULL;
+  EXPECT_EQ(manifestEntryFromJson(good, "manifest.json").bytes, 18446744073709551615ULL);
 }
