@@ -31,9 +31,12 @@ failed=()
 for target in "${targets[@]}"; do
   cp -r "tests/fuzz/corpus/fuzz_$target" "$scratch/fuzz_$target"
   log=$scratch/fuzz_$target.log
+  options=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -artifact_prefix="$artifacts/fuzz_$target-"
+           -print_final_stats=1)
+  # The JSON readers' keys, so that mutations reach past the unknown-key checks.
+  if [[ -f tests/fuzz/fuzz_$target.dict ]]; then options+=(-dict="tests/fuzz/fuzz_$target.dict"); fi
   start=$(date +%s)
-  if build-fuzz/tests/fuzz/fuzz_"$target" "$scratch/fuzz_$target" -max_total_time="$seconds" -timeout=10 \
-      -rss_limit_mb=2048 -artifact_prefix="$artifacts/fuzz_$target-" -print_final_stats=1 >"$log" 2>&1; then
+  if build-fuzz/tests/fuzz/fuzz_"$target" "$scratch/fuzz_$target" "${options[@]}" >"$log" 2>&1; then
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
     echo "fuzz_$target: ok, ${runs:-?} inputs in $(( $(date +%s) - start )) s"
   else
