@@ -8,6 +8,7 @@
 #include <zlib.h>
 
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -39,9 +40,30 @@ static uint64_t shapeCount(const std::vector<int64_t>& shape) {
   uint64_t n = 1;
   for (int64_t s : shape) {
     if (s < 0) throw std::invalid_argument("negative array dimension");
-    n *= uint64_t(s);
+    // A product that wraps could match a small data_bytes and pass every check.
+    if (__builtin_mul_overflow(n, uint64_t(s), &n)) throw std::invalid_argument("array shape too large");
   }
   return n;
+}
+
+// Bytes of an array of `shape` and `dtype`, refusing a product past 64 bits.
+static uint64_t shapeBytes(const std::vector<int64_t>& shape, const std::string& dtype) {
+  uint64_t bytes = 0;
+  if (__builtin_mul_overflow(shapeCount(shape), uint64_t(dtypeSize(dtype)), &bytes))
+    throw std::invalid_argument("array shape too large");
+  return bytes;
+}
+
+// A header number that must be a whole number in [0, max of T]: nlohmann's
+// get<uint64_t>() casts a float (1e300: undefined behaviour) and wraps a
+// negative integer.
+template <typename T>
+static T headerCount(const json& v, const std::string& where, const char* key) {
+  if (v.is_number_unsigned() && v.get<uint64_t>() <= uint64_t(std::numeric_limits<T>::max())) return T(v.get<uint64_t>());
+  if (v.is_number_integer() && v.get<int64_t>() >= 0 && uint64_t(v.get<int64_t>()) <= uint64_t(std::numeric_limits<T>::max()))
+    return T(v.get<int64_t>());
+  throw InputError(where + ": key '" + key + "' must be a whole number from 0 to " +
+                   std::to_string(std::numeric_limits<T>::max()) + ", got " + v.dump());
 }
 
 size_t NpyArray::count() const { return size_t(shapeCount(shape)); }
@@ -147,7 +169,7 @@ void ArchiveWriter::beginArray(const std::string& name, const std::string& dtype
   if (!stream->out) throw std::runtime_error("cannot write " + (partial_ / (name + ".npy")).string());
   stream->out.write(header.data(), std::streamsize(header.size()));
   stream->crc = crc32Update(0, header.data(), header.size());
-  stream->expected = shapeCount(shape) * dtypeSize(dtype);
+  stream->expected = shapeBytes(shape, dtype);
   json entry;
   entry["file"] = name + ".npy";
   entry["dtype"] = dtype;
@@ -259,12 +281,15 @@ ArchiveReader::ArchiveReader(fs::path path) : path_(std::move(path)) {
       ArrayInfo info;
       info.file = entry.at("file").get<std::string>();
       info.dtype = entry.at("dtype").get<std::string>();
-      info.shape = entry.at("shape").get<std::vector<int64_t>>();
-      info.dataOffset = entry.at("data_offset").get<uint64_t>();
-      info.dataBytes = entry.at("data_bytes").get<uint64_t>();
-      info.crc32 = entry.at("crc32").get<uint32_t>();
+      const std::string where = headerPath.string() + ": array '" + name + "'";
+      const json& shape = entry.at("shape");
+      if (!shape.is_array()) throw InputError(where + ": key 'shape' must be an array");
+      for (const json& s : shape) info.shape.push_back(headerCount<int64_t>(s, where, "shape"));
+      info.dataOffset = headerCount<uint64_t>(entry.at("data_offset"), where, "data_offset");
+      info.dataBytes = headerCount<uint64_t>(entry.at("data_bytes"), where, "data_bytes");
+      info.crc32 = headerCount<uint32_t>(entry.at("crc32"), where, "crc32");
       if (info.file.find('/') != std::string::npos) throw InputError(headerPath.string() + ": array file outside the folder");
-      if (shapeCount(info.shape) * dtypeSize(info.dtype) != info.dataBytes)
+      if (shapeBytes(info.shape, info.dtype) != info.dataBytes)
         throw InputError(headerPath.string() + ": array '" + name + "' size does not match its shape");
       fs::path file = path_ / info.file;
       if (!fs::exists(file)) throw InputError(file.string() + ": missing");

@@ -49,7 +49,11 @@ static int headerInt(const ArchiveReader& archive, const char* key) {
   const json& h = archive.header();
   if (!h.contains(key)) throw InputError(archive.path().string() + ": header key '" + key + "' is missing");
   const json& v = h[key];
-  if (!v.is_number_integer() || v.get<int64_t>() < INT32_MIN || v.get<int64_t>() > INT32_MAX)
+  // An unsigned value past INT64_MAX would wrap through get<int64_t>() (2^64 - 1 read as -1).
+  const bool fits = v.is_number_unsigned() ? v.get<uint64_t>() <= uint64_t(INT32_MAX)
+                                           : v.is_number_integer() && v.get<int64_t>() >= INT32_MIN &&
+                                                 v.get<int64_t>() <= INT32_MAX;
+  if (!fits)
     throw InputError(archive.path().string() + ": header key '" + key + "' must be an integer");
   return v.get<int>();
 }

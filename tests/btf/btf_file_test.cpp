@@ -201,6 +201,37 @@ TEST(BtfFile, WrongTypedHeaderKeysAreRefusedByName) {
   }
 }
 
+// The BTF header fuzz target (tests/fuzz) found "data_offset": 8.9e101 cast
+// to uint64 (undefined behaviour); a negative or fractional size, offset,
+// checksum or dimension, or one past its type, is the same kind of damage.
+TEST(BtfFile, ArrayEntriesOutOfTheirRangeAreRefusedByName) {
+  dome::test::TempDir dir;
+  const std::vector<std::pair<const char*, nlohmann::json>> cases = {
+      {"data_offset", 8.888888888888889e101}, {"data_offset", -128}, {"data_bytes", 2.5},
+      {"crc32", 4294967296LL},                {"crc32", -1},         {"shape", {2, -3}},
+      {"shape", {1e300}},                     {"shape", 7}};
+  int i = 0;
+  for (const auto& [key, value] : cases) {
+    fs::path file = dir / ("a" + std::to_string(i++) + ".btf");
+    writeBtf(file, patternBtf(2, 2, 2));
+    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
+    header["arrays"]["values"][key] = value;
+    std::ofstream(file / "header.json") << header.dump();
+    std::string error = errorOf(file);
+    EXPECT_NE(error.find(file.string()), std::string::npos) << key << ": " << error;
+    EXPECT_NE(error.find("'values'"), std::string::npos) << key << ": " << error;
+    EXPECT_THROW(btfFileInfo(file, false), dome::InputError) << key;
+  }
+  // A shape whose element count wraps 64 bits, with data_bytes to match the wrapped product.
+  fs::path file = dir / "wrap.btf";
+  writeBtf(file, patternBtf(2, 2, 2));
+  auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
+  header["arrays"]["missing"]["shape"] = {int64_t(1) << 62, 4, 1};
+  header["arrays"]["missing"]["data_bytes"] = 0;
+  std::ofstream(file / "header.json") << header.dump();
+  EXPECT_NE(errorOf(file).find("too large"), std::string::npos) << errorOf(file);
+}
+
 TEST(BtfFile, InfoReportsContents) {
   dome::test::TempDir dir;
   writeBtf(dir / "i.btf", patternBtf(3, 2, 2));
