@@ -13,11 +13,13 @@ targets=(${DOME_FUZZ_TARGETS:-ply off rig_json btf_header scene ubo2014 manifest
 
 # -O1 with line tables only: stack traces name lines, and the build stays
 # short on CI's 2 cores. Only the libraries the targets link are compiled.
+build_start=$(date +%s)
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" -DCMAKE_C_FLAGS_DEBUG="-O1 -gline-tables-only" \
   -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 \
   -DDOME_FUZZ=ON -DDOME_BUILD_TESTS=OFF -DDOME_BUILD_BENCHMARKS=OFF "-DDOME_STAGES=acquire;render;btf" >/dev/null
 cmake --build build-fuzz -j"${DOME_FUZZ_JOBS:-$(nproc)}" --target fuzz
+echo "fuzz build: $(( $(date +%s) - build_start )) s"
 
 export ASAN_OPTIONS=detect_leaks=1:suppressions=$PWD/.ci/lsan.supp
 export LSAN_OPTIONS=suppressions=$PWD/.ci/lsan.supp
