@@ -270,9 +270,10 @@ ArchiveReader::ArchiveReader(fs::path path) : path_(std::move(path)) {
     throw InputError(headerPath.string() + ": not a dome BTF header (key 'format' is not \"dome-btf\")");
   if (!header_.contains("format_version") || !header_["format_version"].is_number_integer())
     throw InputError(headerPath.string() + ": key 'format_version' missing");
-  int version = header_["format_version"].get<int>();
+  // Compared as the integer it is: get<int>() wrapped 2^32 + 1 to version 1.
+  const json& version = header_["format_version"];
   if (version != kArchiveVersion)
-    throw InputError(headerPath.string() + ": format_version " + std::to_string(version) +
+    throw InputError(headerPath.string() + ": format_version " + version.dump() +
                      " is not supported (this build reads version " + std::to_string(kArchiveVersion) + ")");
   if (!header_.contains("arrays") || !header_["arrays"].is_object())
     throw InputError(headerPath.string() + ": key 'arrays' missing");

@@ -4,6 +4,7 @@
 #include "dome/datasets/error.h"
 #include "dome/datasets/json_file.h"
 
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include <regex>
@@ -41,6 +42,11 @@ double number(const json& value, const char* key, const Where& where) {
 
 int integer(const json& value, const char* key, const Where& where) {
   if (!value.is_number_integer()) where.fail(key, "expected an integer, got " + value.dump());
+  // get<int>() wraps a larger one: camera 4294967297 would be read as camera 1.
+  const bool fits = value.is_number_unsigned() ? value.get<uint64_t>() <= uint64_t(std::numeric_limits<int>::max())
+                                               : value.get<int64_t>() >= std::numeric_limits<int>::min() &&
+                                                     value.get<int64_t>() <= std::numeric_limits<int>::max();
+  if (!fits) where.fail(key, "expected an integer within a 32-bit int, got " + value.dump());
   return value.get<int>();
 }
 
@@ -203,7 +209,7 @@ Rig rigFromJson(const json& j, const std::string& file) {
   if (auto it = j.find("format"); it != j.end() && text(*it, "format", where) != "dome-capture")
     where.fail("format", "expected \"dome-capture\", got " + it->dump());
   const json& version = require(j, "version", where);
-  if (!version.is_number_integer() || version.get<int>() != 1)
+  if (!version.is_number_integer() || version.get<int64_t>() != 1)
     where.fail("version", "unknown version " + version.dump() + " (this reader knows version 1)");
   Rig rig;
   if (auto it = j.find("name"); it != j.end()) rig.name = text(*it, "name", where);

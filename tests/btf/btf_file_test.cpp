@@ -140,6 +140,11 @@ TEST(BtfFile, WrongVersionIsRefused) {
   std::string error = errorOf(dir / "v.btf");
   EXPECT_NE(error.find("format_version 2 is not supported"), std::string::npos) << error;
   EXPECT_NE(errorOf(dir / "nothing.btf").find("not a dome BTF"), std::string::npos);
+  // 2^32 + 1 is not version 1 (get<int>() wrapped it).
+  header["format_version"] = 4294967297LL;
+  std::ofstream(dir / "v.btf" / "header.json") << header.dump();
+  error = errorOf(dir / "v.btf");
+  EXPECT_NE(error.find("format_version 4294967297 is not supported"), std::string::npos) << error;
 }
 
 // A header whose light or view count disagrees with the arrays was accepted

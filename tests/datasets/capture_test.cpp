@@ -127,6 +127,15 @@ TEST(Capture, RejectsMistypedKey) {
   expectRejected([](json& j) { j["lights"][1]["type"] = "spot"; }, {"'type'", "light 1"});
   expectRejected([](json& j) { j["images"]["scale"] = "one"; }, {"'scale'"});
 }
+// get<int>() wrapped integers past 32 bits: camera 4294967297 was read as
+// camera 1, width 4294967328 as 32 and version 4294967297 as version 1.
+TEST(Capture, RejectsIntegersPastInt) {
+  expectRejected([](json& j) { j["cameras"][1]["id"] = 4294967297LL; }, {"'id'", "4294967297"});
+  expectRejected([](json& j) { j["cameras"][0]["width"] = 4294967328LL; }, {"'width'", "camera 0"});
+  expectRejected([](json& j) { j["lights"][0]["id"] = -2147483649LL; }, {"'id'", "-2147483649"});
+  expectRejected([](json& j) { j["version"] = 4294967297LL; }, {"version", "4294967297"});
+  expectRejected([](json& j) { j["version"] = 18446744073709551615ULL; }, {"version"});
+}
 TEST(Capture, RejectsNonRotation) {
   expectRejected([](json& j) { j["cameras"][4]["R"][0][0] = 1.001; }, {"'R'", "rotation", "camera 4"});
   expectRejected([](json& j) { j["cameras"][0]["R"] = {{1, 0, 0}, {0, 1, 0}, {0, 0, -1}}; }, {"'R'", "camera 0"});
