@@ -29,24 +29,25 @@ void commitPartial(const fs::path& partial, const fs::path& destination) {
   }
 }
 
-void writeFileAtomically(const fs::path& destination, const std::string& contents) {
+namespace {
+
+// The contents written to a partial file beside `destination`, for the
+// caller to commit; the partial is removed when the write fails.
+fs::path writePartial(const fs::path& destination, const std::string& contents) {
   if (destination.has_parent_path()) fs::create_directories(destination.parent_path());
   fs::path partial = partialPathFor(destination);
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + partial.string());
-    out.write(contents.data(), std::streamsize(contents.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(partial, ignored);
-      throw std::runtime_error("write failed: " + destination.string());
-    }
+  std::ofstream out(partial, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error("cannot write " + partial.string());
+  out.write(contents.data(), std::streamsize(contents.size()));
+  out.flush();
+  if (!out) {
+    out.close();
+    std::error_code ignored;
+    fs::remove(partial, ignored);
+    throw std::runtime_error("write failed: " + destination.string());
   }
-  commitPartial(partial, destination);
+  return partial;
 }
-
-namespace {
 
 void syncPath(const fs::path& path, int flags) {
   const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
@@ -57,6 +58,10 @@ void syncPath(const fs::path& path, int flags) {
 }
 
 }  // namespace
+
+void writeFileAtomically(const fs::path& destination, const std::string& contents) {
+  commitPartial(writePartial(destination, contents), destination);
+}
 
 void commitPartialDurably(const fs::path& partial, const fs::path& destination) {
   try {
@@ -72,20 +77,7 @@ void commitPartialDurably(const fs::path& partial, const fs::path& destination) 
 }
 
 void writeFileDurably(const fs::path& destination, const std::string& contents) {
-  if (destination.has_parent_path()) fs::create_directories(destination.parent_path());
-  fs::path partial = partialPathFor(destination);
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + partial.string());
-    out.write(contents.data(), std::streamsize(contents.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(partial, ignored);
-      throw std::runtime_error("write failed: " + destination.string());
-    }
-  }
-  commitPartialDurably(partial, destination);
+  commitPartialDurably(writePartial(destination, contents), destination);
 }
 
 std::string readFile(const fs::path& path) {
