@@ -1,11 +1,11 @@
 #include "dome/datasets/off_reader.h"
 
 #include "dome/datasets/error.h"
+#include "mesh_file_bytes.h"
 
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <limits>
 #include <vector>
 
@@ -146,14 +146,6 @@ TriangleMesh parseOff(std::string_view bytes, const std::string& name) {
   return mesh;
 }
 
-TriangleMesh readOff(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::error_code ec;
-  const uintmax_t size = fs::file_size(path, ec);
-  if (!in || ec || fs::is_directory(path)) throw InputError(path.string() + ": cannot read mesh file");
-  std::string bytes(size_t(size), '\0');
-  if (!in.read(bytes.data(), std::streamsize(size))) throw InputError(path.string() + ": cannot read mesh file");
-  return parseOff(bytes, path.string());
-}
+TriangleMesh readOff(const fs::path& path) { return parseOff(readMeshFileBytes(path), path.string()); }
 
 }  // namespace dome

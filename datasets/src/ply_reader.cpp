@@ -1,6 +1,7 @@
 #include "dome/datasets/ply_reader.h"
 
 #include "dome/datasets/error.h"
+#include "mesh_file_bytes.h"
 
 #include <algorithm>
 #include <cctype>
@@ -8,7 +9,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <limits>
 #include <vector>
 
@@ -415,14 +415,6 @@ TriangleMesh parsePly(std::string_view bytes, const std::string& name) {
   return mesh;
 }
 
-TriangleMesh readPly(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::error_code ec;
-  const uintmax_t size = fs::file_size(path, ec);
-  if (!in || ec || fs::is_directory(path)) throw InputError(path.string() + ": cannot read mesh file");
-  std::string bytes(size_t(size), '\0');
-  if (!in.read(bytes.data(), std::streamsize(size))) throw InputError(path.string() + ": cannot read mesh file");
-  return parsePly(bytes, path.string());
-}
+TriangleMesh readPly(const fs::path& path) { return parsePly(readMeshFileBytes(path), path.string()); }
 
 }  // namespace dome
