@@ -10,6 +10,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 
 namespace fs = std::filesystem;
 using namespace dome::btf;
@@ -45,6 +46,24 @@ void flipBit(const fs::path& file, uint64_t offsetFromEnd) {
 
 std::string errorOf(const fs::path& path) {
   return dome::test::inputErrorOf([&] { readBtf(path); });
+}
+
+// A hand edit of a written file's header, as a damaged or edited file has.
+void editHeader(const fs::path& file, const std::function<void(nlohmann::json&)>& change) {
+  auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
+  change(header);
+  std::ofstream(file / "header.json") << header.dump();
+}
+
+// The smallest compressed file: one texel, one array.
+CompressedBtf tinyCompressedBtf() {
+  CompressedBtf c;
+  c.codec = "pca";
+  c.width = c.height = 1;
+  c.lights = c.views = bonnLayout(2);
+  std::vector<float> f = {1.f};
+  c.arrays["a"] = NpyArray::fromFloats({1}, f.data());
+  return c;
 }
 
 }  // namespace
@@ -152,9 +171,7 @@ TEST(BtfFile, WrongVersionIsRefused) {
 TEST(BtfFile, HeaderCountsDisagreeingWithTheArraysAreRefused) {
   dome::test::TempDir dir;
   auto edit = [](const fs::path& file, const char* key, const nlohmann::json& value) {
-    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
-    header[key] = value;
-    std::ofstream(file / "header.json") << header.dump();
+    editHeader(file, [&](nlohmann::json& h) { h[key] = value; });
   };
   writeBtf(dir / "v.btf", patternBtf(2, 2, 2));
   edit(dir / "v.btf", "view_count", 99);
@@ -167,25 +184,17 @@ TEST(BtfFile, HeaderCountsDisagreeingWithTheArraysAreRefused) {
   edit(dir / "l.btf", "light_count", "7");
   EXPECT_NE(errorOf(dir / "l.btf").find("light_count"), std::string::npos);
   // Compressed files too.
-  CompressedBtf c;
-  c.codec = "pca";
-  c.width = c.height = 1;
-  c.lights = c.views = bonnLayout(2);
-  std::vector<float> f = {1.f};
-  c.arrays["a"] = NpyArray::fromFloats({1}, f.data());
-  writeCompressedBtf(dir / "c.btf", c);
+  writeCompressedBtf(dir / "c.btf", tinyCompressedBtf());
   edit(dir / "c.btf", "light_count", 3);
   error = dome::test::inputErrorOf([&] { readCompressedBtf(dir / "c.btf"); });
   EXPECT_NE(error.find("light_count"), std::string::npos) << error;
   EXPECT_NE(error.find("c.btf"), std::string::npos) << error;
   // The counts may be left out (README lists no such required key).
   writeBtf(dir / "n.btf", patternBtf(2, 2, 2));
-  {
-    auto header = nlohmann::json::parse(std::ifstream(dir / "n.btf" / "header.json"));
-    header.erase("light_count");
-    header.erase("view_count");
-    std::ofstream(dir / "n.btf" / "header.json") << header.dump();
-  }
+  editHeader(dir / "n.btf", [](nlohmann::json& h) {
+    h.erase("light_count");
+    h.erase("view_count");
+  });
   EXPECT_EQ(errorOf(dir / "n.btf"), "");
 }
 
@@ -196,9 +205,7 @@ TEST(BtfFile, WrongTypedHeaderKeysAreRefusedByName) {
   for (const auto& [key, value] : cases) {
     fs::path file = dir / (std::string(key) + ".btf");
     writeBtf(file, patternBtf(2, 2, 2));
-    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
-    header[key] = value;
-    std::ofstream(file / "header.json") << header.dump();
+    editHeader(file, [&](nlohmann::json& h) { h[key] = value; });
     std::string error = errorOf(file);  // an InputError, not nlohmann's exception
     EXPECT_NE(error.find(file.string()), std::string::npos) << key << ": " << error;
     EXPECT_NE(error.find(std::string("'") + key + "'"), std::string::npos) << key << ": " << error;
@@ -208,18 +215,10 @@ TEST(BtfFile, WrongTypedHeaderKeysAreRefusedByName) {
 
 TEST(BtfFile, ACompressedFileOfNoKnownCodecIsRefusedByName) {
   dome::test::TempDir dir;
-  CompressedBtf c;
-  c.codec = "pca";
-  c.width = c.height = 1;
-  c.lights = c.views = bonnLayout(2);
-  std::vector<float> f = {1.f};
-  c.arrays["a"] = NpyArray::fromFloats({1}, f.data());
   for (const char* codec : {"", "zip"}) {
     fs::path file = dir / (std::string("c") + codec + ".btf");
-    writeCompressedBtf(file, c);
-    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
-    header["codec"] = codec;
-    std::ofstream(file / "header.json") << header.dump();
+    writeCompressedBtf(file, tinyCompressedBtf());
+    editHeader(file, [&](nlohmann::json& h) { h["codec"] = codec; });
     const std::string error = dome::test::inputErrorOf([&] { readCompressedBtf(file); });
     EXPECT_NE(error.find(file.string()), std::string::npos) << error;
     EXPECT_NE(error.find("'codec'"), std::string::npos) << error;
@@ -239,9 +238,7 @@ TEST(BtfFile, ArrayEntriesOutOfTheirRangeAreRefusedByName) {
   for (const auto& [key, value] : cases) {
     fs::path file = dir / ("a" + std::to_string(i++) + ".btf");
     writeBtf(file, patternBtf(2, 2, 2));
-    auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
-    header["arrays"]["values"][key] = value;
-    std::ofstream(file / "header.json") << header.dump();
+    editHeader(file, [&](nlohmann::json& h) { h["arrays"]["values"][key] = value; });
     std::string error = errorOf(file);
     EXPECT_NE(error.find(file.string()), std::string::npos) << key << ": " << error;
     EXPECT_NE(error.find("'values'"), std::string::npos) << key << ": " << error;
@@ -250,10 +247,10 @@ TEST(BtfFile, ArrayEntriesOutOfTheirRangeAreRefusedByName) {
   // A shape whose element count wraps 64 bits, with data_bytes to match the wrapped product.
   fs::path file = dir / "wrap.btf";
   writeBtf(file, patternBtf(2, 2, 2));
-  auto header = nlohmann::json::parse(std::ifstream(file / "header.json"));
-  header["arrays"]["missing"]["shape"] = {int64_t(1) << 62, 4, 1};
-  header["arrays"]["missing"]["data_bytes"] = 0;
-  std::ofstream(file / "header.json") << header.dump();
+  editHeader(file, [](nlohmann::json& h) {
+    h["arrays"]["missing"]["shape"] = {int64_t(1) << 62, 4, 1};
+    h["arrays"]["missing"]["data_bytes"] = 0;
+  });
   EXPECT_NE(errorOf(file).find("too large"), std::string::npos) << errorOf(file);
 }
 
